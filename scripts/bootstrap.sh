@@ -3,11 +3,19 @@
 # Uses /opt/ros/jazzy instead of the ROS wheels where it exists.
 #   scripts/bootstrap.sh            install what changed, build what changed
 #   scripts/bootstrap.sh --force    reinstall the requirements and rebuild
+#   scripts/bootstrap.sh --quiet    no "ready" line (the wrappers' mode)
+# Progress goes to stderr; any failure exits non-zero with its reason.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-force=0
-[ "${1:-}" = "--force" ] && force=1
+force=0 quiet=0
+for arg in "$@"; do
+    case "$arg" in
+        --force) force=1 ;;
+        --quiet) quiet=1 ;;
+        *) echo "bootstrap: unknown option $arg (use --force, --quiet)" >&2; exit 2 ;;
+    esac
+done
 
 PYTHON="${PYTHON:-python3}"
 if [ -f /opt/ros/jazzy/setup.bash ]; then
@@ -19,7 +27,7 @@ else
 fi
 
 if [ ! -x .venv/bin/python ]; then
-    echo "bootstrap: creating .venv ($("$PYTHON" --version))"
+    echo "bootstrap: creating .venv ($("$PYTHON" --version))" >&2
     if [ "$ros_source" = system ]; then
         "$PYTHON" -m venv --system-site-packages .venv
     else
@@ -30,11 +38,11 @@ fi
 wanted="$ros_source $(cat "${requirements[@]}" | sha256sum | cut -d' ' -f1)"
 stamp=.venv/.rlv-requirements
 if [ "$force" = 1 ] || [ "$(cat "$stamp" 2>/dev/null)" != "$wanted" ]; then
-    echo "bootstrap: installing pinned requirements (${requirements[*]})"
-    .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
+    echo "bootstrap: installing pinned requirements (${requirements[*]})" >&2
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip >&2
     args=()
     for file in "${requirements[@]}"; do args+=(-r "$file"); done
-    .venv/bin/python -m pip install --quiet --disable-pip-version-check "${args[@]}"
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check "${args[@]}" >&2
     echo "$wanted" > "$stamp"
 fi
 
@@ -43,7 +51,7 @@ fi
 build_stamp=ros2_ws/install/.rlv-build-stamp
 if [ "$force" = 1 ] || [ ! -f "$build_stamp" ] \
         || [ -n "$(find ros2_ws/src -newer "$build_stamp" -print -quit)" ]; then
-    echo "bootstrap: colcon build"
+    echo "bootstrap: colcon build" >&2
     mkdir -p ros2_ws/log
     (cd ros2_ws && colcon --log-base log build --base-paths src --build-base build \
         --install-base install \
@@ -54,4 +62,4 @@ if [ "$force" = 1 ] || [ ! -f "$build_stamp" ] \
     }
     touch "$build_stamp"
 fi
-echo "bootstrap: ready ($ros_source ROS 2 Jazzy, workspace ros2_ws/install)"
+[ "$quiet" = 1 ] || echo "bootstrap: ready ($ros_source ROS 2 Jazzy, workspace ros2_ws/install)"

@@ -23,6 +23,26 @@ def domain_id():
         lock.close()
 
 
+def wait_for_sim_time(status_dir, sim_time_s: float, timeout_s: float = 60.0) -> None:
+    """Wait until the plant's status file (rlv_common.status_file) shows ``sim_time_s``."""
+    import time
+    from rlv_common import status_file
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        status = status_file.read(str(status_dir), 'plant') or {}
+        if status.get('sim_time_s', -1.0) >= sim_time_s:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f'the plant never reached t = {sim_time_s} s')
+
+
+def every_step_has_a_torque_or_a_miss(counters: dict) -> bool:
+    """Realtime invariant: each step applied a torque that came in time, or counted a miss."""
+    accepted = (int(counters['torque_commands_received']) - int(counters['stale_or_duplicate'])
+                - int(counters['future_stamp']))
+    return accepted + int(counters['deadline_misses']) == int(counters['steps'])
+
+
 @pytest.fixture
 def ros_context(domain_id):
     """An own rclpy Context on the test's domain, shut down in ``finally``."""

@@ -58,3 +58,29 @@ def test_clock_matches_rclpy(stamp_ns):
     ours = cdr.clock(stamp_ns)
     assert ours == serialize_message(Clock(clock=stamp_from_ns(stamp_ns)))
     assert cdr.unpack_stamp_ns(ours) == stamp_ns
+
+
+def test_every_contract_codec_speaks_its_topic_type():
+    """Each topic's codec packs what rclpy reads as that topic's type, and reads it back."""
+    from rlv_common import contract
+    stamp_ns, values = 1_500_000_123, (1.0, -2.5, 3.25)
+    coded = [topic for topic in contract.RECORDED_TOPICS + (contract.RECORDER_ACK,)
+             if topic.codec is not None]
+    assert {contract.CLOCK, contract.ATTITUDE, contract.TORQUE_COMMAND,
+            contract.AIR_DATA} <= set(coded)
+    for topic in coded:
+        if topic.msg_type is Clock:
+            data = topic.codec.encode(stamp_ns)
+            assert ns_from_stamp(deserialize_message(data, Clock).clock) == stamp_ns
+            assert topic.codec.decode(data) == stamp_ns
+            continue
+        data = topic.codec.encode(stamp_ns, *values)
+        decoded = deserialize_message(data, topic.msg_type)
+        assert ns_from_stamp(decoded.header.stamp) == stamp_ns, topic.name
+        expected_frame = (contract.FLIGHT_PATH_FRAME_ID if topic in (contract.FLIGHT_PATH,
+                                                                     contract.AIR_DATA)
+                          else contract.BODY_FRAME_ID)
+        assert decoded.header.frame_id == expected_frame, topic.name
+        vector = decoded.wrench.torque if topic.msg_type is WrenchStamped else decoded.vector
+        assert (vector.x, vector.y, vector.z) == values, topic.name
+        assert topic.codec.decode(data) == (stamp_ns, *values), topic.name

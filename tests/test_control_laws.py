@@ -1,5 +1,5 @@
 """Control laws (rlv_controller.laws): interface, filters, finite-time behaviour and
-closed-loop targets on the reference scenario (DESIGN.md sections 5-7). No ROS.
+closed-loop targets on the reference scenario (docs/design.md sections 5-7). No ROS.
 
 The closed loop uses the plant's pure model (rlv_plant.plant_model.PlantModel)
 exactly as the plant node does: applied = plant.applied_torque(u_cmd, dt), then
@@ -23,7 +23,9 @@ for _package in ('rlv_plant', 'rlv_guidance', 'rlv_controller'):
     except ImportError:
         sys.path.insert(0, str(_SRC / _package))
 
-from rlv_controller.laws import LAWS, make_law, validate_params  # noqa: E402
+from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix  # noqa: E402
+from rlv_controller.laws import (DEFAULT_LAW, LAWS, REGISTRY, law_names, make_law,  # noqa: E402
+                                 validate_params)
 from rlv_controller.laws.base import (REQUIRED_DIAGNOSTICS, fast_terminal_reaching_time,  # noqa: E402
                                       terminal_attractor)
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter  # noqa: E402
@@ -32,8 +34,8 @@ from rlv_plant.injections import (NoDisturbance, ReferenceSinusoidDisturbance,  
                                   TorqueLimit, true_inertia)
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel  # noqa: E402
 
-J0 = np.array([[554486.0, 0.0, -23002.0], [0.0, 1136949.0, 0.0], [-23002.0, 0.0, 1376852.0]])
-U_MAX = 3.0e5
+J0 = nominal_inertia_matrix()
+U_MAX = TORQUE_LIMIT_NM
 CONFIG_DIR = _SRC / 'rlv_controller' / 'config'
 TRACKING_LIMIT_DEG = 0.5
 REVERSAL_WINDOW_S = (10.0, 16.0)       # bank reversal 10-14 s plus the 2 s allowed after it
@@ -70,7 +72,7 @@ def simulate(law_name, limit_Nm=None, period_s=0.01, duration_s=20.0, nominal=Fa
     for k in range(steps):
         command[k] = profile.command_at(time_s[k])
         attitude[k], rate[k] = plant.attitude_rad, plant.body_rate_radps
-        output = law.step(time_s[k], attitude[k].copy(), rate[k].copy(), command[k].copy())
+        output = law.step(attitude[k].copy(), rate[k].copy(), command[k].copy())
         torque[k] = output.torque_Nm
         for key, value in output.diagnostics.items():
             diagnostics.setdefault(key, np.zeros((steps, 3)))[k] = value
@@ -97,7 +99,7 @@ def error_deg(run):
 
 
 def settling_times_s(run, band_deg=0.2, before_s=10.0):
-    """Last time each channel's error leaves the +-band before ``before_s`` (DESIGN 7)."""
+    """Last time each channel's error leaves the +-band before ``before_s`` (docs/design.md 7)."""
     error = np.abs(error_deg(run))
     result = []
     for axis in range(3):
@@ -120,12 +122,16 @@ def total_variation_per_s(run):
 
 # ----------------------------------------------------------------- interface
 
-def test_registry_has_the_three_laws_and_rejects_unknown_names():
-    assert set(LAWS) == {'cabftsmc', 'abftsmc', 'bosmc'}
+def test_registry_lists_its_laws_and_rejects_unknown_names():
+    names = law_names()
+    assert names == tuple(REGISTRY) == tuple(LAWS) and DEFAULT_LAW in names
+    for name in names:
+        law_class = LAWS[name]
+        assert law_class.NAME == name and set(law_class.PARAMETERS)
     with pytest.raises(ValueError) as info:
         make_law('pid', {}, J0, 0.01)
     message = str(info.value)
-    assert "'pid'" in message and 'cabftsmc' in message and 'bosmc' in message
+    assert "'pid'" in message and all(name in message for name in names)
 
 
 @pytest.mark.parametrize('name', sorted(LAWS))
@@ -170,12 +176,17 @@ def test_validate_params_rejects_negative_scalar_and_even_exponents():
 
 
 @pytest.mark.parametrize('name', sorted(LAWS))
-def test_config_file_matches_the_law(name):
+def test_example_config_file_repeats_the_law_defaults(name):
+    """config/<law>.yaml is optional; where shipped it documents the defaults (the tuned
+    set), less torque_limit_Nm, which follows rlv_common.reference_vehicle."""
     yaml = pytest.importorskip('yaml')
-    document = yaml.safe_load((CONFIG_DIR / f'{name}.yaml').read_text())
+    path = CONFIG_DIR / f'{name}.yaml'
+    if not path.exists():
+        pytest.skip(f'no example config for {name}')
+    document = yaml.safe_load(path.read_text())
     params = dict(document['controller']['ros__parameters'])
     assert params.pop('controller') == name
-    assert set(params) == set(LAWS[name].PARAMETERS)
+    assert set(params) == set(LAWS[name].PARAMETERS) - {'torque_limit_Nm'}
     validated = validate_params(LAWS[name], params)
     for pname, spec in LAWS[name].PARAMETERS.items():
         assert np.allclose(np.asarray(validated[pname], dtype=float),
@@ -185,7 +196,7 @@ def test_config_file_matches_the_law(name):
 @pytest.mark.parametrize('name', sorted(LAWS))
 def test_step_outputs_torque_and_required_diagnostics(name):
     law = make_law(name, {}, J0, 0.01)
-    output = law.step(0.0, np.radians([2.0, 1.0, 5.0]), np.zeros(3), np.radians([10.0, 0.0, 20.0]))
+    output = law.step(np.radians([2.0, 1.0, 5.0]), np.zeros(3), np.radians([10.0, 0.0, 20.0]))
     assert output.torque_Nm.shape == (3,) and np.all(np.isfinite(output.torque_Nm))
     for key in REQUIRED_DIAGNOSTICS:
         assert output.diagnostics[key].shape == (3,), key
@@ -369,7 +380,7 @@ def test_deterministic_and_reset_restores_initial_behaviour(name):
     second = simulate(name, U_MAX, duration_s=1.5)
     assert np.array_equal(first['torque'], second['torque'])
     law = make_law(name, {}, J0, 0.01)
-    inputs = [(0.01 * k, np.radians([2.0 + k, 1.0, 5.0]), np.full(3, 0.01 * k),
+    inputs = [(np.radians([2.0 + k, 1.0, 5.0]), np.full(3, 0.01 * k),
                np.radians([10.0, 0.0, 20.0])) for k in range(20)]
     once = [law.step(*args).torque_Nm for args in inputs]
     law.reset()

@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from conftest import REPO_ROOT
+from conftest import REPO_ROOT, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
@@ -64,10 +64,7 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
                            stdin=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
-        log = out / 'logs' / 'plant.log'
-        while time.monotonic() < deadline and not (log.exists() and 'progress t=1.00'
-                                                   in log.read_text()):
-            time.sleep(0.1)
+        wait_for_sim_time(out / 'status', 1.0, max(1.0, deadline - time.monotonic()))
         # What a terminal's Ctrl-C does: SIGINT to the foreground process (sil.sh execs it).
         sil.send_signal(signal.SIGINT)
         stdout, stderr = sil.communicate(timeout=120)
@@ -80,7 +77,7 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
     from mcap.reader import make_reader
     with open(out / 'run.mcap', 'rb') as stream:
         assert make_reader(stream).get_summary() is not None, 'finalized'
-    from rlv_sil.run_data import load_series
+    from rlv_analysis.run_data import load_series
     series, statuses = load_series(str(out))
     assert 100 < series.time_s.size < 6001
     from rlv_common import contract
@@ -120,15 +117,40 @@ def test_every_node_process_keeps_discovery_local(tmp_path):
         assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
 
 
-@pytest.mark.parametrize('script', ['sil.sh', 'test.sh', 'run_node.sh', 'replay.sh',
-                                    'report.sh', 'compare.sh', 'bootstrap.sh'])
+WRAPPERS = ['sil.sh', 'test.sh', 'run_node.sh', 'replay.sh', 'report.sh', 'compare.sh',
+            'reproduce.sh', 'bench.sh']
+
+
+@pytest.mark.parametrize('script', WRAPPERS)
 def test_every_entry_point_sources_the_local_discovery_environment(script):
     text = open(os.path.join(REPO_ROOT, 'scripts', script)).read()
-    assert 'scripts/env.sh' in text, f'{script} does not source scripts/env.sh'
+    assert '/preamble.sh"' in text, f'{script} does not source scripts/preamble.sh'
+    for sourcing in ('preamble.sh', 'bootstrap.sh'):
+        assert 'scripts/env.sh' in open(os.path.join(REPO_ROOT, 'scripts', sourcing)).read() \
+            or '/env.sh"' in open(os.path.join(REPO_ROOT, 'scripts', sourcing)).read()
     env_text = open(os.path.join(REPO_ROOT, 'scripts', 'env.sh')).read()
     assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in env_text
     assert 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in open(
         os.path.join(REPO_ROOT, '.ci', 'run')).read()
+
+
+@pytest.mark.parametrize('script', WRAPPERS)
+def test_a_failed_bootstrap_stops_every_wrapper_with_its_error(tmp_path, script):
+    """A broken build (here: a bootstrap that fails) never runs a stale install."""
+    import shutil
+    scripts = tmp_path / 'scripts'
+    scripts.mkdir()
+    for name in (script, 'preamble.sh'):
+        shutil.copy(os.path.join(REPO_ROOT, 'scripts', name), scripts / name)
+    (scripts / 'bootstrap.sh').write_text(
+        '#!/usr/bin/env bash\necho "bootstrap: colcon build failed; see the log" >&2\nexit 3\n')
+    (scripts / 'bootstrap.sh').chmod(0o755)
+    (scripts / 'env.sh').write_text('echo "env.sh must not be reached" >&2\n')
+    result = subprocess.run(['bash', str(scripts / script), 'rlv_sil', 'sil'],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 3
+    assert 'colcon build failed' in result.stderr
+    assert 'must not be reached' not in result.stderr
 
 
 def test_a_killed_runner_takes_its_nodes_along(tmp_path):
@@ -140,10 +162,7 @@ def test_a_killed_runner_takes_its_nodes_along(tmp_path):
     children = []
     try:
         deadline = time.monotonic() + 60
-        log = out / 'logs' / 'plant.log'
-        while time.monotonic() < deadline and not (log.exists() and 'progress t=1.00'
-                                                   in log.read_text()):
-            time.sleep(0.1)
+        wait_for_sim_time(out / 'status', 1.0, max(1.0, deadline - time.monotonic()))
         for entry in os.listdir('/proc'):
             if entry.isdigit():
                 try:

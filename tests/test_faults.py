@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import REPO_ROOT
+from conftest import REPO_ROOT, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
@@ -60,16 +60,8 @@ def start_sil(*args):
 
 
 def wait_for_stepping(out_dir, timeout_s=60.0, sim_time_s=2.0):
-    """Wait until the plant log shows the run beyond ``sim_time_s``."""
-    deadline = time.monotonic() + timeout_s
-    log = out_dir / 'logs' / 'plant.log'
-    while time.monotonic() < deadline:
-        if log.exists():
-            for line in log.read_text().splitlines():
-                if 'progress t=' in line and float(line.split('t=')[1].split('/')[0]) >= sim_time_s:
-                    return
-        time.sleep(0.1)
-    raise AssertionError('the run never started stepping')
+    """Wait until the plant's status file shows the run beyond ``sim_time_s``."""
+    wait_for_sim_time(out_dir / 'status', sim_time_s, timeout_s)
 
 
 def kill_node_mid_run(tmp_path, node_executable, **plant):
@@ -91,7 +83,7 @@ def kill_node_mid_run(tmp_path, node_executable, **plant):
 
 def final_status(run_dir, recover=False):
     from rlv_common import contract
-    from rlv_sil.run_data import read_topics
+    from rlv_analysis.run_data import read_topics
     statuses = read_topics(str(run_dir), [contract.PLANT_STATUS], recover)[contract.PLANT_STATUS.name]
     final = statuses[-1]
     return final, {item.key: item.value for item in final.values}
@@ -116,7 +108,7 @@ def test_hold_policy_flies_on_without_the_controller(tmp_path):
     status, values = final_status(out)
     assert values['state'] == 'finished' and int(values['steps']) == 2001
     assert int(values['steps_without_controller']) > 0
-    from rlv_sil.run_data import load_series
+    from rlv_analysis.run_data import load_series
     series, _ = load_series(str(out))
     assert np.all(np.isfinite(series.attitude_rad))
 
@@ -133,7 +125,7 @@ def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
     code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'rlv_sil/recorder', peer_timeout_s=1.0)
     assert code == 1
     assert 'recorder node died' in stderr and 'acknowledgement' in stderr
-    from rlv_sil.run_data import RunDataError, load_series
+    from rlv_analysis.run_data import RunDataError, load_series
     with pytest.raises(RunDataError, match='not finalized'):
         load_series(str(out))
     series, _ = load_series(str(out), recover=True)
@@ -155,12 +147,10 @@ def test_peers_give_up_when_the_plant_dies(tmp_path, domain_id):
     }
     plant = subprocess.Popen([executable_path('rlv_plant', 'plant_node'), '--ros-args', '-p',
                               'lockstep_peers:=[guidance, controller]', '-p', 'duration_s:=60.0'],
-                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                             env=dict(env, RLV_STATUS_DIR=str(tmp_path / 'status')),
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 60
-        for line in plant.stdout:
-            if 'progress t=2.00' in line or time.monotonic() > deadline:
-                break
+        wait_for_sim_time(tmp_path / 'status', 2.0)
         plant.kill()
         plant.wait(timeout=10)
         for role, process in peers.items():
@@ -209,13 +199,12 @@ class BadController:
             self.publisher.publish(torque_stamped(stamp, (1e4, 0.0, 0.0)))
 
 
-def test_bad_torque_messages_are_rejected_counted_and_never_integrated(domain_id):
+def test_bad_torque_messages_are_rejected_counted_and_never_integrated(ros_context):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rlv_plant.plant_node import PlantNode
     from rlv_sil.inprocess import ProbeNode, overrides
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
+    context = ros_context
     nodes = []
     try:
         plant = PlantNode(context=context, parameter_overrides=overrides(
@@ -253,7 +242,6 @@ def test_bad_torque_messages_are_rejected_counted_and_never_integrated(domain_id
     finally:
         for node in nodes:
             node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 @pytest.mark.parametrize('plant,message', [

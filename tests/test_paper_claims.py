@@ -1,8 +1,10 @@
-"""The paper's claims (DESIGN.md 7), asserted on short runs through scripts/sil.sh.
+"""The paper's claims (docs/design.md §8 (Paper claims)), asserted on short runs
+through scripts/sil.sh.
 
 Each case runs once (module-scoped fixtures), 10 s, as separate processes, and is
-judged from its recorded MCAP with rlv_sil.metrics (the metrics' only definition).
-The thresholds are the claims' own; the measured values come from the runs, so
+judged from its recorded MCAP with rlv_analysis.metrics (the metrics' only
+definition). The thresholds are the claims' own, imported from
+rlv_analysis.reproduction.claims; the measured values come from the runs, so
 each test can fail. The last test runs scripts/reproduce.sh --quick --skip-sweep
 (about a minute here) and checks the generated report.
 """
@@ -18,21 +20,22 @@ import subprocess
 import numpy as np
 import pytest
 
+from rlv_analysis.metrics import (AXES, CHANNELS, SETTLING_BAND_DEG, TRACKING_BOUND_DEG,
+                                  compute_metrics)
+from rlv_analysis.reproduction.claims import (
+    CASE1_SETTLING_BOUND_S, CHATTER_RATIO_MIN, DIVERGED_ERROR_DEG, LIMIT_NM, LIMIT_TOLERANCE,
+    LOSS_CHECK_FROM_S, STEADY_FROM_S, TRANSIENT_END_S)
+from rlv_analysis.run_data import load_series
+
 from conftest import REPO_ROOT
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPRODUCE = os.path.join(REPO_ROOT, 'scripts', 'reproduce.sh')
 DURATION_S = 10.0          # the reference profile's first maneuver starts at 10 s
-LIMIT_NM = 3.0e5
-CHANNELS = ('alpha', 'beta', 'sigma')
-AXES = ('roll', 'pitch', 'yaw')
-STEADY_FROM_S = 4.0        # after the Case 1 settling bound: the steady state
 
 
 class Run:
     def __init__(self, name, run_dir, result):
-        from rlv_sil.metrics import compute_metrics
-        from rlv_sil.run_data import load_series
         self.name = name
         self.run_dir = run_dir
         self.returncode = result.returncode
@@ -55,7 +58,7 @@ class Run:
 
     def steady_metrics(self):
         """The metrics of the part of the run from STEADY_FROM_S on."""
-        from rlv_sil.metrics import RunSeries, compute_metrics
+        from rlv_analysis.metrics import RunSeries
         s = self.series
         mask = s.time_s >= STEADY_FROM_S
         return compute_metrics(RunSeries(s.time_s[mask], s.attitude_rad[mask],
@@ -100,12 +103,14 @@ def case2(tmp_path_factory):
 
 def test_claim1_case1_settles_within_4s_and_torque_exceeds_the_limit(case1):
     settle = case1.settling()
-    assert all(v is not None and v <= 4.0 for v in settle), f'settling {settle} s'
+    assert all(v is not None and v <= CASE1_SETTLING_BOUND_S for v in settle), (
+        f'settling {settle} s')
     peaks = [case1.metrics['torque'][a]['peak_command_Nm'] for a in AXES]
     assert max(peaks) > LIMIT_NM, f'peak torque {peaks} N m'
-    # ... in the transient only: after 4 s every axis is back below the limit.
-    late = np.abs(case1.series.torque_command_Nm[case1.series.time_s >= 4.0])
-    assert late.max() < LIMIT_NM, f'|u| {late.max():.3g} N m after 4 s'
+    # ... in the transient only: after the settling bound every axis is back below the limit.
+    late = np.abs(case1.series.torque_command_Nm[case1.series.time_s >= CASE1_SETTLING_BOUND_S])
+    assert late.max() < LIMIT_NM, (
+        f'|u| {late.max():.3g} N m after {CASE1_SETTLING_BOUND_S:g} s')
     assert case1.metrics['tracking']['ok_everywhere']
 
 
@@ -116,7 +121,7 @@ def test_claim2_bosmc_chatters_and_is_not_more_precise(case1, bosmc):
     steady_a, steady_b = case1.steady_metrics(), bosmc.steady_metrics()
     ratios = [steady_b['torque'][a]['total_variation_per_s_Nm']
               / steady_a['torque'][a]['total_variation_per_s_Nm'] for a in AXES]
-    assert min(ratios) >= 10.0, f'BOSMC/ABFTSMC torque total variation {ratios}'
+    assert min(ratios) >= CHATTER_RATIO_MIN, f'BOSMC/ABFTSMC torque total variation {ratios}'
     quiet = 'max_abs_error_after_8s_outside_maneuvers_deg'
     err_a = [case1.metrics['channels'][n][quiet] for n in CHANNELS]
     err_b = [bosmc.metrics['channels'][n][quiet] for n in CHANNELS]
@@ -125,7 +130,7 @@ def test_claim2_bosmc_chatters_and_is_not_more_precise(case1, bosmc):
 
 
 def test_claim3_case1c_loses_tracking(case1c, capsys):
-    late = case1c.error_deg()[case1c.series.time_s >= 4.0]
+    late = case1c.error_deg()[case1c.series.time_s >= LOSS_CHECK_FROM_S]
     worst = float(late.max()) if late.size else 0.0
     stopped = case1c.returncode != 0 or case1c.final_status == 'aborted'
     if stopped:
@@ -133,28 +138,29 @@ def test_claim3_case1c_loses_tracking(case1c, capsys):
         observed = (f'the plant stopped at t = {case1c.series.time_s[-1]:.2f} s: '
                     f'{reason.group(1) if reason else case1c.final_status}')
     else:
-        observed = (f'the run completed; max |e| for t >= 4 s = '
+        observed = (f'the run completed; max |e| for t >= {LOSS_CHECK_FROM_S:g} s = '
                     f'{", ".join(f"{v:.2f}" for v in late.max(axis=0))} deg (alpha, beta, sigma)')
     with capsys.disabled():
         print(f'\n[claim 3] Case 1c observed: {observed}')
-    assert stopped or worst > 5.0, f'Case 1c kept tracking: {observed}'
+    assert stopped or worst > DIVERGED_ERROR_DEG, f'Case 1c kept tracking: {observed}'
 
 
 def test_claim4_case2_respects_the_limit_tracks_and_is_slower(case1, case2):
     s, m = case2.series, case2.metrics
-    assert np.abs(s.applied_torque_Nm).max() <= LIMIT_NM * (1 + 1e-9)
+    assert np.abs(s.applied_torque_Nm).max() <= LIMIT_NM * (1 + LIMIT_TOLERANCE)
     saturated = [m['torque'][a]['time_in_saturation_s'] for a in AXES]
     last = [m['torque'][a]['last_saturated_s'] for a in AXES]
     assert max(saturated) > 0.0, 'Case 2 never saturated: the limit was not exercised'
-    assert all(v is None or v <= 5.0 for v in last), f'last saturated {last} s'
+    assert all(v is None or v <= TRANSIENT_END_S for v in last), f'last saturated {last} s'
     settle = case2.settling()
     assert all(v is not None for v in settle), f'settling {settle}'
     error = case2.error_deg()
-    after = s.time_s >= 5.0
-    assert error[after, 0].max() < 0.2 and error[after, 1].max() < 0.2, (
-        f'max |e| after 5 s {error[after].max(axis=0)} deg')
+    after = s.time_s >= TRANSIENT_END_S
+    assert (error[after, 0].max() < SETTLING_BAND_DEG
+            and error[after, 1].max() < SETTLING_BAND_DEG), (
+        f'max |e| after {TRANSIENT_END_S:g} s {error[after].max(axis=0)} deg')
     sigma_quiet = m['channels']['sigma']['max_abs_error_after_8s_outside_maneuvers_deg']
-    assert error[after, 2].max() < 0.5 and sigma_quiet < 0.5
+    assert error[after, 2].max() < TRACKING_BOUND_DEG and sigma_quiet < TRACKING_BOUND_DEG
     slower = [b - a for a, b in zip(case1.settling(), settle)]
     assert all(d > 0 for d in slower), f'Case 2 - Case 1 settling {slower} s'
 
@@ -175,8 +181,6 @@ def test_reproduce_quick_writes_the_report_with_a_claims_table(tmp_path):
         assert (out / 'figures' / name).stat().st_size > 0, name
     assert len(list((out / 'figures').glob('fig*.png'))) >= 5
     # The report's numbers are the recordings' numbers.
-    from rlv_sil.metrics import compute_metrics
-    from rlv_sil.run_data import load_series
     results = json.loads((out / 'results.json').read_text(encoding='utf-8'))
     series, _ = load_series(str(work / 'case1'))
     fresh = compute_metrics(series)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix
 from rlv_plant.injections import (ReferenceSinusoidDisturbance, StepDisturbance, TorqueLimit,
                                   make_disturbance, true_inertia)
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
@@ -14,7 +15,7 @@ from rlv_plant.rotational import (angular_momentum_norm, kinematics_matrix, rota
                                   validate_inertia)
 from rlv_plant.six_dof import STATE_NAMES, SixDofModel, VehicleProperties
 
-J0 = np.array([[554486.0, 0.0, -23002.0], [0.0, 1136949.0, 0.0], [-23002.0, 0.0, 1376852.0]])
+J0 = nominal_inertia_matrix()
 
 
 def test_kinematics_matrix_determinant_is_minus_sec_beta():
@@ -68,8 +69,9 @@ def test_rk4_converges_with_fourth_order():
 
 
 def test_symmetric_and_asymmetric_limits():
-    limit = TorqueLimit.symmetric(3e5)
-    np.testing.assert_array_equal(limit.apply(np.array([4e5, -5e5, 1e5])), [3e5, -3e5, 1e5])
+    limit = TorqueLimit.symmetric(TORQUE_LIMIT_NM)
+    np.testing.assert_array_equal(limit.apply(np.array([4e5, -5e5, 1e5])),
+                                  [TORQUE_LIMIT_NM, -TORQUE_LIMIT_NM, 1e5])
     np.testing.assert_array_equal(limit.saturated_axes(np.array([4e5, -5e5, 1e5])),
                                   [True, True, False])
     asym = TorqueLimit.asymmetric([-1e5, -2e5, -3e5], [1e5, 2e5, 3e5])
@@ -121,12 +123,12 @@ def test_invalid_states_end_with_a_reason():
 def test_torque_rate_limit_slews_the_applied_torque():
     from rlv_plant.injections import TorqueRateLimit
     model = PlantModel(PlantConfig(inertia_kgm2=J0, initial_attitude_rad=np.zeros(3),
-                                   torque_limit=TorqueLimit.symmetric(3e5),
+                                   torque_limit=TorqueLimit.symmetric(TORQUE_LIMIT_NM),
                                    torque_rate_limit=TorqueRateLimit(1e6)))
     applied = [model.applied_torque(np.array([5e5, -5e5, 1e3]), 0.01) for _ in range(40)]
     np.testing.assert_allclose(applied[0], [1e4, -1e4, 1e3])      # 1e6 N m/s * 10 ms
     np.testing.assert_allclose(applied[9], [1e5, -1e5, 1e3])
-    np.testing.assert_allclose(applied[-1], [3e5, -3e5, 1e3])     # then the magnitude limit
+    np.testing.assert_allclose(applied[-1], [TORQUE_LIMIT_NM, -TORQUE_LIMIT_NM, 1e3])  # the limit
     with pytest.raises(ValueError, match='positive'):
         TorqueRateLimit(0.0)
 

@@ -31,7 +31,7 @@ def recorded_run(tmp_path_factory):
 
 
 def plant_published_counts(run_dir) -> dict[str, int]:
-    from rlv_sil.run_data import read_topics
+    from rlv_analysis.run_data import read_topics
     from rlv_common import contract
     statuses = read_topics(str(run_dir), [contract.PLANT_STATUS])[contract.PLANT_STATUS.name]
     final = statuses[-1]
@@ -95,7 +95,7 @@ def test_mcap_ros2_decoder_reads_every_message(recorded_run):
 def test_rosbags_reads_the_run_directory_and_agrees(recorded_run):
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
-    from rlv_sil.run_data import load_series
+    from rlv_analysis.run_data import load_series
     typestore = get_typestore(Stores.ROS2_JAZZY)
     torques = []
     with Reader(recorded_run) as reader:
@@ -123,13 +123,11 @@ def start_recorder(out_dir, domain_id, *extra):
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
-def feed_recorder(domain_id, seconds: float) -> int:
+def feed_recorder(context, seconds: float) -> int:
     """Publish attitude messages to the recorder from this process; return the count."""
     import rclpy
     from rlv_common import contract
     from rlv_common.messages import vector3_stamped
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
     node = rclpy.create_node('feeder', context=context)
     try:
         publisher = node.create_publisher(contract.ATTITUDE.msg_type, contract.ATTITUDE.name,
@@ -149,19 +147,19 @@ def feed_recorder(domain_id, seconds: float) -> int:
         return count
     finally:
         node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def count_readable(path) -> int:
-    from rlv_sil.run_data import iter_raw_messages
+    from rlv_analysis.run_data import iter_raw_messages
     return sum(1 for _ in iter_raw_messages(str(path), recover=True))
 
 
 @pytest.mark.parametrize('stop_signal', [signal.SIGINT, signal.SIGTERM])
-def test_interrupted_recorder_leaves_a_finalized_file(tmp_path, domain_id, stop_signal):
+def test_interrupted_recorder_leaves_a_finalized_file(tmp_path, domain_id, ros_context,
+                                                     stop_signal):
     recorder = start_recorder(tmp_path, domain_id)
     try:
-        published = feed_recorder(domain_id, 1.0)
+        published = feed_recorder(ros_context, 1.0)
         recorder.send_signal(stop_signal)
         output, _ = recorder.communicate(timeout=30)
     finally:
@@ -175,17 +173,17 @@ def test_interrupted_recorder_leaves_a_finalized_file(tmp_path, domain_id, stop_
     assert (tmp_path / 'metadata.yaml').exists()
 
 
-def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_id):
+def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_id, ros_context):
     recorder = start_recorder(tmp_path, domain_id)
     try:
-        published = feed_recorder(domain_id, 1.5)
+        published = feed_recorder(ros_context, 1.5)
         time.sleep(0.5)
         recorder.send_signal(signal.SIGKILL)
         recorder.wait(timeout=10)
     finally:
         if recorder.poll() is None:
             recorder.kill()
-    from rlv_sil.run_data import RunDataError, iter_raw_messages
+    from rlv_analysis.run_data import RunDataError, iter_raw_messages
     with pytest.raises(RunDataError, match='not finalized.*--recover'):
         next(iter_raw_messages(str(tmp_path / 'run.mcap')))
     readable = count_readable(tmp_path / 'run.mcap')
@@ -194,14 +192,12 @@ def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_i
     assert readable > 100
 
 
-def test_recorder_also_records_topics_matching_a_pattern(tmp_path, domain_id):
+def test_recorder_also_records_topics_matching_a_pattern(tmp_path, domain_id, ros_context):
     import rclpy
     from rclpy.duration import Duration
     from std_msgs.msg import String
     recorder = start_recorder(tmp_path, domain_id, '-p', 'extra_topics:=/rlv_test/*')
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    node = rclpy.create_node('chatter', context=context)
+    node = rclpy.create_node('chatter', context=ros_context)
     try:
         publisher = node.create_publisher(String, '/rlv_test/chatter', 100)
         ignored = node.create_publisher(String, '/elsewhere/chatter', 10)
@@ -217,7 +213,6 @@ def test_recorder_also_records_topics_matching_a_pattern(tmp_path, domain_id):
         output, _ = recorder.communicate(timeout=30)
     finally:
         node.destroy_node()
-        rclpy.try_shutdown(context=context)
         if recorder.poll() is None:
             recorder.kill()
     assert recorder.returncode == 0, output

@@ -1,4 +1,5 @@
-"""scripts/report.sh and scripts/compare.sh on real recorded runs; the Foxglove layout."""
+"""scripts/report.sh and scripts/compare.sh on real recorded runs; the reproduction through an
+injected runner; the Foxglove layout."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ import subprocess
 import numpy as np
 import pytest
 import yaml
+
+from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 
 from conftest import REPO_ROOT
 
@@ -52,7 +55,7 @@ def reported_run(tmp_path_factory):
 def limited_run(tmp_path_factory):
     """ABFTSMC with the torque limit clipped at the plant (may abort: still a recording)."""
     run_dir = tmp_path_factory.mktemp('report_limited') / 'run'
-    runner_summary = record(run_dir, '--torque-limit', '3e5')
+    runner_summary = record(run_dir, '--torque-limit', f'{TORQUE_LIMIT_NM:g}')
     result = run_script(REPORT, str(run_dir))
     return run_dir, runner_summary, result
 
@@ -105,8 +108,8 @@ def test_report_writes_markdown_and_figures(reported_run):
 
 
 def test_summary_metrics_are_compute_metrics_and_runner_keys_are_kept(reported_run):
-    from rlv_sil.metrics import compute_metrics
-    from rlv_sil.run_data import load_series
+    from rlv_analysis.metrics import compute_metrics
+    from rlv_analysis.run_data import load_series
     run_dir, runner_summary, result = reported_run
     assert result.returncode == 0, result.stderr
     summary = json.loads((run_dir / 'summary.json').read_text())
@@ -171,15 +174,15 @@ def test_missing_run_dir_gives_one_line_error(tmp_path):
 
 
 def test_empty_run_dir_gives_one_line_error_in_process(tmp_path, capsys):
-    from rlv_sil.report import main
+    from rlv_analysis.report import main
     assert main([str(tmp_path)]) != 0
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and 'no .mcap' in err
 
 
 def test_compare_two_runs_writes_table_with_both_labels(reported_run, limited_run, tmp_path):
-    from rlv_sil.compare import run_labels
-    from rlv_sil.report import load_run
+    from rlv_analysis.compare import run_labels
+    from rlv_analysis.run_record import load_run
     run_a, run_b = reported_run[0], limited_run[0]
     out = tmp_path / 'cmp'
     result = run_script(COMPARE, str(run_a), str(run_b), '--out', str(out))
@@ -205,6 +208,88 @@ def test_compare_rejects_an_unreadable_run(reported_run, tmp_path):
     line = one_line_error(run_script(COMPARE, str(reported_run[0]), str(tmp_path / 'missing'),
                                      '--out', str(tmp_path / 'cmp')))
     assert line.startswith('compare: error:')
+
+
+# ----------------------------------------------------------------- reproduction, injected runner
+
+class FakeOutcome:
+    def __init__(self, exit_code, failure, run_dir):
+        self.exit_code, self.failure, self.wall_s, self.run_dir = exit_code, failure, 0.5, run_dir
+
+
+@pytest.fixture(scope='module')
+def case2_run(tmp_path_factory):
+    """A real Case 2 recording long enough for the steady-state measures (t >= 4 s)."""
+    run_dir = tmp_path_factory.mktemp('repro_source') / 'run'
+    result = run_script(SIL, '--scenario', 'case2', '--duration', '6', '--out', str(run_dir),
+                        '--no-report')
+    assert result.returncode == 0, result.stdout + result.stderr
+    return run_dir
+
+
+def fake_runner(source, calls, fail_first=(), invalid=()):
+    """run_scenario that copies ``source``; the first call of a base in ``fail_first``
+    fails outside the control loop, a base in ``invalid`` stops on plant validity."""
+    def run_scenario(base, run_dir, *, duration_s, plant, controller_gains,
+                     law_torque_limit_Nm, log_path):
+        calls.append({'base': base, 'run_dir': run_dir, 'duration_s': duration_s,
+                      'plant': plant, 'controller_gains': controller_gains,
+                      'law_torque_limit_Nm': law_torque_limit_Nm})
+        with open(log_path, 'w', encoding='utf-8') as log:
+            log.write(f'fake run of {base}\n')
+        if base in fail_first and sum(c['run_dir'] == run_dir for c in calls) == 1:
+            os.makedirs(run_dir)
+            return FakeOutcome(1, 'peer lost: controller', run_dir)
+        shutil.copytree(source, run_dir)
+        if base in invalid:
+            return FakeOutcome(1, 'plant state invalid: |beta| >= 80 deg', run_dir)
+        return FakeOutcome(0, None, run_dir)
+    return run_scenario
+
+
+def test_reproduction_through_an_injected_runner(case2_run, tmp_path):
+    from rlv_analysis.reproduction import cli
+    from rlv_analysis.reproduction.plan import limit_text
+    out, work, calls = tmp_path / 'out', tmp_path / 'work', []
+    runner = fake_runner(case2_run, calls, fail_first=('case1_bosmc',), invalid=('case1c',))
+    assert cli.main(['--quick', '--out', str(out), '--work-dir', str(work)],
+                    run_scenario=runner) == 0
+    bases = [c['base'] for c in calls]
+    assert bases.count('case1_bosmc') == 2 and bases.count('case1c') == 1
+    assert (work / 'case1_bosmc.failed-1').is_dir()
+    mismatch = [c for c in calls if c['law_torque_limit_Nm'] is not None]
+    assert len(mismatch) == 1 and mismatch[0]['law_torque_limit_Nm'] == TORQUE_LIMIT_NM
+    assert mismatch[0]['plant']['torque_limit_Nm'] != [TORQUE_LIMIT_NM] * 3
+    assert all(c['duration_s'] > 0 for c in calls)
+    text = (out / 'README.md').read_text(encoding='utf-8')
+    plant_limit = limit_text(mismatch[0]['plant']['torque_limit_Nm'][0])
+    assert (f'| **mismatch:** plant applies {plant_limit}, law designs for '
+            f'{limit_text(TORQUE_LIMIT_NM)} |') in text
+    assert 'recorded twice' in text and '## Claims' in text
+    for name in re.findall(r'\]\(figures/([^)]+)\)', text):
+        assert_png(out / 'figures' / name, min_bytes=1000)
+    results = json.loads((out / 'results.json').read_text(encoding='utf-8'))
+    assert results['runs']['case1c']['failure'].startswith('plant state invalid')
+    rows = results['sensitivity']['limit']
+    assert sorted(r['law_torque_limit_Nm'] is not None for r in rows) == [False, False, True]
+    # --reuse: every run is read back, none is run again.
+    calls.clear()
+    assert cli.main(['--quick', '--reuse', '--out', str(out), '--work-dir', str(work)],
+                    run_scenario=runner) == 0
+    assert calls == []
+
+
+def test_reproduction_stops_when_a_run_is_interrupted(tmp_path, capsys):
+    from rlv_analysis.reproduction import cli
+    calls = []
+
+    def interrupted(base, run_dir, **kwargs):
+        calls.append(base)
+        return FakeOutcome(130, None, run_dir)
+    assert cli.main(['--skip-sweep', '--out', str(tmp_path / 'out'), '--work-dir',
+                     str(tmp_path / 'work')], run_scenario=interrupted) == 130
+    assert calls == ['case1'] and 'interrupted' in capsys.readouterr().err
+    assert not (tmp_path / 'out' / 'README.md').exists()
 
 
 # ----------------------------------------------------------------- Foxglove layout

@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from conftest import REPO_ROOT
+from conftest import REPO_ROOT, every_step_has_a_torque_or_a_miss
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
@@ -63,4 +63,4 @@ def test_sil_realtime_mode_paces_the_graph_and_reports_misses(tmp_path):
     assert summary['mode'] == 'realtime' and summary['metrics']['samples'] == 201
     # Paced to the wall clock (factor 1): 2 s simulated take about 2 s of stepping.
     assert summary["timing"]["stepping_s"] > 1.5
-    assert int(summary['plant_counters']['deadline_misses']) >= 0
+    assert every_step_has_a_torque_or_a_miss(summary['plant_counters'])

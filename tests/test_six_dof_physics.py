@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rlv_common.reference_vehicle import nominal_inertia_matrix
 from rlv_plant import six_dof
 from rlv_plant.frames import (aerodynamic_angles_from_body_and_velocity,
                               body_from_velocity_frame, dcm_to_quaternion, ned_from_ecef,
@@ -26,7 +27,7 @@ from rlv_plant.frames import (aerodynamic_angles_from_body_and_velocity,
 from rlv_plant.integrators import rk4_step
 from rlv_plant.six_dof import SixDofModel, VehicleProperties
 
-J0 = np.array([[554486.0, 0.0, -23002.0], [0.0, 1136949.0, 0.0], [-23002.0, 0.0, 1376852.0]])
+J0 = nominal_inertia_matrix()
 MU, RE, OMEGA = six_dof.EARTH_MU_M3PS2, six_dof.EARTH_RADIUS_M, six_dof.EARTH_RATE_RADPS
 
 

@@ -11,6 +11,7 @@
   <exec_depend>rlv_plant</exec_depend>
   <exec_depend>rlv_guidance</exec_depend>
   <exec_depend>rlv_controller</exec_depend>
+  <exec_depend>rlv_analysis</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -25,8 +25,8 @@ setup(
             'recorder = rlv_sil.recorder_node:main',
             'sil = rlv_sil.sil_runner:main',
             'replay = rlv_sil.replay_node:main',
-            'report = rlv_sil.report:main',
-            'compare = rlv_sil.compare:main',
+            'reproduce = rlv_sil.reproduce_cli:main',
+            'bench = rlv_sil.bench:main',
         ],
     },
 )

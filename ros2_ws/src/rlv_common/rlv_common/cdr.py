@@ -5,6 +5,10 @@ types of the lockstep cycle, ``struct`` packs the same little-endian XCDR1
 bytes directly (``tests/test_cdr.py`` checks them against rclpy's own
 serialisation), and publishers / raw subscriptions carry the bytes.
 
+Each contract topic carries its codec (``contract.ATTITUDE.codec.encode(...)``):
+``StampedCodec`` or ``ClockCodec``. Nodes and the recorder use
+those and ``unpack_stamp_ns``; nothing else unpacks CDR by hand.
+
 Layout after the 4-byte encapsulation header (00 01 00 00), aligned from
 there: Time = int32 sec, uint32 nanosec; string = uint32 length (with the
 NUL), chars, NUL; float64 aligned to 8.
@@ -18,13 +22,6 @@ _ENCAPSULATION = b'\x00\x01\x00\x00'
 _TIME = struct.Struct('<iI')
 _HEADER_START = struct.Struct('<iII')        # sec, nanosec, frame_id length
 NS_PER_S = 1_000_000_000
-
-
-def _header_prefix(stamp_ns: int, frame_id: str) -> bytes:
-    text = frame_id.encode('utf-8') + b'\x00'
-    prefix = _HEADER_START.pack(stamp_ns // NS_PER_S, stamp_ns % NS_PER_S, len(text)) + text
-    padding = (-len(prefix)) % 8             # the doubles that follow are 8-aligned
-    return _ENCAPSULATION + prefix + b'\x00' * padding
 
 
 class StampedPacker:
@@ -79,3 +76,23 @@ def unpack_wrench_torque(data: bytes) -> tuple[int, float, float, float]:
     """(stamp_ns, torque x, y, z) of a WrenchStamped."""
     x, y, z = struct.unpack_from('<3d', data, _payload_offset(data) + 24)
     return unpack_stamp_ns(data), x, y, z
+
+
+class StampedCodec:
+    """A Header-first topic with a fixed frame id: (stamp_ns, x, y, z) <-> CDR bytes.
+
+    Vector3Stamped, or with ``torque=True`` a WrenchStamped whose force is zero.
+    ``encode`` / ``decode`` are the packing functions themselves (no extra call).
+    """
+
+    def __init__(self, frame_id: str, torque: bool = False):
+        packer = StampedPacker(frame_id)
+        self.encode = packer.torque_stamped if torque else packer.vector3_stamped
+        self.decode = unpack_wrench_torque if torque else unpack_vector3_stamped
+
+
+class ClockCodec:
+    """rosgraph_msgs/Clock: stamp_ns <-> CDR bytes."""
+
+    encode = staticmethod(clock)
+    decode = staticmethod(unpack_stamp_ns)

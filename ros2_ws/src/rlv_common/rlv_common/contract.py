@@ -17,12 +17,16 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import String
 
+from rlv_common import cdr
+# Roles and run states (the 'state' value of /rlv/plant/status) live in protocol.
+from rlv_common.protocol import (ALL_ROLES, CONTROL_LOOP_DEPTH, CONTROLLER,  # noqa: F401
+                                 FINAL_RUN_STATES,
+                                 GUIDANCE, PLANT, RECORDER, RUN_ABORTED, RUN_DEGRADED,
+                                 RUN_FINISHED, RUN_INTERRUPTED, RUN_RUNNING, RUN_WAITING)
+
 BODY_FRAME_ID = 'rlv/body_frd'
 FLIGHT_PATH_FRAME_ID = 'rlv/flight_path'
 
-# Deep enough that a lockstep peer can fall this many steps behind without a
-# drop; the recorder's flow-control window is kept well below it.
-CONTROL_LOOP_DEPTH = 1000
 
 # TRANSIENT_LOCAL: a reader that matches a writer a moment late (discovery is
 # asynchronous, and a writer's matched count can be met by another reader
@@ -44,6 +48,7 @@ class Topic:
     msg_type: type
     qos: QoSProfile
     description: str
+    codec: object = None      # rlv_common.cdr codec for raw (bytes) publish / subscribe
 
     @property
     def type_name(self) -> str:
@@ -52,41 +57,47 @@ class Topic:
         return f'{module}/msg/{self.msg_type.__name__}'
 
 
-CLOCK = Topic('/clock', Clock, CONTROL_LOOP_QOS, 'simulation time, once per control step')
+# One codec object per layout; the frame id is part of the packed header.
+_CLOCK_CODEC = cdr.ClockCodec()
+_BODY_VECTOR = cdr.StampedCodec(BODY_FRAME_ID)
+_PATH_VECTOR = cdr.StampedCodec(FLIGHT_PATH_FRAME_ID)
+_BODY_TORQUE = cdr.StampedCodec(BODY_FRAME_ID, torque=True)
+
+CLOCK = Topic('/clock', Clock, CONTROL_LOOP_QOS, 'simulation time, once per control step', codec=_CLOCK_CODEC)
 ATTITUDE = Topic('/rlv/attitude', Vector3Stamped, CONTROL_LOOP_QOS,
-                 'x=alpha, y=beta, z=sigma (rad)')
+                 'x=alpha, y=beta, z=sigma (rad)', codec=_BODY_VECTOR)
 BODY_RATE = Topic('/rlv/body_rate', Vector3Stamped, CONTROL_LOOP_QOS,
-                  'x=p, y=q, z=r (rad/s), body FRD')
+                  'x=p, y=q, z=r (rad/s), body FRD', codec=_BODY_VECTOR)
 GUIDANCE_COMMAND = Topic('/rlv/guidance/command', Vector3Stamped, CONTROL_LOOP_QOS,
-                         'x=alpha_c, y=beta_c, z=sigma_c (rad)')
+                         'x=alpha_c, y=beta_c, z=sigma_c (rad)', codec=_BODY_VECTOR)
 TORQUE_COMMAND = Topic('/rlv/torque_command', WrenchStamped, CONTROL_LOOP_QOS,
-                       'commanded torque (L, M, N) in N m before saturation')
+                       'commanded torque (L, M, N) in N m before saturation', codec=_BODY_TORQUE)
 APPLIED_TORQUE = Topic('/rlv/applied_torque', WrenchStamped, CONTROL_LOOP_QOS,
-                       'torque after saturation (N m)')
+                       'torque after saturation (N m)', codec=_BODY_TORQUE)
 DISTURBANCE_TORQUE = Topic('/rlv/disturbance_torque', WrenchStamped, CONTROL_LOOP_QOS,
-                           'injected external disturbance torque (N m)')
+                           'injected external disturbance torque (N m)', codec=_BODY_TORQUE)
 GEODETIC = Topic('/rlv/geodetic', NavSatFix, CONTROL_LOOP_QOS,
                  'latitude, longitude (deg), altitude (m)')
 FLIGHT_PATH = Topic('/rlv/flight_path', Vector3Stamped, CONTROL_LOOP_QOS,
-                    'x=V (m/s), y=gamma (rad), z=chi (rad)')
+                    'x=V (m/s), y=gamma (rad), z=chi (rad)', codec=_PATH_VECTOR)
 AIR_DATA = Topic('/rlv/air_data', Vector3Stamped, CONTROL_LOOP_QOS,
-                 'x=Mach, y=dynamic pressure (Pa), z=density (kg/m^3)')
+                 'x=Mach, y=dynamic pressure (Pa), z=density (kg/m^3)', codec=_PATH_VECTOR)
 CONTROLLER_SLIDING_OUTER = Topic('/rlv/controller/s1', Vector3Stamped, CONTROL_LOOP_QOS,
-                                 'outer-loop sliding variable s1')
+                                 'outer-loop sliding variable s1', codec=_BODY_VECTOR)
 CONTROLLER_SLIDING_INNER = Topic('/rlv/controller/s2', Vector3Stamped, CONTROL_LOOP_QOS,
-                                 'inner-loop sliding variable s2')
+                                 'inner-loop sliding variable s2', codec=_BODY_VECTOR)
 CONTROLLER_RATE_COMMAND = Topic('/rlv/controller/rate_command', Vector3Stamped,
-                                CONTROL_LOOP_QOS, 'virtual rate command omega_c (rad/s)')
+                                CONTROL_LOOP_QOS, 'virtual rate command omega_c (rad/s)', codec=_BODY_VECTOR)
 CONTROLLER_ADAPTIVE = Topic('/rlv/controller/adaptive_estimates', Vector3Stamped,
-                            CONTROL_LOOP_QOS, 'adaptive bound estimates (law-specific)')
+                            CONTROL_LOOP_QOS, 'adaptive bound estimates (law-specific)', codec=_BODY_VECTOR)
 CONTROLLER_SATURATION = Topic('/rlv/controller/saturation_degree', Vector3Stamped,
-                              CONTROL_LOOP_QOS, 'saturation degree estimate per axis')
+                              CONTROL_LOOP_QOS, 'saturation degree estimate per axis', codec=_BODY_VECTOR)
 PLANT_STATUS = Topic('/rlv/plant/status', DiagnosticStatus, LATCHED_QOS,
                      'run state: running / finished / aborted, with reason and counters')
 LOCKSTEP_READY = Topic('/rlv/lockstep/ready', String, LATCHED_QOS,
                        'a lockstep peer announces its role once its endpoints are matched')
 RECORDER_ACK = Topic('/rlv/recorder/ack', Clock, CONTROL_LOOP_QOS,
-                     'stamp of the last step the recorder holds completely')
+                     'stamp of the last step the recorder holds completely', codec=_CLOCK_CODEC)
 
 CONTROLLER_DIAGNOSTICS = {
     's1': CONTROLLER_SLIDING_OUTER,
@@ -104,10 +115,6 @@ RECORDED_TOPICS = (PLANT_OUTPUTS + (GUIDANCE_COMMAND, TORQUE_COMMAND)
                    + tuple(CONTROLLER_DIAGNOSTICS.values()) + (PLANT_STATUS,))
 
 
-# Run states the plant reports in the 'state' value of /rlv/plant/status.
-RUN_WAITING, RUN_RUNNING, RUN_DEGRADED = 'waiting', 'running', 'degraded'
-RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED = 'finished', 'aborted', 'interrupted'
-FINAL_RUN_STATES = (RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED)
 
 
 def status_state(status) -> str:
@@ -128,8 +135,6 @@ def ns_from_stamp(stamp: Time) -> int:
 # Roles of the lockstep graph and who publishes / subscribes what. Start-up
 # uses this to know how many matched endpoints each node must see before the
 # first step, so no message of step 0 is lost to discovery.
-PLANT, GUIDANCE, CONTROLLER, RECORDER = 'plant', 'guidance', 'controller', 'recorder'
-ALL_ROLES = (PLANT, GUIDANCE, CONTROLLER, RECORDER)
 
 TOPOLOGY: dict[Topic, tuple[str, tuple[str, ...]]] = {
     CLOCK: (PLANT, (GUIDANCE, RECORDER)),

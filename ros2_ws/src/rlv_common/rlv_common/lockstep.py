@@ -1,6 +1,6 @@
 """Lockstep handshake shared by every node of the graph.
 
-Protocol (DESIGN.md section 4): the plant publishes ``/clock`` and the state
+Protocol (docs/design.md §4, Lockstep protocol): the plant publishes ``/clock`` and the state
 stamped t_k; guidance answers with the command stamped t_k; the controller,
 once it holds attitude, rate and command stamped t_k, answers with the torque
 stamped t_k; the plant integrates to t_{k+1}. Before step 0 every node waits

@@ -19,11 +19,10 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from rlv_common import status_file
 from rlv_common.params import ConfigurationError
+from rlv_common.protocol import EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED  # noqa: F401
 
-EXIT_OK = 0
-EXIT_RUN_FAILED = 1
-EXIT_CONFIGURATION = 2
 
 
 def make_executor(context=None):
@@ -86,9 +85,16 @@ def run(node_class, args=None, name: str | None = None) -> int:
         exit_code = node.exit_code
     except ConfigurationError as error:
         print(f'[{label}] configuration error: {error}', file=sys.stderr, flush=True)
+        status_file.update(label, message=f'configuration error: {error}', failed=True)
         exit_code = EXIT_CONFIGURATION
     except (KeyboardInterrupt, ExternalShutdownException):
         exit_code = EXIT_OK if node is None else node.exit_code
+    except Exception as error:
+        # Still a crash (traceback and exit 1), but the reason reaches the runner.
+        status_file.update(label, message=f'crashed: {type(error).__name__}: {error}',
+                           failed=True)
+        exit_code = EXIT_RUN_FAILED
+        raise
     finally:
         if node is not None:
             try:
@@ -99,9 +105,9 @@ def run(node_class, args=None, name: str | None = None) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         usage = resource.getrusage(resource.RUSAGE_SELF)
-        # One machine-readable line per node: where the CPU of a run went.
-        print(f'[{label}] cpu_s user={usage.ru_utime:.3f} system={usage.ru_stime:.3f}',
-              file=sys.stderr, flush=True)
+        # Where the CPU of a run went, for the runner and the bench.
+        status_file.update(label, exit_code=exit_code, cpu_user_s=usage.ru_utime,
+                           cpu_system_s=usage.ru_stime, max_rss_kib=usage.ru_maxrss)
     return exit_code
 
 

@@ -12,9 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import InvalidParameterTypeException, ParameterException
-from rclpy.parameter import Parameter
+# rclpy is imported only where a node declares parameters: specs and their
+# validation are importable by pure modules (the plant's parameter table).
 
 
 class ConfigurationError(ValueError):
@@ -33,19 +32,24 @@ class ParameterSpec:
     allow_empty: bool = False             # for list parameters: [] means "not set"
 
 
-def _type_of(default: Any) -> Parameter.Type:
+BOOL, INTEGER, DOUBLE, STRING, STRING_ARRAY, DOUBLE_ARRAY = (
+    'bool', 'integer', 'double', 'string', 'string_array', 'double_array')
+
+
+def _type_of(default: Any) -> str:
+    """The ROS parameter type a default stands for."""
     if isinstance(default, bool):
-        return Parameter.Type.BOOL
+        return BOOL
     if isinstance(default, int):
-        return Parameter.Type.INTEGER
+        return INTEGER
     if isinstance(default, float):
-        return Parameter.Type.DOUBLE
+        return DOUBLE
     if isinstance(default, str):
-        return Parameter.Type.STRING
+        return STRING
     if isinstance(default, (list, tuple)):
         if all(isinstance(item, str) for item in default) and default:
-            return Parameter.Type.STRING_ARRAY
-        return Parameter.Type.DOUBLE_ARRAY
+            return STRING_ARRAY
+        return DOUBLE_ARRAY
     raise TypeError(f'unsupported parameter default {default!r}')
 
 
@@ -55,9 +59,9 @@ def validate_value(spec: ParameterSpec, value: Any) -> Any:
         raise ConfigurationError(f"parameter '{spec.name}': {problem}")
 
     expected = _type_of(spec.default)
-    if expected == Parameter.Type.DOUBLE and isinstance(value, int) and not isinstance(value, bool):
+    if expected == DOUBLE and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
-    if expected == Parameter.Type.DOUBLE_ARRAY:
+    if expected == DOUBLE_ARRAY:
         if not isinstance(value, (list, tuple)) or isinstance(value, str):
             fail(f'expected a list of numbers, got {value!r}')
         try:
@@ -68,21 +72,21 @@ def validate_value(spec: ParameterSpec, value: Any) -> Any:
                 spec.allow_empty and not value):
             fail(f'expected {spec.length} values, got {len(value)}')
         numbers = value
-    elif expected == Parameter.Type.DOUBLE:
+    elif expected == DOUBLE:
         if not isinstance(value, float):
             fail(f'expected a number, got {value!r}')
         numbers = [value]
-    elif expected == Parameter.Type.INTEGER:
+    elif expected == INTEGER:
         if not isinstance(value, int) or isinstance(value, bool):
             fail(f'expected an integer, got {value!r}')
         numbers = [value]
-    elif expected == Parameter.Type.BOOL:
+    elif expected == BOOL:
         if not isinstance(value, bool):
             fail(f'expected true or false, got {value!r}')
         numbers = []
     else:
         numbers = []
-        if expected == Parameter.Type.STRING and not isinstance(value, str):
+        if expected == STRING and not isinstance(value, str):
             fail(f'expected a string, got {value!r}')
     for number in numbers:
         if not math.isfinite(number):
@@ -96,7 +100,8 @@ def validate_value(spec: ParameterSpec, value: Any) -> Any:
     return value
 
 
-def _describe(spec: ParameterSpec) -> ParameterDescriptor:
+def _describe(spec: ParameterSpec):
+    from rcl_interfaces.msg import ParameterDescriptor
     constraints = []
     if spec.minimum is not None or spec.maximum is not None:
         constraints.append(f'range [{spec.minimum}, {spec.maximum}]')
@@ -111,6 +116,7 @@ def _describe(spec: ParameterSpec) -> ParameterDescriptor:
 
 def declare_and_read(node, specs: Sequence[ParameterSpec]) -> dict[str, Any]:
     """Declare ``specs`` on ``node`` and return their validated values by name."""
+    from rclpy.exceptions import InvalidParameterTypeException, ParameterException
     values = {}
     for spec in specs:
         try:

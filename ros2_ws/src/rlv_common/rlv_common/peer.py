@@ -18,7 +18,7 @@ from rclpy.duration import Duration
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
-from rlv_common import contract
+from rlv_common import contract, status_file
 from rlv_common.lockstep import StartupGate
 from rlv_common.node_runtime import EXIT_OK, EXIT_RUN_FAILED
 from rlv_common.params import ConfigurationError, ParameterSpec
@@ -122,6 +122,7 @@ class LockstepPeer:
         self.exit_code = exit_code
         log = self.get_logger().info if exit_code == EXIT_OK else self.get_logger().error
         log(f'{self.role} stopping: {reason}')
+        status_file.update(self.role, message=reason, failed=exit_code != EXIT_OK)
 
     def on_signal(self) -> None:
         """SIGINT / SIGTERM: a peer stops cleanly (exit code 0)."""

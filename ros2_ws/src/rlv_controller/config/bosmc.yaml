@@ -1,7 +1,8 @@
-# BOSMC baseline (linear manifolds, sign switching: chatters by design) gain set, tuned on the reference scenario (DESIGN.md 5):
+# BOSMC baseline (linear manifolds, sign switching: chatters by design) gain set, tuned on the reference scenario (docs/design.md, "Reference scenario"):
 # J = 1.2 J0, d(t) = 1e4 (1 + sin(pi t/125) + sin(pi t/250)) N m, 10 ms control period.
-# Every entry is a ROS parameter of controller_node; ranges and units are in
-# rlv_controller/laws/bosmc.py (BOSMC.PARAMETERS).
+# A documented example, not needed to run: these values are the defaults of
+# BOSMC.PARAMETERS in rlv_controller/laws/bosmc.py (ranges and units there), which
+# controller_node uses without a parameter file. Copy and edit to tune.
 controller:
   ros__parameters:
     controller: bosmc
@@ -13,4 +14,3 @@ controller:
     command_filter_damping: 0.8  # damping ratio of the command filter (-)
     rate_filter_natural_frequency_radps: 50.0  # natural frequency of the second-order filter on omega_c (rad/s)
     rate_filter_damping: 0.8  # damping ratio of the filter on omega_c (-)
-    internal_substep_s: 0.001  # longest internal integration step of filters (s)

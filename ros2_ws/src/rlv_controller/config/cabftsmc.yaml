@@ -1,7 +1,10 @@
-# CABFTSMC (default law; paper Case 2, saturation-aware) gain set, tuned on the reference scenario (DESIGN.md 5):
+# CABFTSMC (default law; paper Case 2, saturation-aware) gain set, tuned on the reference scenario (docs/design.md, "Reference scenario"):
 # J = 1.2 J0, d(t) = 1e4 (1 + sin(pi t/125) + sin(pi t/250)) N m, 10 ms control period.
-# Every entry is a ROS parameter of controller_node; ranges and units are in
-# rlv_controller/laws/cabftsmc.py (CABFTSMC.PARAMETERS).
+# A documented example, not needed to run: these values are the defaults of
+# CABFTSMC.PARAMETERS in rlv_controller/laws/cabftsmc.py (ranges and units there), which
+# controller_node uses without a parameter file. Copy and edit to tune.
+# torque_limit_Nm is left out: it defaults to rlv_common.reference_vehicle.TORQUE_LIMIT_NM
+# and the scenarios set it from the plant's limit.
 controller:
   ros__parameters:
     controller: cabftsmc
@@ -19,11 +22,10 @@ controller:
     rate_filter_damping: 0.8  # damping ratio of the filter on omega_c (-)
     attitude_differentiator_lipschitz: 5.0  # Levant differentiator constant L for e1, bound on |e1''| (rad/s^2)
     attitude_differentiator_boundary: 0.001  # saturation width phi of the e1 differentiator (rad)
-    internal_substep_s: 0.001  # longest internal integration step of filters (s)
+    internal_substep_s: 0.001  # longest internal Euler step of the Levant differentiators (s)
     rate_command_limit_enabled: true  # OUR addition: limit the corrective part of omega_c to rate_command_limit_radps
     rate_command_limit_radps: [0.12, 0.12, 0.12]  # magnitude limit of the corrective part of omega_c per body axis (rad/s)
     conditional_integration: true  # OUR addition: freeze integrators and adaptive laws while the command exceeds torque_limit_Nm
-    torque_limit_Nm: 300000.0  # controller's knowledge of the actuator limit u_max (N m)
     lambda21: [15.0, 15.0, 15.0]  # linear gain on the rate error e2 per axis (1/s)
     lambda22: [2.0, 2.0, 2.0]  # terminal gain on e2 ((rad/s)^(1-q2/p2)/s)
     q2: 5  # numerator of the rate terminal exponent q2/p2 (odd)

@@ -3,6 +3,11 @@
 Waits until it holds attitude, body rate and guidance command all stamped t_k,
 calls the selected law (pure module in ``rlv_controller.laws``) and publishes
 the commanded torque stamped t_k plus the law's diagnostics.
+
+The ``controller`` parameter chooses among the laws registered in
+``rlv_controller.laws`` when the node is constructed; the law's gains are ROS
+parameters whose defaults are the law's own ``PARAMETERS`` table (its tuned
+gain set), so the node needs no parameter file.
 """
 
 from __future__ import annotations
@@ -10,35 +15,36 @@ from __future__ import annotations
 import numpy as np
 from rclpy.node import Node
 
-from rlv_common import cdr, contract
+from rlv_common import contract
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
                                reject_undeclared)
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_controller.laws import LAWS, make_law
-
-NOMINAL_INERTIA_KGM2 = [554486.0, 0.0, -23002.0,
-                        0.0, 1136949.0, 0.0,
-                        -23002.0, 0.0, 1376852.0]
-
-PARAMETERS = PEER_PARAMETERS + (
-    ParameterSpec('controller', 'cabftsmc', 'control law', choices=tuple(LAWS)),
-    ParameterSpec('control_rate_hz', 100.0, 'control rate in Hz (must match the plant)',
-                  1.0, 10000.0),
-    ParameterSpec('nominal_inertia_kgm2', NOMINAL_INERTIA_KGM2,
-                  "controller's model inertia J0, row-major 3x3, kg m^2", length=9),
-    ParameterSpec('publish_diagnostics', True, 'publish sliding variables, rate command, '
-                  'adaptive estimates and saturation degree'),
-)
-
-INPUTS = ('attitude', 'body_rate', 'command')
+from rlv_common.reference_vehicle import NOMINAL_INERTIA_KGM2
+from rlv_controller.laws import DEFAULT_LAW, law_class, law_names, make_law
 
 
-def law_parameter_specs(law_class) -> tuple[ParameterSpec, ...]:
+def node_parameters() -> tuple[ParameterSpec, ...]:
+    """The node's own parameters; ``controller`` choices are the laws registered now."""
+    return PEER_PARAMETERS + (
+        ParameterSpec('controller', DEFAULT_LAW, 'control law', choices=law_names()),
+        ParameterSpec('control_rate_hz', 100.0, 'control rate in Hz (must match the plant)',
+                      1.0, 10000.0),
+        ParameterSpec('nominal_inertia_kgm2', list(NOMINAL_INERTIA_KGM2),
+                      "controller's model inertia J0, row-major 3x3, kg m^2", length=9),
+        ParameterSpec('publish_diagnostics', True, 'publish sliding variables, rate command, '
+                      'adaptive estimates and saturation degree'),
+    )
+
+INPUTS = {'attitude': contract.ATTITUDE, 'body_rate': contract.BODY_RATE,
+          'command': contract.GUIDANCE_COMMAND}
+
+
+def law_parameter_specs(law) -> tuple[ParameterSpec, ...]:
     """The law's own gain table as ROS parameter specs."""
     specs = []
-    for name, spec in law_class.PARAMETERS.items():
+    for name, spec in law.PARAMETERS.items():
         length = None
         if spec.type == 'float3':
             default = [float(value) for value in np.broadcast_to(spec.default, 3)]
@@ -57,9 +63,12 @@ def law_parameter_specs(law_class) -> tuple[ParameterSpec, ...]:
 class ControllerNode(LockstepPeer, Node):
     def __init__(self, **node_kwargs):
         super().__init__('controller', **node_kwargs)
-        values = declare_and_read(self, PARAMETERS)
-        law_class = LAWS[values['controller']]
-        gains = declare_and_read(self, law_parameter_specs(law_class))
+        values = declare_and_read(self, node_parameters())
+        try:
+            law = law_class(values['controller'])
+        except ValueError as error:          # a registered path that does not import
+            raise ConfigurationError(str(error)) from None
+        gains = declare_and_read(self, law_parameter_specs(law))
         reject_undeclared(self)
         try:
             period_ns = period_ns_from_rate(values['control_rate_hz'])
@@ -79,15 +88,12 @@ class ControllerNode(LockstepPeer, Node):
             self.diagnostic_publishers = {
                 key: self.create_publisher(topic.msg_type, topic.name, topic.qos)
                 for key, topic in contract.CONTROLLER_DIAGNOSTICS.items()}
-        # Control-loop messages travel as hand-packed CDR bytes (rlv_common.cdr).
-        self.packer = cdr.StampedPacker(contract.BODY_FRAME_ID)
+        # Control-loop messages travel as CDR bytes, packed by each topic's codec.
         subscriptions = {
             topic: self.create_subscription(
                 topic.msg_type, topic.name,
                 lambda data, kind=kind: self.on_input(kind, data), topic.qos, raw=True)
-            for kind, topic in (('attitude', contract.ATTITUDE),
-                                ('body_rate', contract.BODY_RATE),
-                                ('command', contract.GUIDANCE_COMMAND))}
+            for kind, topic in INPUTS.items()}
         publishers = {contract.TORQUE_COMMAND: self.torque_publisher}
         publishers.update({contract.CONTROLLER_DIAGNOSTICS[key]: publisher
                            for key, publisher in self.diagnostic_publishers.items()})
@@ -98,7 +104,7 @@ class ControllerNode(LockstepPeer, Node):
     def on_input(self, kind: str, data: bytes) -> None:
         if kind != 'command':
             self.note_plant_alive()
-        stamp_ns, x, y, z = cdr.unpack_vector3_stamped(data)
+        stamp_ns, x, y, z = INPUTS[kind].codec.decode(data)
         if stamp_ns <= self.last_step_ns:
             return  # a step already answered: duplicate or stale input
         inputs = self.pending.setdefault(stamp_ns, {})
@@ -111,12 +117,11 @@ class ControllerNode(LockstepPeer, Node):
         for old in [ns for ns in self.pending if ns < stamp_ns]:
             del self.pending[old]
         self.last_step_ns = stamp_ns
-        output = self.law.step(stamp_ns * 1e-9, inputs['attitude'], inputs['body_rate'],
-                               inputs['command'])
-        self.torque_publisher.publish(self.packer.torque_stamped(
+        output = self.law.step(inputs['attitude'], inputs['body_rate'], inputs['command'])
+        self.torque_publisher.publish(contract.TORQUE_COMMAND.codec.encode(
             stamp_ns, *np.asarray(output.torque_Nm, dtype=float).tolist()))
         for key, publisher in self.diagnostic_publishers.items():
-            publisher.publish(self.packer.vector3_stamped(
+            publisher.publish(contract.CONTROLLER_DIAGNOSTICS[key].codec.encode(
                 stamp_ns, *np.asarray(output.diagnostics[key], dtype=float).tolist()))
 
 

@@ -160,7 +160,7 @@ def transitions_profile(duration_s: float, sample_period_s: float,
 
 
 def reference_profile() -> GuidanceProfile:
-    """The 20 s reference profile of DESIGN.md section 5."""
+    """The 20 s reference profile of docs/design.md section 5, "Reference scenario"."""
     return transitions_profile(20.0, 0.01, (10.0, 0.0, 20.0), [
         ('alpha', 12.0, 16.0, 8.0),
         ('sigma', 10.0, 14.0, -20.0),

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from rlv_common import cdr, contract
+from rlv_common import contract
 from rlv_common.node_runtime import main_for
 from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
                                reject_undeclared)
@@ -33,7 +33,6 @@ class GuidanceNode(LockstepPeer, Node):
         self.command_publisher = self.create_publisher(
             contract.GUIDANCE_COMMAND.msg_type, contract.GUIDANCE_COMMAND.name,
             contract.GUIDANCE_COMMAND.qos)
-        self.packer = cdr.StampedPacker(contract.BODY_FRAME_ID)
         clock_subscription = self.create_subscription(
             contract.CLOCK.msg_type, contract.CLOCK.name, self.on_clock, contract.CLOCK.qos,
             raw=True)
@@ -46,9 +45,10 @@ class GuidanceNode(LockstepPeer, Node):
 
     def on_clock(self, data: bytes) -> None:
         self.note_plant_alive()
-        time_ns = cdr.unpack_stamp_ns(data)
+        time_ns = contract.CLOCK.codec.decode(data)
         command = self.profile.command_at(time_ns * 1e-9)
-        self.command_publisher.publish(self.packer.vector3_stamped(time_ns, *command.tolist()))
+        self.command_publisher.publish(
+            contract.GUIDANCE_COMMAND.codec.encode(time_ns, *command.tolist()))
 
 
 main = main_for(GuidanceNode, 'guidance')

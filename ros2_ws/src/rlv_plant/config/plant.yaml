@@ -1,5 +1,8 @@
-# Plant defaults: the reference scenario of DESIGN.md section 5.
+# Plant defaults: the reference scenario of docs/design.md, section 5 "Reference scenario".
 # Use with: --ros-args --params-file plant.yaml
+# The vehicle (nominal inertia J0, mass, reference area / span / chord, torque limits) is not
+# repeated here: the node's defaults read it from rlv_common/reference_vehicle.py. Set
+# nominal_inertia_kgm2, vehicle_mass_kg, reference_area_m2, torque_limit_Nm, ... to override.
 plant:
   ros__parameters:
     mode: lockstep                  # lockstep | realtime
@@ -7,12 +10,9 @@ plant:
     duration_s: 20.0
     integration_substeps: 10        # RK4 sub-steps per period (1 ms at 100 Hz)
     realtime_factor: 1.0            # realtime mode only
-    nominal_inertia_kgm2: [554486.0, 0.0, -23002.0, 0.0, 1136949.0, 0.0, -23002.0, 0.0, 1376852.0]
     inertia_error_scale: 0.2        # true J = 1.2 J0
     inertia_error_matrix_kgm2: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     torque_limit_mode: symmetric    # none | symmetric | asymmetric
-    torque_limit_Nm: [3.0e5, 3.0e5, 3.0e5]
-    torque_limit_lower_Nm: [-3.0e5, -3.0e5, -3.0e5]
     torque_rate_limit_Nmps: 0.0     # actuator slew-rate limit, 0: none
     disturbance_model: reference_sinusoid   # none | reference_sinusoid | constant | step | band_limited_random
     disturbance_amplitude_Nm: 1.0e4
@@ -29,10 +29,6 @@ plant:
     initial_speed_mps: 3000.0
     initial_flight_path_deg: -1.0     # gamma, positive climbing
     initial_heading_deg: 45.0         # chi from north, positive towards east
-    vehicle_mass_kg: 63500.0
-    reference_area_m2: 334.73
-    reference_span_m: 18.29           # optional aerodynamic moments only
-    reference_chord_m: 24.38
     translational_dynamics: true      # false: attitude only (control-oriented model)
     earth_rotation: true
     aerodynamic_forces: true

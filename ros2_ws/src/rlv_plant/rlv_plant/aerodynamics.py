@@ -2,8 +2,8 @@
 
 Conventions: angles in rad at the API (alpha angle of attack, beta sideslip),
 Mach dimensionless; coefficients are referred to the vehicle's reference
-area S (334.73 m^2 = 3603 ft^2 for the reference vehicle, see
-``six_dof.VehicleProperties``). Forces are L = q S CL, D = q S CD, Y = q S CY.
+area S (3603 ft^2 for the reference vehicle, see
+``rlv_common.reference_vehicle``). Forces are L = q S CL, D = q S CD, Y = q S CY.
 Every model implements ``coefficients(alpha_rad, beta_rad, mach) -> (CL, CD,
 CY)``; ``moment_coefficients(alpha_rad, beta_rad, mach) -> (Cl, Cm, Cn)``
 returns zeros unless a model overrides it, because the controller under test
@@ -72,12 +72,14 @@ from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Callable, Sequence
 
+from rlv_common import reference_vehicle
+
 LIFT_SLOPE_PER_RAD = 0.6203
 DRAG_QUADRATIC_PER_RAD2 = 0.6450
 DRAG_LINEAR_PER_RAD = 0.0043378
 DRAG_ZERO_LIFT = 0.003772
 SIDE_FORCE_SLOPE_PER_RAD = -0.5            # ASSUMPTION, see module docstring
-REFERENCE_AREA_M2 = 334.73                 # 3603 ft^2, winged-cone reference area
+REFERENCE_AREA_M2 = reference_vehicle.REFERENCE_AREA_M2   # 3603 ft^2, winged-cone reference area
 
 def _default_table_directory() -> Path:
     """share/rlv_plant/aero of the installed package, else the source tree's aero/."""

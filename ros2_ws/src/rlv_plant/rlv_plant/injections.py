@@ -88,7 +88,10 @@ class NoDisturbance(Disturbance):
 
 
 class ReferenceSinusoidDisturbance(Disturbance):
-    """d(t) = A (1 + sin(pi t / T1) + sin(pi t / T2)) [1, 1, 1] N m (DESIGN.md 5)."""
+    """d(t) = A (1 + sin(pi t / T1) + sin(pi t / T2)) [1, 1, 1] N m.
+
+    docs/design.md, section 5 "Reference scenario".
+    """
 
     def __init__(self, amplitude_Nm: float = 1.0e4, period1_s: float = 125.0,
                  period2_s: float = 250.0):

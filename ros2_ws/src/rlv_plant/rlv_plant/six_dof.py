@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rlv_common import reference_vehicle
 from rlv_plant.rotational import validate_inertia
 
 EARTH_MU_M3PS2 = 3.986004418e14       # WGS-84 gravitational parameter
@@ -57,10 +58,11 @@ STATE_NAMES = ('radius_m', 'longitude_rad', 'latitude_rad', 'speed_mps', 'gamma_
 
 @dataclass
 class VehicleProperties:
-    mass_kg: float = 63_500.0
-    reference_area_m2: float = 334.73
-    reference_span_m: float = 18.29        # only for optional aerodynamic moments
-    reference_chord_m: float = 24.38
+    """Mass and aerodynamic reference geometry; defaults: ``rlv_common.reference_vehicle``."""
+    mass_kg: float = reference_vehicle.MASS_KG
+    reference_area_m2: float = reference_vehicle.REFERENCE_AREA_M2
+    reference_span_m: float = reference_vehicle.REFERENCE_SPAN_M    # optional aero moments only
+    reference_chord_m: float = reference_vehicle.REFERENCE_CHORD_M
 
 
 @dataclass

@@ -108,8 +108,8 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
 
 # --------------------------------------------------------- (b, d, f) the graph
 def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), env=None) -> dict:
-    from rlv_common import contract
-    from rlv_sil.run_data import iter_raw_messages, read_topics
+    from rlv_analysis.run_data import iter_raw_messages, read_topics
+    from rlv_common import contract, status_file
     command = [sys.executable, '-m', 'rlv_sil.sil_runner', '--rate', str(rate_hz), '--duration',
                str(duration_s), '--out', out_dir, '--no-report', *extra_args]
     started = time.time_ns()
@@ -133,11 +133,10 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
     lost = sum(max(0, count - recorded.get(topic, 0)) for topic, count in published.items())
     cpu_ms_per_step = {}
     for role in ('plant', 'guidance', 'controller', 'recorder'):
-        with open(os.path.join(out_dir, 'logs', f'{role}.log'), encoding='utf-8') as handle:
-            for line in handle:
-                if 'cpu_s user=' in line:
-                    user, system = (float(part.split('=')[1]) for part in line.split()[-2:])
-                    cpu_ms_per_step[role] = (user + system) * 1e3 / int(values['steps'])
+        node = status_file.read(os.path.join(out_dir, 'status'), role) or {}
+        if 'cpu_user_s' in node:
+            cpu_ms_per_step[role] = ((node['cpu_user_s'] + node['cpu_system_s']) * 1e3
+                                     / int(values['steps']))
     return {
         'cycle_median_ms': float(np.median(cycles_ms)),
         'cycle_p99_ms': percentile(cycles_ms, 99),
@@ -154,7 +153,7 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
 # ----------------------------------------------------------- (e) physics floor
 def in_process_costs(repeats: int) -> dict:
     from rlv_controller.laws import make_law
-    from rlv_plant.plant_node import PARAMETERS, build_plant_model
+    from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
     values = {spec.name: spec.default for spec in PARAMETERS}
     plant = build_plant_model(values)
     inertia = np.array(values['nominal_inertia_kgm2']).reshape(3, 3)
@@ -168,8 +167,7 @@ def in_process_costs(repeats: int) -> dict:
         law = make_law(name, {}, inertia, 0.01)
         started = time.perf_counter()
         for step in range(repeats):
-            law.step(step * 0.01, np.radians([2.0, 1.0, 5.0]), np.zeros(3),
-                     np.radians([10.0, 0.0, 20.0]))
+            law.step(np.radians([2.0, 1.0, 5.0]), np.zeros(3), np.radians([10.0, 0.0, 20.0]))
         result[f'{name}_step_ms_100hz'] = (time.perf_counter() - started) / repeats * 1e3
     return result
 

@@ -12,7 +12,6 @@ holds that many messages of each topic, then finalises the file.
 from __future__ import annotations
 
 import fnmatch
-import struct
 import time
 
 from rclpy.clock import Clock as RosClock
@@ -21,7 +20,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from rlv_common import contract
+from rlv_common import cdr, contract
 from rlv_common.messages import message_class
 from rlv_common.node_runtime import EXIT_OK, EXIT_RUN_FAILED, main_for
 from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
@@ -49,7 +48,6 @@ EXTRA_TOPIC_QOS = QoSProfile(depth=contract.CONTROL_LOOP_DEPTH,
 
 # Messages whose CDR payload starts with a builtin_interfaces/Time (a Header or
 # the Clock): their publish time is that stamp, read without deserialising.
-_STAMP = struct.Struct('<iI')
 _NO_STAMP_TYPES = {'diagnostic_msgs/msg/DiagnosticStatus'}
 
 
@@ -132,8 +130,7 @@ class RecorderNode(LockstepPeer, Node):
             log_time_ns = time.time_ns()
             publish_time_ns = log_time_ns
             if stamped:
-                sec, nanosec = _STAMP.unpack_from(data, 4)
-                publish_time_ns = sec * 1_000_000_000 + nanosec
+                publish_time_ns = cdr.unpack_stamp_ns(data)
             self.bag.write(channel, data, log_time_ns, publish_time_ns)
         return on_message
 
@@ -149,8 +146,7 @@ class RecorderNode(LockstepPeer, Node):
                 return
             log_time_ns = time.time_ns()
             if stamped:
-                sec, nanosec = _STAMP.unpack_from(data, 4)
-                publish_time_ns = sec * 1_000_000_000 + nanosec
+                publish_time_ns = cdr.unpack_stamp_ns(data)
             else:
                 publish_time_ns = log_time_ns
             self.bag.write(channel, data, log_time_ns, publish_time_ns)

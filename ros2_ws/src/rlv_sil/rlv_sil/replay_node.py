@@ -37,7 +37,7 @@ from rlv_common import contract
 from rlv_common.messages import message_class, torque_array
 from rlv_common.node_runtime import EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED, make_executor
 from rlv_common.peer import LockstepPeer
-from rlv_sil.run_data import RunDataError, find_mcap
+from rlv_analysis.run_data import RunDataError, find_mcap
 
 # Lockstep plumbing of the recorded graph: never replayed unless asked for by name.
 NOT_REPLAYED_BY_DEFAULT = {contract.CLOCK.name, contract.PLANT_STATUS.name,

@@ -2,6 +2,11 @@
 
 A scenario is resolved into one ROS parameter file per node; command-line
 options override the scenario's values. No rclpy import.
+
+The torque limit is one setting: the plant's (``plant.torque_limit_mode`` /
+``plant.torque_limit_Nm``, defaults from ``rlv_common.reference_vehicle``) is
+what the actuator applies and, unless the scenario names a different
+``law_torque_limit_Nm``, what a saturation-aware law designs for.
 """
 
 from __future__ import annotations
@@ -14,12 +19,22 @@ from dataclasses import dataclass, field
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
+from rlv_common import reference_vehicle
 from rlv_common.params import ConfigurationError
 
 SCENARIO_KEYS = {'name', 'description', 'duration_s', 'control_rate_hz', 'mode', 'guidance',
-                 'controller', 'plant', 'controller_gains', 'realtime_factor'}
-CONTROLLERS = ('cabftsmc', 'abftsmc', 'bosmc')
+                 'controller', 'plant', 'controller_gains', 'realtime_factor',
+                 'law_torque_limit_Nm'}
 MODES = ('lockstep', 'realtime')
+# The law's design bound when the plant applies no limit: the top of the law's
+# parameter range, i.e. the law never sees its command as saturated.
+UNLIMITED_LAW_BOUND_NM = 1.0e9
+
+
+def controllers() -> tuple[str, ...]:
+    """The registered control laws (rlv_controller.laws is the one registry)."""
+    from rlv_controller.laws import law_names
+    return tuple(law_names())
 
 
 @dataclass
@@ -32,6 +47,7 @@ class Scenario:
     guidance: str
     controller: str
     realtime_factor: float = 1.0
+    law_torque_limit_Nm: float | None = None     # None: the law designs for the plant's limit
     plant: dict = field(default_factory=dict)
     controller_gains: dict = field(default_factory=dict)
     source: str = ''
@@ -99,18 +115,35 @@ def validate(scenario: Scenario, where: str) -> None:
     number('duration_s', 0.0, 1.0e5)
     number('control_rate_hz', 1.0, 10000.0)
     number('realtime_factor', 0.01, 100.0)
+    if scenario.law_torque_limit_Nm is not None:
+        number('law_torque_limit_Nm', 1.0, UNLIMITED_LAW_BOUND_NM)
+    if 'torque_limit_Nm' in scenario.controller_gains:
+        raise ConfigurationError(f"{where}: controller_gains.torque_limit_Nm: the law's design "
+                                 f"bound follows the plant's limit; set law_torque_limit_Nm to "
+                                 f"make it differ on purpose")
     if scenario.mode not in MODES:
         raise ConfigurationError(f'{where}: mode must be one of {", ".join(MODES)}, '
                                  f'got {scenario.mode!r}')
-    if scenario.controller not in CONTROLLERS:
-        raise ConfigurationError(f'{where}: controller must be one of {", ".join(CONTROLLERS)}, '
+    if scenario.controller not in controllers():
+        raise ConfigurationError(f'{where}: controller must be one of {", ".join(controllers())}, '
                                  f'got {scenario.controller!r}')
 
 
 def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration_s=None,
-                    rate_hz=None, torque_limit=None, mode=None) -> Scenario:
-    """Command-line options win over the scenario file."""
+                    rate_hz=None, torque_limit=None, mode=None, law_torque_limit=None,
+                    plant=None, controller_gains=None) -> Scenario:
+    """Command-line options (and derived runs' overrides) win over the scenario file.
+
+    ``plant`` / ``controller_gains`` are merged over the scenario's own;
+    ``law_torque_limit`` is a number of N m or 'plant' (follow the plant again).
+    """
     result = copy.deepcopy(scenario)
+    result.plant.update(plant or {})
+    result.controller_gains.update(controller_gains or {})
+    if law_torque_limit == 'plant':
+        result.law_torque_limit_Nm = None
+    elif law_torque_limit is not None:
+        result.law_torque_limit_Nm = law_torque_limit
     if controller is not None:
         result.controller = controller
     if guidance is not None:
@@ -131,12 +164,38 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
     return result
 
 
+def _upper_limits_Nm(plant: dict) -> list[float]:
+    return [float(value) for value in plant.get(
+        'torque_limit_Nm', [reference_vehicle.TORQUE_LIMIT_NM] * 3)]
+
+
 def torque_limit_of(scenario: Scenario, plant_defaults: dict) -> list[float] | None:
     """The per-axis upper limit the plant will apply (None when unlimited)."""
     plant = {**plant_defaults, **scenario.plant}
     if plant.get('torque_limit_mode', 'symmetric') == 'none':
         return None
-    return [float(value) for value in plant.get('torque_limit_Nm', [3.0e5] * 3)]
+    return _upper_limits_Nm(plant)
+
+
+def plant_design_bound_Nm(plant: dict) -> float:
+    """The largest |u| the plant applies on every axis in both directions."""
+    mode = plant.get('torque_limit_mode', 'symmetric')
+    if mode == 'none':
+        return UNLIMITED_LAW_BOUND_NM
+    upper = _upper_limits_Nm(plant)
+    if mode == 'symmetric':
+        return min(upper)
+    lower = [float(value) for value in plant.get('torque_limit_lower_Nm',
+                                                 [-value for value in upper])]
+    return min(min(upper), min(-value for value in lower))
+
+
+def law_design_bound_Nm(scenario: Scenario, plant_defaults: dict) -> tuple[float, bool]:
+    """(the bound the law designs for, whether it differs from the plant's on purpose)."""
+    plant_bound = plant_design_bound_Nm({**plant_defaults, **scenario.plant})
+    if scenario.law_torque_limit_Nm is None:
+        return plant_bound, False
+    return float(scenario.law_torque_limit_Nm), scenario.law_torque_limit_Nm != plant_bound
 
 
 def read_params_file(path: str, *node_names: str) -> dict:
@@ -156,6 +215,11 @@ def read_params_file(path: str, *node_names: str) -> dict:
     return values
 
 
+def law_parameter_names(controller: str) -> set[str]:
+    from rlv_controller.laws import law_class
+    return set(law_class(controller).PARAMETERS)
+
+
 def node_parameter_files(scenario: Scenario, run_dir: str, graph_roles) -> dict[str, str]:
     """Write ``params/<node>.yaml`` for every node of the run; return the paths."""
     params_dir = os.path.join(run_dir, 'params')
@@ -163,6 +227,9 @@ def node_parameter_files(scenario: Scenario, run_dir: str, graph_roles) -> dict[
     plant = read_params_file(os.path.join(share_dir('rlv_plant'), 'config', 'plant.yaml'),
                              'plant')
     plant.update(scenario.plant)
+    if plant.get('torque_limit_mode', 'symmetric') != 'none':
+        # The run's parameter file states the limit it flew with, default or not.
+        plant.setdefault('torque_limit_Nm', [reference_vehicle.TORQUE_LIMIT_NM] * 3)
     plant.update({'mode': scenario.mode, 'control_rate_hz': scenario.control_rate_hz,
                   'duration_s': scenario.duration_s,
                   'realtime_factor': scenario.realtime_factor,
@@ -170,9 +237,12 @@ def node_parameter_files(scenario: Scenario, run_dir: str, graph_roles) -> dict[
     guidance = read_params_file(os.path.join(share_dir('rlv_guidance'), 'config',
                                              'guidance.yaml'), 'guidance')
     guidance.update({'profile_file': scenario.guidance, 'graph_roles': list(graph_roles)})
-    controller = read_params_file(os.path.join(share_dir('rlv_controller'), 'config',
-                                               f'{scenario.controller}.yaml'),
-                                  'controller')
+    gains_file = os.path.join(share_dir('rlv_controller'), 'config',
+                              f'{scenario.controller}.yaml')
+    controller = read_params_file(gains_file, 'controller') if os.path.isfile(gains_file) else {}
+    if 'torque_limit_Nm' in law_parameter_names(scenario.controller):
+        # One setting: the law designs for what the plant applies, unless told otherwise.
+        controller['torque_limit_Nm'] = law_design_bound_Nm(scenario, plant)[0]
     controller.update(scenario.controller_gains)
     controller.update({'controller': scenario.controller, 'use_sim_time': True,
                        'control_rate_hz': scenario.control_rate_hz,

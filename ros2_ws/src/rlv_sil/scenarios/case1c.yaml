@@ -8,7 +8,6 @@ guidance: reference
 controller: abftsmc
 plant:
   torque_limit_mode: symmetric
-  torque_limit_Nm: [3.0e5, 3.0e5, 3.0e5]
   inertia_error_scale: 0.2
   disturbance_model: reference_sinusoid
 controller_gains: {}

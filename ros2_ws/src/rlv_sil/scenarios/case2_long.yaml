@@ -10,7 +10,6 @@ guidance: long_reversals
 controller: cabftsmc
 plant:
   torque_limit_mode: symmetric
-  torque_limit_Nm: [3.0e5, 3.0e5, 3.0e5]
   inertia_error_scale: 0.2
   disturbance_model: reference_sinusoid
 controller_gains: {}

@@ -1,10 +1,11 @@
 """ABFTSMC: adaptive backstepping fast terminal sliding mode control (seed section 3).
 
-Reconstructed from the seed's prose (DESIGN.md section 6); the formulas of the
-paper were lost, so this is our reading of it. Notation: Omega = [alpha, beta,
-sigma] (rad), omega = [p, q, r] (rad/s), sig(x)^a = |x|^a sign(x), a = q/p with
-q < p positive odd integers, R(alpha, beta) the kinematics matrix
-(Omega' = R omega), J0 the controller's nominal inertia (kg m^2).
+Reconstructed from the seed's prose (docs/design.md section 6, "Control laws as
+implemented"); the formulas of the paper were lost, so this is our reading of
+it. Notation: Omega = [alpha, beta, sigma] (rad), omega = [p, q, r] (rad/s),
+sig(x)^a = |x|^a sign(x), a = q/p with q < p positive odd integers,
+R(alpha, beta) the kinematics matrix (Omega' = R omega), J0 the controller's
+nominal inertia (kg m^2), |s| the Euclidean norm of a 3-vector s.
 
 Outer (attitude) loop, e1 = Omega - Omega_c:
     s1 = e1' + lambda11 e1 + lambda12 sig(e1)^(q1/p1)
@@ -22,10 +23,20 @@ Inner (rate) loop, e2 = omega - x1:
 
 e1' and e2' come from Levant robust differentiators with a saturated sign
 (seed eq. 53-54, ``filters.LevantDifferentiator``), not from the model. The
-command derivative Omega_c' is the x2 state of a second-order filter on the
-guidance command (only the command is on the topic); e1 uses the raw command.
-The integrals (omega_n, u_n, rho_hat) are explicit Euler over the control
-period, so the commanded torque is continuous (seed Remark 6).
+command derivative Omega_c' comes from a second-order filter on the guidance
+command (only the command is on the topic); e1 uses the raw command.
+
+Sampling, as implemented. Omega_c' is the period mean of the command filter's
+x2, and x1, x2 are the period means of the rate filter's x1 and x2 (the
+filters are solved exactly with their input held over the period, see
+``SecondOrderFilter.update``). The integrals (omega_n, u_n, rho_hat) are
+explicit Euler over the control period, so the commanded torque is continuous
+(seed Remark 6): a sample's torque and rate command use omega_n and u_n of the
+previous samples, and the increments use rho_hat before its own update. On the
+first sample the command filter starts at rest at the command, the rate filter
+at rest at the measured rate, the e1 differentiator at e1 with zero derivative
+(so e1' = 0 on that sample) and the e2 differentiator at zero; omega_n and u_n
+start at zero, rho_hat at ``rho*_initial``.
 
 OUR additions to the paper (each switchable, default OFF for ABFTSMC so that
 this law stays the paper's; CABFTSMC switches them on):
@@ -39,8 +50,8 @@ this law stays the paper's; CABFTSMC switches them on):
   u_n are not integrated on that axis and the adaptive laws are frozen
   (classic anti-windup by conditional integration).
 
-adaptive_estimates diagnostic: [rho1_hat (rad/s^2), rho2_hat (rad/s^3), 0].
-saturation_degree diagnostic: ones (this law ignores saturation).
+adaptive_estimates diagnostic: [rho1_hat (rad/s^2), rho2_hat (rad/s^3), 0], after
+this sample's update. saturation_degree diagnostic: ones (this law ignores saturation).
 """
 
 from __future__ import annotations
@@ -49,22 +60,35 @@ from typing import Any
 
 import numpy as np
 
-from rlv_controller.laws.base import (ControlLaw, ControlOutput, ParameterSpec,
-                                      check_odd_ratio, kinematics_matrix_inverse, sig)
+from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
+from rlv_controller.laws.base import (ControlLaw, ControlOutput, ParameterSpec, check_odd_ratio,
+                                      dead_zone_adaptation, kinematics_matrix_inverse, sig)
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter
 
 F3 = 'float3'
 
+
+def fast_terminal_manifold(loop: int, name: str, unit: str, per: str, linear, terminal,
+                           maximum: float, switching, switching_unit: str,
+                           normalised: str = '') -> dict[str, ParameterSpec]:
+    """lambda<loop>1, lambda<loop>2, q<loop>, p<loop>, k<loop> of the manifold s<loop>."""
+    s, a = f's{loop}', f'q{loop}/p{loop}'
+    return {
+        f'lambda{loop}1': ParameterSpec(linear, 1e-3, maximum,
+                                        f'linear gain of the {name} manifold {s} {per} (1/s)', F3),
+        f'lambda{loop}2': ParameterSpec(terminal, 1e-4, maximum,
+                                        f'terminal gain of the {name} manifold {s} ({unit}^(1-{a})/s)', F3),
+        f'q{loop}': ParameterSpec(5, 1, 99, f'numerator of the {name} terminal exponent {a} (odd)', 'int'),
+        f'p{loop}': ParameterSpec(7, 1, 99, f'denominator of the {name} terminal exponent {a} (odd)', 'int'),
+        f'k{loop}': ParameterSpec(switching, 0.0, maximum, f'fixed switching gain of '
+                                  f'{"omega_n" if loop == 1 else "u_n"} {per}{normalised} ({switching_unit})', F3),
+    }
+
+
 # Shared by ABFTSMC and CABFTSMC: command processing and the attitude loop.
 OUTER_PARAMETERS: dict[str, ParameterSpec] = {
-    'lambda11': ParameterSpec([1.1, 0.5, 1.1], 1e-3, 100.0,
-                              'linear gain of the attitude manifold s1 per channel (1/s)', F3),
-    'lambda12': ParameterSpec([0.55, 0.2, 0.55], 1e-4, 100.0,
-                              'terminal gain of the attitude manifold s1 (rad^(1-q1/p1)/s)', F3),
-    'q1': ParameterSpec(5, 1, 99, 'numerator of the attitude terminal exponent q1/p1 (odd)', 'int'),
-    'p1': ParameterSpec(7, 1, 99, 'denominator of the attitude terminal exponent q1/p1 (odd)', 'int'),
-    'k1': ParameterSpec([0.005, 0.005, 0.005], 0.0, 100.0,
-                        'fixed switching gain of omega_n per channel (rad/s^2)', F3),
+    **fast_terminal_manifold(1, 'attitude', 'rad', 'per channel', [1.1, 0.5, 1.1], [0.55, 0.2, 0.55],
+                             100.0, [0.005, 0.005, 0.005], 'rad/s^2'),
     'gamma1': ParameterSpec(0.05, 0.0, 1e4, 'adaptation rate of rho1_hat (1/s^2)'),
     'rho1_initial': ParameterSpec(0.0, 0.0, 100.0, 'initial rho1_hat (rad/s^2)'),
     'delta1': ParameterSpec(0.005, 0.0, 10.0, 'dead zone of the rho1_hat law on |s1| (rad/s)'),
@@ -79,7 +103,7 @@ OUTER_PARAMETERS: dict[str, ParameterSpec] = {
     'attitude_differentiator_boundary': ParameterSpec(
         1e-3, 1e-9, 1.0, 'saturation width phi of the e1 differentiator (rad)'),
     'internal_substep_s': ParameterSpec(1e-3, 1e-5, 0.1,
-                                        'longest internal integration step of filters (s)'),
+                                        'longest internal Euler step of the Levant differentiators (s)'),
     'rate_command_limit_enabled': ParameterSpec(
         False, None, None, 'OUR addition: limit the corrective part of omega_c to rate_command_limit_radps', 'bool'),
     'rate_command_limit_radps': ParameterSpec([0.12, 0.12, 0.12], 1e-3, 10.0,
@@ -87,19 +111,13 @@ OUTER_PARAMETERS: dict[str, ParameterSpec] = {
     'conditional_integration': ParameterSpec(
         False, None, None, 'OUR addition: freeze integrators and adaptive laws while the '
         'command exceeds torque_limit_Nm', 'bool'),
-    'torque_limit_Nm': ParameterSpec(3.0e5, 1.0, 1e9,
+    'torque_limit_Nm': ParameterSpec(TORQUE_LIMIT_NM, 1.0, 1e9,
                                      "controller's knowledge of the actuator limit u_max (N m)"),
 }
 
 INNER_FTSMC_PARAMETERS: dict[str, ParameterSpec] = {
-    'lambda21': ParameterSpec([15.0, 15.0, 15.0], 1e-3, 1000.0,
-                              'linear gain of the rate manifold s2 per axis (1/s)', F3),
-    'lambda22': ParameterSpec([2.0, 2.0, 2.0], 1e-4, 1000.0,
-                              'terminal gain of the rate manifold s2 ((rad/s)^(1-q2/p2)/s)', F3),
-    'q2': ParameterSpec(5, 1, 99, 'numerator of the rate terminal exponent q2/p2 (odd)', 'int'),
-    'p2': ParameterSpec(7, 1, 99, 'denominator of the rate terminal exponent q2/p2 (odd)', 'int'),
-    'k2': ParameterSpec([0.2, 0.2, 0.2], 0.0, 1000.0,
-                        'fixed switching gain of u_n per axis, J0-normalised (rad/s^3)', F3),
+    **fast_terminal_manifold(2, 'rate', '(rad/s)', 'per axis', [15.0, 15.0, 15.0], [2.0, 2.0, 2.0],
+                             1000.0, [0.2, 0.2, 0.2], 'rad/s^3', normalised=', J0-normalised'),
     'gamma2': ParameterSpec(1.0, 0.0, 1e4, 'adaptation rate of rho2_hat (1/s^2)'),
     'rho2_initial': ParameterSpec(0.0, 0.0, 1000.0, 'initial rho2_hat (rad/s^3)'),
     'delta2': ParameterSpec(0.02, 0.0, 100.0, 'dead zone of the rho2_hat law on |s2| (rad/s^2)'),
@@ -119,16 +137,13 @@ class FtsmcAttitudeLoop:
         self.p = params
         self.dt = period_s
         self.a1 = params['q1'] / params['p1']
-        h = params['internal_substep_s']
         self.command_filter = SecondOrderFilter(params['command_filter_natural_frequency_radps'],
-                                                params['command_filter_damping'], period_s,
-                                                max_substep_s=h)
+                                                params['command_filter_damping'], period_s)
         self.rate_filter = SecondOrderFilter(params['rate_filter_natural_frequency_radps'],
-                                             params['rate_filter_damping'], period_s,
-                                             max_substep_s=h)
+                                             params['rate_filter_damping'], period_s)
         self.differentiator = LevantDifferentiator(params['attitude_differentiator_lipschitz'],
                                                    params['attitude_differentiator_boundary'],
-                                                   period_s, max_substep_s=h)
+                                                   period_s, max_substep_s=params['internal_substep_s'])
         self.reset()
 
     def reset(self) -> None:
@@ -183,16 +198,13 @@ class FtsmcAttitudeLoop:
         hold = self.clipped | saturated_axes
         increment = -self.dt * (self.R_inv @ ((p['k1'] + self.rho1) * np.sign(self.s1)))
         self.omega_n = self.omega_n + np.where(hold, 0.0, increment)
-        norm_s1 = float(np.linalg.norm(self.s1))
-        if norm_s1 > p['delta1'] and not np.any(saturated_axes):
-            self.rho1 += self.dt * p['gamma1'] * norm_s1
+        self.rho1 = dead_zone_adaptation(self.rho1, self.s1, p['delta1'], p['gamma1'], self.dt,
+                                         frozen=bool(np.any(saturated_axes)))
 
 
-class ABFTSMC(ControlLaw):
-    """Adaptive backstepping fast terminal sliding mode control (paper's Case 1 law)."""
-
-    NAME = 'abftsmc'
-    PARAMETERS = {**OUTER_PARAMETERS, **INNER_FTSMC_PARAMETERS}
+class FtsmcLaw(ControlLaw):
+    """Frame of ABFTSMC and CABFTSMC: the shared attitude loop, then the law's
+    own inner loop (``start_inner``, ``inner_step``)."""
 
     @classmethod
     def check_params(cls, params):
@@ -200,27 +212,60 @@ class ABFTSMC(ControlLaw):
         check_odd_ratio(params, 'q2', 'p2')
 
     def reset(self) -> None:
+        self.outer = FtsmcAttitudeLoop(self.params, self.dt)
+        self.a2 = self.params['q2'] / self.params['p2']
+        self.reset_inner()
+
+    def reset_inner(self) -> None:
+        """Forget the inner loop's state."""
+
+    def start_inner(self) -> None:
+        """First sample after a reset: initialise the inner loop's filters."""
+
+    def inner_step(self, omega: np.ndarray, e2: np.ndarray, x2: np.ndarray):
+        """Return (torque, s2, frozen axes, [2 adaptive estimates], saturation degree)."""
+        raise NotImplementedError
+
+    def step(self, attitude_rad, body_rate_radps, command_rad) -> ControlOutput:
+        attitude = np.asarray(attitude_rad, dtype=float)
+        omega = np.asarray(body_rate_radps, dtype=float)
+        command = np.asarray(command_rad, dtype=float)
+        if not self.outer.started:
+            self.outer.start(attitude, omega, command)
+            self.start_inner()
+        omega_c, s1, _ = self.outer.rate_command(attitude, command)
+        x1, x2 = self.outer.filter_rate_command()
+        e2 = omega - x1
+        torque, s2, frozen, estimates, saturation_degree = self.inner_step(omega, e2, x2)
+        self.outer.integrate(frozen)
+        return ControlOutput(torque, {
+            's1': s1.copy(), 's2': s2.copy(), 'rate_command': omega_c.copy(),
+            'filtered_rate_command': x1, 'rate_error': e2.copy(),
+            'command_rate': self.outer.command_rate.copy(),
+            'adaptive_estimates': np.array([self.outer.rho1, *estimates]),
+            'saturation_degree': saturation_degree,
+        })
+
+
+class ABFTSMC(FtsmcLaw):
+    """Adaptive backstepping fast terminal sliding mode control (paper's Case 1 law)."""
+
+    NAME = 'abftsmc'
+    PARAMETERS = {**OUTER_PARAMETERS, **INNER_FTSMC_PARAMETERS}
+
+    def reset_inner(self) -> None:
         p = self.params
-        self.outer = FtsmcAttitudeLoop(p, self.dt)
-        self.a2 = p['q2'] / p['p2']
         self.rate_differentiator = LevantDifferentiator(
             p['rate_differentiator_lipschitz'], p['rate_differentiator_boundary'], self.dt,
             max_substep_s=p['internal_substep_s'])
         self.u_n = np.zeros(3)
         self.rho2 = float(p['rho2_initial'])
 
-    def step(self, time_s, attitude_rad, body_rate_radps, command_rad) -> ControlOutput:
-        p = self.params
-        attitude = np.asarray(attitude_rad, dtype=float)
-        omega = np.asarray(body_rate_radps, dtype=float)
-        command = np.asarray(command_rad, dtype=float)
-        if not self.outer.started:
-            self.outer.start(attitude, omega, command)
-            self.rate_differentiator.reset(np.zeros(3))
-        omega_c, s1, _ = self.outer.rate_command(attitude, command)
-        x1, x2 = self.outer.filter_rate_command()
+    def start_inner(self) -> None:
+        self.rate_differentiator.reset(np.zeros(3))
 
-        e2 = omega - x1
+    def inner_step(self, omega, e2, x2):
+        p = self.params
         e2_dot = self.rate_differentiator.update(e2)
         terminal = p['lambda21'] * e2 + p['lambda22'] * sig(e2, self.a2)
         s2 = e2_dot + terminal
@@ -232,15 +277,6 @@ class ABFTSMC(ControlLaw):
             saturated = np.abs(torque) > p['torque_limit_Nm']
         increment = -self.dt * (self.J0 @ ((p['k2'] + self.rho2) * np.sign(s2)))
         self.u_n = self.u_n + np.where(saturated, 0.0, increment)
-        norm_s2 = float(np.linalg.norm(s2))
-        if norm_s2 > p['delta2'] and not np.any(saturated):
-            self.rho2 += self.dt * p['gamma2'] * norm_s2
-        self.outer.integrate(saturated)
-
-        return ControlOutput(torque, {
-            's1': s1.copy(), 's2': s2.copy(), 'rate_command': omega_c.copy(),
-            'filtered_rate_command': x1, 'rate_error': e2.copy(),
-            'command_rate': self.outer.command_rate.copy(),
-            'adaptive_estimates': np.array([self.outer.rho1, self.rho2, 0.0]),
-            'saturation_degree': np.ones(3),
-        })
+        self.rho2 = dead_zone_adaptation(self.rho2, s2, p['delta2'], p['gamma2'], self.dt,
+                                         frozen=bool(np.any(saturated)))
+        return torque, s2, saturated, (self.rho2, 0.0), np.ones(3)

@@ -1,14 +1,18 @@
 """Common interface of the attitude control laws (pure numpy, no ROS).
 
 A law is a class derived from :class:`ControlLaw` with a ``PARAMETERS`` table
-of :class:`ParameterSpec`. The controller node declares every entry of that
-table as a ROS parameter, validates it with :func:`validate_params` and then
-only calls :meth:`ControlLaw.reset` and :meth:`ControlLaw.step`; adding a law
-means writing the class and registering it in ``rlv_controller.laws.LAWS``.
+of :class:`ParameterSpec`; the defaults of that table are the law's shipped
+(tuned) gain set. The controller node declares every entry of that table as a
+ROS parameter, validates it with :func:`validate_params` and then only calls
+:meth:`ControlLaw.reset` and :meth:`ControlLaw.step`; adding a law means
+writing the class and adding one line to ``rlv_controller.laws.REGISTRY`` (or
+calling ``rlv_controller.laws.register_law``). See docs/design.md section 6,
+"Control laws as implemented".
 
 Conventions: attitude = [alpha, beta, sigma] (rad), body rate = [p, q, r]
-(rad/s, FRD body axes), torque = [L, M, N] (N m), time in s. The torque
-returned is the *commanded* torque; the plant applies the real saturation.
+(rad/s, FRD body axes), torque = [L, M, N] (N m). A step covers one control
+period of the length given to the constructor. The torque returned is the
+*commanded* torque; the plant applies the real saturation.
 """
 
 from __future__ import annotations
@@ -134,19 +138,15 @@ def check_odd_ratio(params: dict, numerator: str, denominator: str) -> None:
                          f'positive odd integers with {numerator} < {denominator}')
 
 
-def kinematics_matrix(alpha_rad: float, beta_rad: float) -> np.ndarray:
-    """R(alpha, beta) with [alpha, beta, sigma]' = R [p, q, r] (controller's own copy,
-    so that the controller does not depend on the plant package); det R = -sec(beta)."""
-    sa, ca = math.sin(alpha_rad), math.cos(alpha_rad)
-    tb = math.tan(beta_rad)
-    secb = 1.0 / math.cos(beta_rad)
-    return np.array([[-ca * tb, 1.0, -sa * tb],
-                     [sa, 0.0, -ca],
-                     [ca * secb, 0.0, sa * secb]])
-
-
 def kinematics_matrix_inverse(alpha_rad: float, beta_rad: float) -> np.ndarray:
-    """Closed-form R^-1: [p, q, r] = R^-1 [alpha', beta', sigma'] (valid for |beta| < 90 deg)."""
+    """Closed-form R^-1: [p, q, r] = R^-1 [alpha', beta', sigma'] (valid for |beta| < 90 deg).
+
+    R(alpha, beta) = [[-cos(a) tan(b), 1, -sin(a) tan(b)],
+                      [ sin(a),        0, -cos(a)       ],
+                      [ cos(a) sec(b), 0,  sin(a) sec(b)]]
+    with [alpha, beta, sigma]' = R [p, q, r]; det R = -sec(beta). The controller's
+    own copy, so that it does not depend on the plant package.
+    """
     sa, ca = math.sin(alpha_rad), math.cos(alpha_rad)
     sb, cb = math.sin(beta_rad), math.cos(beta_rad)
     return np.array([[0.0, sa, ca * cb],
@@ -157,6 +157,19 @@ def kinematics_matrix_inverse(alpha_rad: float, beta_rad: float) -> np.ndarray:
 def sig(x: np.ndarray, exponent: float) -> np.ndarray:
     """sig(x)^a = |x|^a sign(x), elementwise."""
     return np.abs(x) ** exponent * np.sign(x)
+
+
+def dead_zone_adaptation(estimate: float, sliding: np.ndarray, dead_zone: float, rate: float,
+                         period_s: float, frozen: bool = False) -> float:
+    """One Euler step of the dead-zone adaptive law (seed eq. 56).
+
+    estimate' = rate |sliding| if |sliding| > dead_zone else 0 (|.| the Euclidean
+    norm); ``frozen`` (anti-windup) holds the estimate.
+    """
+    norm = float(np.linalg.norm(sliding))
+    if norm > dead_zone and not frozen:
+        return estimate + period_s * rate * norm
+    return estimate
 
 
 def terminal_attractor(error: np.ndarray, linear_gain: np.ndarray, terminal_gain: np.ndarray,
@@ -215,6 +228,6 @@ class ControlLaw(abc.ABC):
         """Forget all internal state; the next step re-initialises from its inputs."""
 
     @abc.abstractmethod
-    def step(self, time_s: float, attitude_rad: np.ndarray, body_rate_radps: np.ndarray,
+    def step(self, attitude_rad: np.ndarray, body_rate_radps: np.ndarray,
              command_rad: np.ndarray) -> ControlOutput:
-        """One control period: inputs at ``time_s``, torque held until the next step."""
+        """One control period: inputs sampled now, torque held until the next step."""

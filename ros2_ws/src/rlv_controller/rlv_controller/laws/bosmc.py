@@ -1,13 +1,16 @@
 """BOSMC: backstepping ordinary sliding mode control, the paper's baseline.
 
 Linear manifolds s1 = e1 = Omega - Omega_c and s2 = e2 = omega - x1 with plain
-sign() switching (seed section 5, Case 1 comparison; DESIGN.md section 6):
+sign() switching (seed section 5, Case 1 comparison; docs/design.md section 6,
+"Control laws as implemented"):
 
     omega_c = R^-1 (Omega_c' - c1 e1 - eta1 sign(e1))
     u       = omega x J0 omega + J0 (x2 - c2 e2 - eta2 sign(e2))
 
 x1, x2 come from the same second-order filter on omega_c as in ABFTSMC and
-Omega_c' from the same command filter. The switching gains eta1 (rad/s) and
+Omega_c' from the same command filter (period means; on the first sample the
+command filter starts at rest at the command and the rate filter at rest at
+the measured rate, see ``abftsmc``). The switching gains eta1 (rad/s) and
 eta2 (rad/s^2) must dominate the uncertainty; the discontinuous sign() makes
 the rates and torques chatter at the control rate - by design, it is the
 comparison that shows what ABFTSMC's integrated switching removes.
@@ -25,7 +28,7 @@ from rlv_controller.laws.filters import SecondOrderFilter
 
 F3 = 'float3'
 _SHARED = ('command_filter_natural_frequency_radps', 'command_filter_damping',
-           'rate_filter_natural_frequency_radps', 'rate_filter_damping', 'internal_substep_s')
+           'rate_filter_natural_frequency_radps', 'rate_filter_damping')
 
 
 class BOSMC(ControlLaw):
@@ -44,14 +47,13 @@ class BOSMC(ControlLaw):
 
     def reset(self) -> None:
         p = self.params
-        h = p['internal_substep_s']
         self.command_filter = SecondOrderFilter(p['command_filter_natural_frequency_radps'],
-                                                p['command_filter_damping'], self.dt, max_substep_s=h)
+                                                p['command_filter_damping'], self.dt)
         self.rate_filter = SecondOrderFilter(p['rate_filter_natural_frequency_radps'],
-                                             p['rate_filter_damping'], self.dt, max_substep_s=h)
+                                             p['rate_filter_damping'], self.dt)
         self.started = False
 
-    def step(self, time_s, attitude_rad, body_rate_radps, command_rad) -> ControlOutput:
+    def step(self, attitude_rad, body_rate_radps, command_rad) -> ControlOutput:
         p = self.params
         attitude = np.asarray(attitude_rad, dtype=float)
         omega = np.asarray(body_rate_radps, dtype=float)

@@ -1,7 +1,8 @@
 """CABFTSMC: constrained adaptive backstepping fast terminal SMC (seed section 4).
 
-Reconstructed from the seed's prose (DESIGN.md section 6); the formulas were
-lost, so this is our reading. The attitude loop is ABFTSMC's
+Reconstructed from the seed's prose (docs/design.md section 6, "Control laws
+as implemented"); the formulas were lost, so this is our reading. The attitude
+loop, its sampling and its first-sample initialisation are ABFTSMC's
 (``abftsmc.FtsmcAttitudeLoop``: s1, omega_c = omega_eq + omega_n, rho1_hat,
 second-order filter giving x1 ~ omega_c, x2 ~ omega_c').
 
@@ -18,6 +19,11 @@ differentiates e2, eq. 45), with the boundary-layer switching term of Remark 9:
                         + (k3 + rho3_hat) e2 / (|e2| + epsilon))    (elementwise layer)
     rho3_hat' = gamma3 |e2|  if |e2| > delta3 else 0                (seed eq. 47, 56)
     beta_hat' = gamma4 |e2|  if |e2| > delta4 else 0
+    theta_i = min(1, torque_limit_Nm / |u_i|)
+
+(|e2| in the adaptive laws is the Euclidean norm, elementwise in the boundary
+layer; the sample's torque uses rho3_hat and beta_hat before their update,
+which is explicit Euler over the period like the other integrals.)
 
 rho3_hat estimates the bound of the lumped uncertainty (inertia error,
 disturbance, filter error); beta_hat estimates 1/theta_min; both use the
@@ -45,8 +51,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from rlv_controller.laws.abftsmc import OUTER_PARAMETERS, FtsmcAttitudeLoop
-from rlv_controller.laws.base import ControlLaw, ControlOutput, ParameterSpec, check_odd_ratio, sig
+from rlv_controller.laws.abftsmc import OUTER_PARAMETERS, FtsmcLaw
+from rlv_controller.laws.base import ParameterSpec, dead_zone_adaptation, sig
 
 F3 = 'float3'
 
@@ -55,7 +61,7 @@ def _override(spec: ParameterSpec, default) -> ParameterSpec:
     return ParameterSpec(default, spec.minimum, spec.maximum, spec.description, spec.type)
 
 
-class CABFTSMC(ControlLaw):
+class CABFTSMC(FtsmcLaw):
     """Saturation-aware law (paper's Case 2); the default controller."""
 
     NAME = 'cabftsmc'
@@ -88,30 +94,17 @@ class CABFTSMC(ControlLaw):
 
     @classmethod
     def check_params(cls, params):
-        check_odd_ratio(params, 'q1', 'p1')
-        check_odd_ratio(params, 'q2', 'p2')
+        super().check_params(params)
         if params['inv_theta_initial'] > params['inv_theta_max'] and params['inv_theta_bound_enabled']:
             raise ValueError(f"parameter 'inv_theta_initial' = {params['inv_theta_initial']} must not "
                              f"exceed 'inv_theta_max' = {params['inv_theta_max']}")
 
-    def reset(self) -> None:
-        p = self.params
-        self.outer = FtsmcAttitudeLoop(p, self.dt)
-        self.a2 = p['q2'] / p['p2']
-        self.rho3 = float(p['rho3_initial'])
-        self.beta = float(p['inv_theta_initial'])
+    def reset_inner(self) -> None:
+        self.rho3 = float(self.params['rho3_initial'])
+        self.beta = float(self.params['inv_theta_initial'])
 
-    def step(self, time_s, attitude_rad, body_rate_radps, command_rad) -> ControlOutput:
+    def inner_step(self, omega, e2, x2):
         p = self.params
-        attitude = np.asarray(attitude_rad, dtype=float)
-        omega = np.asarray(body_rate_radps, dtype=float)
-        command = np.asarray(command_rad, dtype=float)
-        if not self.outer.started:
-            self.outer.start(attitude, omega, command)
-        omega_c, s1, _ = self.outer.rate_command(attitude, command)
-        x1, x2 = self.outer.filter_rate_command()
-
-        e2 = omega - x1
         switching = (p['k3'] + self.rho3) * e2 / (np.abs(e2) + p['epsilon'])
         stabilising = p['lambda21'] * e2 + p['lambda22'] * sig(e2, self.a2) + switching
         torque = (np.cross(omega, self.J0 @ omega) + self.J0 @ x2
@@ -123,19 +116,11 @@ class CABFTSMC(ControlLaw):
         saturated = theta < 1.0
         frozen = saturated if p['conditional_integration'] else np.zeros(3, dtype=bool)
 
-        norm_e2 = float(np.linalg.norm(e2))
-        if norm_e2 > p['delta3'] and not np.any(frozen):
-            self.rho3 += self.dt * p['gamma3'] * norm_e2
-        if norm_e2 > p['delta4'] and not (p['inv_theta_freeze_when_saturated'] and np.any(saturated)):
-            self.beta += self.dt * p['gamma4'] * norm_e2
-            if p['inv_theta_bound_enabled']:
-                self.beta = min(self.beta, p['inv_theta_max'])
-        self.outer.integrate(frozen)
-
-        return ControlOutput(torque, {
-            's1': s1.copy(), 's2': e2.copy(), 'rate_command': omega_c.copy(),
-            'filtered_rate_command': x1, 'rate_error': e2.copy(),
-            'command_rate': self.outer.command_rate.copy(),
-            'adaptive_estimates': np.array([self.outer.rho1, self.rho3, self.beta]),
-            'saturation_degree': theta,
-        })
+        self.rho3 = dead_zone_adaptation(self.rho3, e2, p['delta3'], p['gamma3'], self.dt,
+                                         frozen=bool(np.any(frozen)))
+        self.beta = dead_zone_adaptation(
+            self.beta, e2, p['delta4'], p['gamma4'], self.dt,
+            frozen=bool(p['inv_theta_freeze_when_saturated'] and np.any(saturated)))
+        if p['inv_theta_bound_enabled']:
+            self.beta = min(self.beta, p['inv_theta_max'])
+        return torque, e2, frozen, (self.rho3, self.beta), theta

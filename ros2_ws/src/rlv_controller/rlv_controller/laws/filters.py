@@ -45,12 +45,10 @@ class SecondOrderFilter:
     x1 follows the input with unit DC gain, x2 is its (filtered) derivative;
     used instead of analytic differentiation of a virtual control. ``wf`` in
     rad/s (scalar or per element), ``zeta`` dimensionless. Integrated exactly
-    (matrix exponential) with the input held over the period;
-    ``max_substep_s`` is accepted for interface compatibility and unused.
+    (matrix exponential) with the input held over the period.
     """
 
-    def __init__(self, natural_frequency_radps, damping_ratio, period_s: float,
-                 size: int = 3, max_substep_s: float = 1.0e-3):
+    def __init__(self, natural_frequency_radps, damping_ratio, period_s: float, size: int = 3):
         self.wf = np.broadcast_to(np.asarray(natural_frequency_radps, dtype=float), (size,)).copy()
         self.zeta = np.broadcast_to(np.asarray(damping_ratio, dtype=float), (size,)).copy()
         if np.any(self.wf <= 0.0) or np.any(self.zeta <= 0.0):

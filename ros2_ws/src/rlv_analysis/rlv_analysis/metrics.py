@@ -1,4 +1,4 @@
-"""Run metrics with one definition everywhere (DESIGN.md section 7; no ROS).
+"""Run metrics with one definition everywhere (docs/design.md §7 (Metrics); no ROS).
 
 All inputs are numpy arrays sampled at the control steps: time in s, angles
 in rad, torques in N m. Reported angles are in degrees (named ``_deg``).
@@ -80,7 +80,7 @@ def total_variation_per_s(time_s: np.ndarray, signal: np.ndarray) -> np.ndarray:
 
 
 def compute_metrics(series: RunSeries, torque_limit_Nm: np.ndarray | None = None) -> dict:
-    """Every metric of DESIGN.md section 7 as a JSON-ready dict."""
+    """Every metric of docs/design.md §7 (Metrics) as a JSON-ready dict."""
     time_s = series.time_s
     error = series.attitude_rad - series.command_rad
     error_deg = np.degrees(error)

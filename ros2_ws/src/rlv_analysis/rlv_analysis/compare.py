@@ -1,8 +1,8 @@
 """Overlay several recorded runs: one figure and one metrics table (no ROS graph).
 
-``python -m rlv_sil.compare RUN_A RUN_B ... [--out DIR] [--label TEXT ...]``
-(or ``scripts/compare.sh``) reads each run directory as :mod:`rlv_sil.report`
-does, computes every run's metrics with :func:`rlv_sil.metrics.compute_metrics`,
+``python -m rlv_analysis.compare RUN_A RUN_B ... [--out DIR] [--label TEXT ...]``
+(or ``scripts/compare.sh``) reads each run directory as :mod:`rlv_analysis.report`
+does, computes every run's metrics with :func:`rlv_analysis.metrics.compute_metrics`,
 prints a Markdown table, and writes DIR/compare.md and DIR/compare.png
 (attitude error per channel and commanded torque per axis, all runs overlaid).
 DIR defaults to ./compare-<UTC timestamp>/.
@@ -19,11 +19,11 @@ import sys
 
 import numpy as np
 
-from rlv_sil.metrics import AXES, CHANNELS
-from rlv_sil.report import (CHANNEL_SYMBOLS, EXIT_FAILED, EXIT_OK, EXIT_USAGE, FIGURE_DPI,
-                            TORQUE_SYMBOLS, RunRecord, _pyplot, fmt, load_run, settling_text,
-                            yes_no)
-from rlv_sil.run_data import RunDataError
+from rlv_analysis.metrics import AXES, CHANNELS
+from rlv_analysis.report import EXIT_FAILED, EXIT_OK, EXIT_USAGE, fmt, settling_text, yes_no
+from rlv_analysis.report_figures import CHANNEL_SYMBOLS, FIGURE_DPI, TORQUE_SYMBOLS, pyplot
+from rlv_analysis.run_data import RunDataError
+from rlv_analysis.run_record import RunRecord, load_run
 
 
 def run_labels(runs: list[RunRecord], overrides=None) -> list[str]:
@@ -80,7 +80,7 @@ def metrics_table(runs: list[RunRecord], labels: list[str]) -> str:
 
 
 def plot_comparison(runs: list[RunRecord], labels: list[str], path: str) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 2, figsize=(13, 8.6), squeeze=False, sharex=True)
     limits_drawn = set()
     for index, (run, label) in enumerate(zip(runs, labels)):

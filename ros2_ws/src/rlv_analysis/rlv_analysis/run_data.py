@@ -14,7 +14,7 @@ from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
 
 from rlv_common import contract
-from rlv_sil.metrics import RunSeries
+from rlv_analysis.metrics import RunSeries
 
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'

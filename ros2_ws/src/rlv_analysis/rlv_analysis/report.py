@@ -1,0 +1,236 @@
+"""Report of one recorded run: summary.json, report.md and figures (no ROS graph).
+
+``python -m rlv_analysis.report RUN_DIR`` (or ``scripts/report.sh RUN_DIR``) reads
+RUN_DIR/run.mcap through :mod:`rlv_analysis.run_data`, computes the metrics with
+:func:`rlv_analysis.metrics.compute_metrics` (their only definition), updates
+``metrics`` in RUN_DIR/summary.json (every other key the runner wrote is
+kept), and writes RUN_DIR/report.md and PNG figures in RUN_DIR/figures/
+(:mod:`rlv_analysis.report_figures`). Metric definitions: docs/design.md §7 (Metrics).
+
+Exit codes: 0 report written; 1 the run cannot be read (one line on stderr);
+2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+from rlv_analysis import metrics as metrics_mod
+from rlv_analysis.metrics import AXES, CHANNELS
+from rlv_analysis.report_figures import CHANNEL_SYMBOLS, TORQUE_SYMBOLS, write_figures
+from rlv_analysis.run_data import RunDataError
+from rlv_analysis.run_record import RunRecord, load_run, run_directory
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+FIGURE_DIR = 'figures'
+# Run-time bookkeeping parameters that say nothing about the experiment.
+HIDDEN_PARAMETERS = {'graph_roles', 'lockstep_peers', 'use_sim_time', 'startup_timeout_s',
+                     'plant_timeout_s', 'peer_timeout_s', 'progress_period_s', 'output_dir',
+                     'bag_name', 'chunk_size_bytes', 'ack_every_steps', 'finish_timeout_s',
+                     'recorder_window_steps'}
+
+
+# --------------------------------------------------------------------------- markdown
+
+def fmt(value, spec: str = '.3f', none: str = '—') -> str:
+    if value is None:
+        return none
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return format(value, spec)
+
+
+def settling_text(value) -> str:
+    return fmt(value, '.2f', none='not settled')
+
+
+def yes_no(flag: bool) -> str:
+    return 'PASS' if flag else 'FAIL'
+
+
+def metrics_tables(run_metrics: dict) -> list[str]:
+    """The per-channel and per-axis tables of one run's metrics, Markdown lines."""
+    lines = ['### Attitude channels', '',
+             '| channel | settling time [s] | max \\|e\\| [deg] | max \\|e\\| after '
+             f"{run_metrics['tracking']['from_s']:g} s [deg] | same, outside maneuvers [deg] | "
+             'steady RMS [deg] | steady max [deg] |',
+             '|---|---:|---:|---:|---:|---:|---:|']
+    for name in CHANNELS:
+        c = run_metrics['channels'][name]
+        steady = c['steady_error'] or {}
+        lines.append(f"| {name} ({CHANNEL_SYMBOLS[name]}) | {settling_text(c['settling_time_s'])} "
+                     f"| {fmt(c['max_abs_error_deg'])} | {fmt(c['max_abs_error_after_8s_deg'])} "
+                     f"| {fmt(c['max_abs_error_after_8s_outside_maneuvers_deg'])} "
+                     f"| {fmt(steady.get('rms_deg'), '.4f')} "
+                     f"| {fmt(steady.get('max_deg'), '.4f')} |")
+    lines += ['', '### Torque axes', '',
+              '| axis | peak command [N m] | peak applied [N m] | time in saturation [s] | '
+              'last saturated [s] | chattering index [N m/s] |',
+              '|---|---:|---:|---:|---:|---:|']
+    for symbol, axis in zip(TORQUE_SYMBOLS, AXES):
+        t = run_metrics['torque'][axis]
+        lines.append(f"| {axis} ({symbol}) | {fmt(t['peak_command_Nm'], '.4g')} "
+                     f"| {fmt(t['peak_applied_Nm'], '.4g')} "
+                     f"| {fmt(t['time_in_saturation_s'], '.2f')} "
+                     f"| {fmt(t['last_saturated_s'], '.2f')} "
+                     f"| {fmt(t['total_variation_per_s_Nm'], '.4g')} |")
+    energy = fmt(run_metrics['control_energy_N2m2s'], '.4g')
+    lines += ['', f"Control energy ∫‖u‖² dt = {energy} "
+                  'N² m² s (applied torque). Chattering index = total variation of the '
+                  'commanded torque per second.']
+    return lines
+
+
+def _value_text(value) -> str:
+    if isinstance(value, list):
+        return '[' + ', '.join(_value_text(v) for v in value) + ']'
+    if isinstance(value, float):
+        return f'{value:g}'
+    return str(value)
+
+
+def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]]) -> str:
+    settings, m = run.settings, run.metrics
+    tracking = m['tracking']
+    plant = settings.params.get('plant', {})
+    guidance = settings.params.get('guidance', {})
+    lines = [f'# Run report: {settings.scenario} ({settings.controller})', '',
+             f'- run directory: `{os.path.abspath(run.run_dir)}`',
+             f'- recording: `{os.path.basename(run.mcap)}` ({m["samples"]} control steps, '
+             f'{m["duration_s"]:.2f} s simulated, period {m["control_period_s"] * 1e3:.3g} ms)',
+             f'- scenario: **{settings.scenario}**; controller: **{settings.controller}**; '
+             f'mode: {settings.mode or "—"}; '
+             f'control rate: {fmt(settings.control_rate_hz, "g")} Hz; '
+             f'duration: {fmt(settings.duration_s, "g")} s',
+             f'- torque limit: {settings.torque_limit_text}'
+             + ('' if settings.torque_limit_upper_Nm is None else
+                f' ({settings.torque_limit_mode}; '
+                f'upper {_value_text(settings.torque_limit_upper_Nm)}'
+                f', lower {_value_text(settings.torque_limit_lower_Nm)} N m)'),
+             f'- guidance profile: {guidance.get("profile_file", "—")}; '
+             f'disturbance: {plant.get("disturbance_model", "—")} '
+             f'(amplitude {_value_text(plant.get("disturbance_amplitude_Nm", "—"))} N m); '
+             f'inertia error scale: {_value_text(plant.get("inertia_error_scale", "—"))}',
+             f'- run result: {summary.get("result", "—")}; plant final status: '
+             f'{summary.get("plant_final_status", "—")}', '']
+    lines += ['## Tracking', '',
+              f"- |e| < {tracking['bound_deg']:g} deg on every channel after "
+              f"{tracking['from_s']:g} s: **{yes_no(tracking['ok_everywhere'])}**",
+              f"- same, outside maneuvers (command changing or changed < "
+              f"{metrics_mod.MANEUVER_MARGIN_S:g} s ago): "
+              f"**{yes_no(tracking['ok_outside_maneuvers'])}**",
+              f"- settling: last exit from the ±{metrics_mod.SETTLING_BAND_DEG:g}° band "
+              f"before the "
+              f"first maneuver at {m['settling_window_end_s']:.2f} s: "
+              + ', '.join(f"{name} {fmt(m['channels'][name]['settling_time_s'], '.2f')} s"
+                          if m['channels'][name]['settling_time_s'] is not None
+                          else f'{name} not settled'
+                          for name in CHANNELS), '']
+    lines += ['## Metrics', ''] + metrics_tables(m) + ['']
+    lines += ['## Figures', '']
+    for name, caption in figures:
+        lines += [f'### {caption}', '', f'![{caption}]({FIGURE_DIR}/{name})', '']
+    lines += ['## Settings', '', 'From `params/` (the parameter files the nodes were started '
+              'with); start-up bookkeeping omitted.', '']
+    for node in sorted(settings.params):
+        shown = {k: v for k, v in settings.params[node].items() if k not in HIDDEN_PARAMETERS}
+        if not shown:
+            continue
+        lines += [f'**{node}**', '', '| parameter | value |', '|---|---|']
+        lines += [f'| {key} | {_value_text(value)} |' for key, value in shown.items()]
+        lines.append('')
+    lines += ['Open `run.mcap` in Foxglove Studio with `docs/foxglove-layout.json` for the '
+              'interactive plots.', '']
+    return '\n'.join(lines)
+
+
+# --------------------------------------------------------------------------- summary
+
+def _status_values(statuses: list) -> tuple[str | None, dict]:
+    final = statuses[-1] if statuses else None
+    return (final.message if final else None,
+            {item.key: item.value for item in final.values} if final else {})
+
+
+def updated_summary(run: RunRecord) -> dict:
+    """summary.json with fresh metrics; every key already there is kept."""
+    summary = dict(run.summary)
+    settings = run.settings
+    final_message, values = _status_values(run.statuses)
+    defaults = {
+        'scenario': settings.scenario, 'controller': settings.controller,
+        'mode': settings.mode, 'control_rate_hz': settings.control_rate_hz,
+        'duration_s': settings.duration_s, 'torque_limit': settings.torque_limit_text,
+        'plant_final_status': final_message,
+        'plant_counters': {k: v for k, v in values.items() if not k.startswith('published:')
+                           and k not in ('stepping_wall_s', 'startup_wall_s', 'sim_time_s',
+                                         'period_ns', 'final_step')},
+        'mcap': run.mcap,
+    }
+    for key, value in defaults.items():
+        summary.setdefault(key, value)
+    summary['metrics'] = run.metrics
+    return summary
+
+
+def _write_atomic(path: str, text: str) -> None:
+    temporary = path + '.tmp'
+    with open(temporary, 'w', encoding='utf-8') as handle:
+        handle.write(text)
+    os.replace(temporary, path)
+
+
+def write_report(run_dir: str, figures: bool = True, recover: bool = False) -> dict:
+    """Write summary.json, report.md and figures/ of a run directory; return the summary."""
+    run = load_run(run_dir, recover)
+    directory = run.run_dir
+    written = write_figures(run, os.path.join(directory, FIGURE_DIR)) if figures else []
+    summary = updated_summary(run)
+    summary['report'] = {'markdown': 'report.md',
+                         'figures': [f'{FIGURE_DIR}/{name}' for name, _ in written]}
+    _write_atomic(os.path.join(directory, 'summary.json'),
+                  json.dumps(summary, indent=2, allow_nan=True) + '\n')
+    _write_atomic(os.path.join(directory, 'report.md'), render_markdown(run, summary, written))
+    return summary
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(
+        prog='scripts/report.sh',
+        description='Write report.md, figures/*.png and the metrics in summary.json of a '
+                    'recorded SIL run directory.')
+    parser.add_argument('run_dir', metavar='RUN_DIR', help='run directory (or its .mcap file)')
+    parser.add_argument('--no-figures', action='store_true', help='metrics and report.md only')
+    parser.add_argument('--recover', action='store_true',
+                        help='report an unfinalized recording (the recorder was killed) from '
+                             'its complete chunks')
+    return parser.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        summary = write_report(args.run_dir, figures=not args.no_figures, recover=args.recover)
+    except (RunDataError, OSError) as error:
+        print(f'report: error: {error}', file=sys.stderr)
+        return EXIT_FAILED
+    run_dir = run_directory(args.run_dir)
+    tracking = summary['metrics']['tracking']
+    channels = summary['metrics']['channels']
+    settle = ', '.join(f"{name} {settling_text(channels[name]['settling_time_s'])}"
+                       for name in CHANNELS)
+    print(f"report: {summary.get('scenario')} ({summary.get('controller')}): "
+          f"settling [s] {settle}; "
+          f"tracking {yes_no(tracking['ok_everywhere'])} "
+          f"(outside maneuvers {yes_no(tracking['ok_outside_maneuvers'])})")
+    print(f"report: wrote {os.path.join(run_dir, 'report.md')}, "
+          f"{len(summary['report']['figures'])} figures in {os.path.join(run_dir, FIGURE_DIR)}")
+    return EXIT_OK
+
+
+if __name__ == '__main__':
+    sys.exit(main())

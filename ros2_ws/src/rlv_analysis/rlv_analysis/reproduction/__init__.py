@@ -1,0 +1,1 @@
+"""The paper reproduction: plan, execute (through an injected runner), claims, render, cli."""

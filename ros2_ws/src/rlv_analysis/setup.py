@@ -1,0 +1,26 @@
+from setuptools import find_packages, setup
+
+package_name = 'rlv_analysis'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='RLV SIL team',
+    maintainer_email='gnc-sil@example.com',
+    description='Offline analysis of recorded RLV SIL runs: metrics, reports, comparisons and '
+                'the paper reproduction.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'report = rlv_analysis.report:main',
+            'compare = rlv_analysis.compare:main',
+        ],
+    },
+)

@@ -1,0 +1,21 @@
+"""Names of the lockstep protocol, with no rclpy import (docs/design.md §4).
+
+Roles of the graph, run states the plant reports in the ``state`` value of
+its status, and process exit codes. ``contract`` and ``node_runtime``
+re-export them; pure modules (the plant's stepper) import them from here.
+"""
+
+PLANT, GUIDANCE, CONTROLLER, RECORDER = 'plant', 'guidance', 'controller', 'recorder'
+ALL_ROLES = (PLANT, GUIDANCE, CONTROLLER, RECORDER)
+
+RUN_WAITING, RUN_RUNNING, RUN_DEGRADED = 'waiting', 'running', 'degraded'
+RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED = 'finished', 'aborted', 'interrupted'
+FINAL_RUN_STATES = (RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED)
+
+EXIT_OK = 0
+EXIT_RUN_FAILED = 1
+EXIT_CONFIGURATION = 2
+
+# History depth of the control-loop topics: a lockstep peer can fall this many
+# steps behind without a drop; the recorder's flow-control window stays below it.
+CONTROL_LOOP_DEPTH = 1000

@@ -1,0 +1,338 @@
+"""The plant's lockstep stepping as a pure class (no rclpy, no clocks, no publishing).
+
+Protocol: docs/design.md, section 4 "Lockstep protocol". The plant publishes
+the state stamped t_k; the torque stamped t_k comes back; the plant applies
+saturation and disturbance, integrates to t_{k+1} and publishes that state
+first, then the applied / disturbance torques of step k. ``LockstepStepper``
+holds everything this needs (step, torque validation, recorder window,
+realtime deadlines, peer loss, end of run, counters) and talks to the node
+through a narrow ``PlantOutput``; wall time comes in as float seconds.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol
+
+import numpy as np
+
+from rlv_common.protocol import (CONTROLLER, EXIT_OK, EXIT_RUN_FAILED, GUIDANCE, RECORDER,
+                                 RUN_ABORTED, RUN_DEGRADED, RUN_FINISHED, RUN_INTERRUPTED,
+                                 RUN_RUNNING, RUN_WAITING)
+from rlv_plant.plant_model import InvalidStateError, PlantModel
+
+# diagnostic_msgs/DiagnosticStatus levels; the node sends bytes([level]).
+OK, WARN, ERROR = 0, 1, 2
+
+DEGRADED_STEP_PERIOD_S = 1e-4     # lockstep without a controller: step from a fast timer
+COUNTERS = ('steps', 'deadline_misses', 'rejected_nonfinite', 'rejected_absurd',
+            'stale_or_duplicate', 'future_stamp', 'torque_commands_received',
+            'guidance_commands_received', 'peers_lost', 'steps_without_controller')
+
+
+def format_value(value) -> str:
+    """A status value as text (status message, log summary): floats with 6 decimals."""
+    return f'{value:.6f}' if isinstance(value, float) else str(value)
+
+
+class PlantOutput(Protocol):
+    """What the stepper asks of the node."""
+
+    published: dict[str, int]       # messages published per topic name
+
+    def publish_state(self, time_ns: int, trajectory: bool) -> None:
+        """/clock, attitude, body rate of the model's state (and geodetic, path, air data)."""
+
+    def publish_step_torques(self, time_ns: int, applied: np.ndarray,
+                             disturbance: np.ndarray) -> None: ...
+
+    def status(self, level: int, message: str, values: dict) -> None:
+        """The run status; ``values`` holds 'state', the status values and 'lost_peer'."""
+
+    def log(self, level: int, text: str) -> None: ...
+
+    def progress(self, sim_time_s: float, final_time_s: float, stepping_wall_s: float,
+                 rtf: float) -> None: ...
+
+    def start_timer(self, period_s: float) -> None:
+        """Call ``on_timer`` every ``period_s`` wall seconds from now on."""
+
+
+class LockstepStepper:
+    """Steps ``model`` under the lockstep (or realtime) protocol.
+
+    ``values`` are the plant's validated parameters (``plant_parameters.PARAMETERS``).
+    Entry points, each with the wall time ``now_s``: ``wait_for_peers``,
+    ``watchdog``, ``on_torque_command``, ``on_guidance_command``,
+    ``on_recorder_ack``, ``on_timer``, ``interrupt``.
+    """
+
+    def __init__(self, model: PlantModel, output: PlantOutput, values: dict, period_ns: int,
+                 created_wall_s: float):
+        self.model, self.output, self.values = model, output, values
+        self.period_ns = period_ns
+        self.period_s = period_ns * 1e-9
+        self.final_step = int(round(values['duration_s'] * 1e9 / period_ns))
+        self.mode = values['mode']
+        self.peers = tuple(values['lockstep_peers'])
+        self.recorder_in_loop = RECORDER in self.peers
+        self.step = 0
+        self.started = self.finished = False
+        self.end_reason: str | None = None
+        self.exit_code = EXIT_OK
+        self.awaiting_torque = False
+        self.waiting_for_recorder = False
+        self.last_recorder_ack_step = -1
+        self.pending_torque_Nm: np.ndarray | None = None     # realtime: arrived before the tick
+        self.last_valid_torque_Nm = np.zeros(3)
+        self.last_guidance_stamp_ns = -1
+        self.consecutive_misses = 0
+        self.lost_roles: set[str] = set()
+        self.degraded = False          # lockstep, controller side lost: the fast timer steps
+        self.counters = dict.fromkeys(COUNTERS, 0)
+        self.created_wall_s = created_wall_s
+        self.stepping_started_wall_s: float | None = None
+        self.step_wall_s: float | None = None
+        self.next_progress_ns = 0
+        self.progress_period_ns = int(values['progress_period_s'] * 1e9)
+
+    # ----------------------------------------------------------------- start-up
+    def wait_for_peers(self, now_s: float) -> None:
+        self.publish_status(OK, 'waiting for peers', RUN_WAITING, now_s)
+
+    def watchdog(self, now_s: float,
+                 pending: Callable[[], tuple[list, list]] = lambda: ([], [])) -> None:
+        """Periodic check. Before step 0 ``pending()`` gives (missing peers, unmatched
+        endpoints): stepping starts when both are empty, the run fails after
+        ``startup_timeout_s``. In lockstep, a peer silent for ``peer_timeout_s`` is lost."""
+        if self.finished:
+            return
+        if not self.started:
+            missing, unmatched = pending()
+            timeout = self.values['startup_timeout_s']
+            if not missing and not unmatched:
+                self.start(now_s)
+            elif now_s - self.created_wall_s > timeout:
+                self.end_run(ERROR, f'start-up timed out after {timeout} s: missing peers '
+                                    f'{missing or "none"}; unmatched: '
+                                    f'{"; ".join(unmatched) or "none"}', now_s)
+            return
+        if self.mode != 'lockstep' or (self.degraded and not self.waiting_for_recorder):
+            return
+        if now_s - self.step_wall_s > self.values['peer_timeout_s']:
+            if self.waiting_for_recorder:
+                role = RECORDER
+                what = f'acknowledgement (last acked step {self.last_recorder_ack_step})'
+            else:
+                role = self.silent_role()
+                what = 'torque command' if role == CONTROLLER else 'guidance command'
+            self.peer_lost(role, f'no {what} from the {role} for step {self.step} '
+                                 f'(t={self.step * self.period_s:.3f} s) within '
+                                 f'{self.values["peer_timeout_s"]} s', now_s)
+
+    def start(self, now_s: float) -> None:
+        self.started = True
+        self.stepping_started_wall_s = now_s
+        self.output.log(OK, f'all peers ready after {now_s - self.created_wall_s:.2f} s; '
+                            f'stepping')
+        self.publish_status(OK, 'running', RUN_RUNNING, now_s)
+        self.publish_state(now_s)
+        if self.mode != 'lockstep':
+            self.output.start_timer(self.period_s / self.values['realtime_factor'])
+
+    # ----------------------------------------------------------------- peers
+    def on_guidance_command(self, stamp_ns: int) -> None:
+        """Only to tell a silent guidance from a silent controller when the torque is late."""
+        self.counters['guidance_commands_received'] += 1
+        self.last_guidance_stamp_ns = stamp_ns
+
+    def silent_role(self) -> str:
+        """Who the awaited torque is stuck on: the guidance if its command is missing."""
+        if GUIDANCE in self.peers and self.last_guidance_stamp_ns < self.step * self.period_ns:
+            return GUIDANCE
+        return CONTROLLER
+
+    def peer_lost(self, role: str, reason: str, now_s: float) -> None:
+        """Apply ``peer_loss_policy`` to a peer that stopped answering."""
+        policy = self.values['peer_loss_policy']
+        self.counters['peers_lost'] += 1
+        if policy == 'abort':
+            self.end_run(ERROR, f'peer lost: {reason}', now_s, lost=role)
+            return
+        self.lost_roles.add(role)
+        self.output.log(ERROR, f'peer lost: {reason}; policy {policy}: flying on')
+        self.publish_status(WARN, f'degraded: {role} lost ({reason}); policy {policy}',
+                            RUN_DEGRADED, now_s, lost=role)
+        if role == RECORDER:
+            self.recorder_in_loop = False
+            if self.waiting_for_recorder:
+                self.waiting_for_recorder = False
+                self.publish_state(now_s)
+        elif self.mode == 'lockstep':
+            # Without the controller nothing answers: step from a fast wall-clock timer.
+            self.degraded = True
+            self.output.start_timer(DEGRADED_STEP_PERIOD_S)
+
+    def policy_torque(self) -> np.ndarray:
+        if self.values['peer_loss_policy'] == 'zero_torque':
+            return np.zeros(3)
+        return self.last_valid_torque_Nm
+
+    def on_recorder_ack(self, stamp_ns: int, now_s: float) -> None:
+        self.last_recorder_ack_step = stamp_ns // self.period_ns
+        if self.waiting_for_recorder and (self.step - self.last_recorder_ack_step
+                                          <= self.values['recorder_window_steps']):
+            self.waiting_for_recorder = False
+            self.publish_state(now_s)
+
+    # ----------------------------------------------------------------- stepping
+    def publish_state(self, now_s: float) -> None:
+        time_ns = self.step * self.period_ns
+        self.output.publish_state(time_ns, self.step % self.values['auxiliary_every_steps'] == 0)
+        # Degraded (controller lost): nobody answers, the degraded timer steps on.
+        self.awaiting_torque = not self.degraded
+        self.step_wall_s = now_s
+        if time_ns >= self.next_progress_ns and self.progress_period_ns > 0:
+            self.next_progress_ns += self.progress_period_ns
+            elapsed = now_s - self.stepping_started_wall_s
+            sim_s = time_ns * 1e-9
+            self.output.progress(sim_s, self.final_step * self.period_s, elapsed,
+                                 sim_s / elapsed if elapsed > 0 else 0.0)
+
+    def on_torque_command(self, stamp_ns: int, torque_x: float, torque_y: float,
+                          torque_z: float, now_s: float) -> None:
+        """A torque command: for the awaited step or counted and dropped."""
+        if not self.started or self.finished:
+            return
+        self.counters['torque_commands_received'] += 1
+        expected_ns = self.step * self.period_ns
+        if stamp_ns > expected_ns:
+            self.counters['future_stamp'] += 1
+            return
+        if stamp_ns < expected_ns or not self.awaiting_torque:
+            self.counters['stale_or_duplicate'] += 1
+            return
+        torque = np.array((torque_x, torque_y, torque_z))
+        if not np.all(np.isfinite(torque)):
+            self.counters['rejected_nonfinite'] += 1
+            torque = self.last_valid_torque_Nm
+        elif np.max(np.abs(torque)) > self.values['max_abs_torque_Nm']:
+            self.counters['rejected_absurd'] += 1
+            torque = self.last_valid_torque_Nm
+        self.last_valid_torque_Nm = torque
+        if self.mode == 'lockstep':
+            self.complete_step(torque, now_s)
+        else:
+            self.pending_torque_Nm = torque
+            self.awaiting_torque = False
+
+    def on_timer(self, now_s: float) -> None:
+        """The realtime tick, or in lockstep the degraded stepping without a controller."""
+        if self.mode == 'lockstep':
+            self.step_without_controller(now_s)
+        else:
+            self.realtime_tick(now_s)
+
+    def step_without_controller(self, now_s: float) -> None:
+        if self.finished or self.waiting_for_recorder:
+            return
+        self.counters['steps_without_controller'] += 1
+        self.complete_step(self.policy_torque(), now_s)
+
+    def realtime_tick(self, now_s: float) -> None:
+        if self.finished:
+            return
+        torque = self.pending_torque_Nm
+        if torque is None:
+            # Missed deadline: hold the last torque, count it.
+            self.counters['deadline_misses'] += 1
+            self.consecutive_misses += 1
+            torque = self.last_valid_torque_Nm
+            lost_after = self.values['peer_timeout_s'] * self.values['realtime_factor'] / (
+                self.period_s)
+            if self.consecutive_misses > lost_after and not self.lost_roles:
+                role = self.silent_role()
+                self.peer_lost(role, f'{self.consecutive_misses} consecutive deadline misses '
+                                     f'from the {role} (t={self.step * self.period_s:.3f} s)',
+                               now_s)
+                if self.finished:
+                    return
+            if self.lost_roles:
+                torque = self.policy_torque()
+        else:
+            self.consecutive_misses = 0
+        self.pending_torque_Nm = None
+        self.complete_step(torque, now_s)
+
+    def complete_step(self, commanded_Nm: np.ndarray, now_s: float) -> None:
+        """Apply saturation and disturbance for step k, integrate to k+1, publish.
+
+        The state of k+1 goes out first (the controller and the guidance wait
+        for it); the applied and disturbance torques of step k, read only by
+        the recorder, follow, off the critical path of the lockstep cycle.
+        """
+        self.awaiting_torque = False
+        time_ns = self.step * self.period_ns
+        time_s = time_ns * 1e-9
+        applied = self.model.applied_torque(commanded_Nm, self.period_s)
+        disturbance = self.model.disturbance_torque(time_s)
+        self.counters['steps'] = self.step + 1
+        if self.step >= self.final_step:
+            self.output.publish_step_torques(time_ns, applied, disturbance)
+            self.end_run(OK, 'finished', now_s)
+            return
+        try:
+            self.model.advance(time_s, self.period_s, applied)
+        except InvalidStateError as error:
+            self.output.publish_step_torques(time_ns, applied, disturbance)
+            self.end_run(ERROR, f'plant state invalid at t={time_s + self.period_s:.3f} s: '
+                                f'{error}', now_s)
+            return
+        self.step += 1
+        if self.mode == 'lockstep' and self.recorder_in_loop and (
+                self.step - self.last_recorder_ack_step > self.values['recorder_window_steps']):
+            self.output.publish_step_torques(time_ns, applied, disturbance)
+            self.waiting_for_recorder = True
+            self.step_wall_s = now_s
+            return
+        self.publish_state(now_s)
+        self.output.publish_step_torques(time_ns, applied, disturbance)
+
+    # ----------------------------------------------------------------- the end
+    def status_values(self, now_s: float) -> dict:
+        values = dict(self.counters)
+        values['final_step'] = self.final_step
+        values['period_ns'] = self.period_ns
+        values['sim_time_s'] = self.step * self.period_s
+        if self.stepping_started_wall_s is not None:
+            values['stepping_wall_s'] = now_s - self.stepping_started_wall_s
+            values['startup_wall_s'] = self.stepping_started_wall_s - self.created_wall_s
+        for name, count in self.output.published.items():
+            values[f'published:{name}'] = count
+        return values
+
+    def publish_status(self, level: int, message: str, state: str, now_s: float,
+                       lost: str = '') -> None:
+        values = {'state': state, **self.status_values(now_s)}
+        if lost:
+            values['lost_peer'] = lost
+        self.output.status(level, message, values)
+
+    def end_run(self, level: int, reason: str, now_s: float, state: str | None = None,
+                lost: str = '') -> None:
+        """Finish (OK), abort (ERROR) or interrupt the run once; later calls do nothing."""
+        if self.finished:
+            return
+        self.finished = True
+        self.end_reason = reason
+        self.exit_code = EXIT_OK if level == OK else EXIT_RUN_FAILED
+        if state is None:
+            state = RUN_FINISHED if level == OK else RUN_ABORTED
+        self.publish_status(level, reason, state, now_s, lost)
+        summary = ' '.join(f'{key}={format_value(value)}'
+                           for key, value in self.status_values(now_s).items())
+        self.output.log(level, f'run {"finished" if level == OK else "aborted"}: {reason} | '
+                               f'{summary}')
+
+    def interrupt(self, reason: str, now_s: float) -> None:
+        """A signal or shutdown before the end: state interrupted, exit code 1."""
+        self.end_run(WARN, reason, now_s, RUN_INTERRUPTED)

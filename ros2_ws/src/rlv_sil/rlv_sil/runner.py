@@ -1,0 +1,317 @@
+"""The runner's Python API: one scenario through the whole graph, as processes.
+
+Starts recorder, controller, guidance and plant as separate processes (the
+executables ``ros2 run`` would start), waits for the plant to finish the
+scenario, stops every process it started (SIGINT, then SIGTERM, then SIGKILL
+after grace periods), then summarises the recording. ``scripts/sil.sh`` (the
+``sil`` executable, ``rlv_sil.sil_runner``) and the reproduction call
+``run_scenario``. What the nodes report comes from their status files
+(``rlv_common.status_file``), never from their log text.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+
+from rlv_common import status_file
+from rlv_common.domain import DomainUnavailable, acquire_domain_id
+from rlv_common.params import ConfigurationError
+from rlv_common.resolve import ExecutableNotFound, executable_path
+from rlv_sil import scenario as scenarios
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+GRAPH_ROLES = ('plant', 'guidance', 'controller', 'recorder')
+EXECUTABLES = {
+    'recorder': ('rlv_sil', 'recorder'),
+    'controller': ('rlv_controller', 'controller_node'),
+    'guidance': ('rlv_guidance', 'guidance_node'),
+    'plant': ('rlv_plant', 'plant_node'),
+}
+START_ORDER = ('recorder', 'controller', 'guidance', 'plant')
+STOP_ORDER = ('plant', 'guidance', 'controller', 'recorder')   # the plant's final status first
+STOP_GRACE_S = 5.0
+POLL_S = 0.05
+RECORDER_NICENESS = 5   # the recorder is flow-controlled: let the control loop go first
+
+
+@dataclass
+class RunOutcome:
+    exit_code: int                 # EXIT_OK, EXIT_FAILED or EXIT_INTERRUPTED
+    failure: str | None            # one-line reason when the run failed
+    run_dir: str
+    wall_s: float
+    summary: dict | None           # what summary.json holds (None: nothing recorded)
+
+
+def _die_with_parent(niceness: int = 0) -> None:
+    """In the child: get SIGTERM when the runner dies, so no node outlives its run.
+
+    The nodes run in their own sessions (a terminal's Ctrl-C reaches only the
+    runner, which then stops them in order); without this a killed runner would
+    leave orphans on its ROS domain.
+    """
+    try:
+        import ctypes
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(1, signal.SIGTERM)     # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+    if niceness:
+        os.nice(niceness)
+
+
+class NodeProcess:
+    """One node of the graph as a child process, its output in a log file.
+
+    ``keep_fds``: file descriptors the child inherits (the domain lock: it stays
+    held while any node of the run is alive).
+    """
+
+    def __init__(self, role: str, command: list[str], env: dict, log_path: str,
+                 status_dir: str, keep_fds=(), niceness: int = 0):
+        self.role = role
+        self.status_dir = status_dir
+        with open(log_path, 'w', encoding='utf-8') as log:
+            self.process = subprocess.Popen(command, env=env, stdout=log,
+                                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                            start_new_session=True,
+                                            preexec_fn=lambda: _die_with_parent(niceness),
+                                            pass_fds=tuple(keep_fds))
+
+    def poll(self):
+        return self.process.poll()
+
+    def status(self) -> dict:
+        return status_file.read(self.status_dir, self.role) or {}
+
+    def reason(self) -> str:
+        """The node's own last word on why it stopped."""
+        return self.status().get('message') or 'no message'
+
+    def stop(self) -> None:
+        """SIGINT, then SIGTERM, then SIGKILL, each after a grace period."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if self.process.poll() is not None:
+                break
+            try:
+                self.process.send_signal(sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.process.wait(timeout=STOP_GRACE_S)
+            except subprocess.TimeoutExpired:
+                continue
+
+
+def describe_exit(code: int) -> str:
+    if code is not None and code < 0:
+        try:
+            return f'killed by {signal.Signals(-code).name}'
+        except ValueError:
+            return f'killed by signal {-code}'
+    return f'exit code {code}'
+
+
+def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort',
+              peer_timeout_s: float = 10.0, on_progress=None) -> str | None:
+    """Wait for the run to end; return None on success, else a one-line reason.
+
+    A peer that dies is named. With ``peer_loss_policy`` abort the plant is
+    given its peer timeout to notice and record why before the graph stops;
+    with hold / zero_torque the plant flies on and the run still completes.
+    ``on_progress(plant_status)`` is called with the plant's status file.
+    """
+    plant = processes['plant']
+    dead: dict[str, int] = {}
+    last_progress = None
+    while plant.poll() is None:
+        for role, node in processes.items():
+            if role == 'plant' or role in dead or node.poll() in (None, 0):
+                continue
+            dead[role] = node.poll()
+        if dead and peer_loss_policy == 'abort':
+            try:
+                plant.process.wait(timeout=peer_timeout_s + 5.0)
+            except subprocess.TimeoutExpired:
+                pass
+            break
+        if on_progress is not None:
+            current = plant.status()
+            if current.get('sim_time_s') != last_progress:
+                last_progress = current.get('sim_time_s')
+                on_progress(current)
+        time.sleep(POLL_S)
+    code = plant.poll()
+    if dead:
+        names = ', '.join(f'{role} node died ({describe_exit(code_)}: '
+                          f'{processes[role].reason()})' for role, code_ in dead.items())
+        plant_note = (f'plant: {plant.reason()}' if code not in (None, 0)
+                      else f'plant flew on with policy {peer_loss_policy}' if code == 0
+                      else 'plant stopped')
+        return f'{names}; {plant_note}'
+    if code != 0:
+        return f'plant exited with {describe_exit(code)}: {plant.reason()}'
+    recorder = processes['recorder']
+    try:
+        recorder.process.wait(timeout=30.0)
+    except subprocess.TimeoutExpired:
+        return 'recorder did not finish within 30 s after the plant'
+    if recorder.poll() != 0:
+        return f'recorder exited with {describe_exit(recorder.poll())}: {recorder.reason()}'
+    return None
+
+
+def node_commands(param_files: dict, guidance_replay: str | None,
+                  recorder_params=()) -> dict[str, list[str]]:
+    commands = {}
+    for role in START_ORDER:
+        try:
+            path = executable_path(*EXECUTABLES[role])
+        except ExecutableNotFound as error:
+            raise ConfigurationError(str(error)) from None
+        commands[role] = [path, '--ros-args', '--params-file', param_files[role]]
+    for assignment in recorder_params:
+        if ':=' not in assignment:
+            raise ConfigurationError(f'--recorder-param needs NAME:=VALUE, got {assignment!r}')
+        commands['recorder'] += ['-p', assignment]
+    if guidance_replay:
+        if not os.path.exists(guidance_replay):
+            raise ConfigurationError(f'--guidance-replay: {guidance_replay} not found')
+        commands['guidance'] = [
+            executable_path('rlv_sil', 'replay'), os.path.abspath(guidance_replay),
+            '--follow-clock', '--role', 'guidance', '--topics', '/rlv/guidance/command',
+            '--graph-roles', ','.join(GRAPH_ROLES)]
+    return commands
+
+
+def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
+                  launch_time_ns=None) -> dict:
+    # Imported here: reading MCAP pulls in rclpy's serialisation, not needed before.
+    from rlv_analysis.metrics import compute_metrics
+    from rlv_analysis.run_data import (find_mcap, iter_raw_messages, load_series,
+                                       state_stream_digest)
+    from rlv_common import contract
+    series, statuses = load_series(run_dir)
+    final = statuses[-1] if statuses else None
+    values = {item.key: item.value for item in final.values} if final else {}
+    stepping_s = float(values.get('stepping_wall_s', 'nan'))
+    startup_s = float(values.get('startup_wall_s', 'nan'))
+    if launch_time_ns is not None:
+        for _, first_clock in iter_raw_messages(run_dir, [contract.CLOCK.name]):
+            startup_s = (first_clock.log_time - launch_time_ns) * 1e-9
+            break
+    sim_s = float(values.get('sim_time_s', 'nan'))
+    metrics = compute_metrics(series, torque_limit)
+    law_bound_Nm, law_bound_differs = law_bound
+    return {
+        'scenario': scenario.name,
+        'controller': scenario.controller,
+        'mode': scenario.mode,
+        'control_rate_hz': scenario.control_rate_hz,
+        'duration_s': scenario.duration_s,
+        'torque_limit': 'none' if torque_limit is None else f'{torque_limit[0]:g} N m',
+        'law_torque_limit_Nm': law_bound_Nm,
+        'law_torque_limit_differs_from_plant': law_bound_differs,
+        'plant_final_status': final.message if final else None,
+        'plant_counters': {k: v for k, v in values.items() if not k.startswith('published:')
+                           and k not in ('stepping_wall_s', 'startup_wall_s', 'sim_time_s',
+                                         'period_ns', 'final_step')},
+        'timing': {'wall_s': wall_s, 'startup_s': startup_s, 'stepping_s': stepping_s,
+                   'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
+                   'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')},
+        'metrics': metrics,
+        'state_digest_sha256': state_stream_digest(run_dir),
+        'mcap': find_mcap(run_dir),
+    }
+
+
+def _write(path: str, text: str) -> None:
+    with open(path, 'w', encoding='utf-8') as handle:
+        handle.write(text)
+
+
+def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto',
+                 guidance_replay: str | None = None, recorder_params=(), report: bool = True,
+                 on_start=None, on_progress=None, on_summary=None, log=None) -> RunOutcome:
+    """Fly ``scenario`` through the four-process graph into ``run_dir``.
+
+    ``on_start(domain_id)`` runs once the graph is about to start,
+    ``on_progress(plant_status)`` while it steps, ``on_summary(summary)`` once
+    summary.json is written (before the report); ``log(line)`` receives the
+    runner's own remarks (default: discarded). Raises ConfigurationError for
+    a bad scenario or set-up (nothing started then); KeyboardInterrupt stops
+    the graph cleanly and returns EXIT_INTERRUPTED.
+    """
+    log = log or (lambda line: None)
+    if os.path.exists(os.path.join(run_dir, 'run.mcap')):
+        raise ConfigurationError(f'{run_dir} already holds a run; choose another output')
+    status_dir = os.path.join(run_dir, 'status')
+    os.makedirs(os.path.join(run_dir, 'logs'), exist_ok=True)
+    os.makedirs(status_dir, exist_ok=True)
+    param_files = scenarios.node_parameter_files(scenario, run_dir, GRAPH_ROLES)
+    plant_values = scenarios.read_params_file(param_files['plant'], 'plant')
+    torque_limit = scenarios.torque_limit_of(scenario, plant_values)
+    law_bound = scenarios.law_design_bound_Nm(scenario, plant_values)
+    commands = node_commands(param_files, guidance_replay, recorder_params)
+    try:
+        domain, domain_lock = acquire_domain_id(domain_id)
+    except DomainUnavailable as error:
+        raise ConfigurationError(str(error)) from None
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONUNBUFFERED='1', **{status_file.STATUS_DIR_ENV: os.path.abspath(status_dir)})
+    if on_start is not None:
+        on_start(domain)
+    started_wall = time.monotonic()
+    launch_time_ns = time.time_ns()
+    processes: dict[str, NodeProcess] = {}
+    interrupted = False
+    try:
+        for role in START_ORDER:
+            nice = (RECORDER_NICENESS if role == 'recorder'
+                    and os.environ.get('RLV_RECORDER_NICE', '1') == '1' else 0)
+            processes[role] = NodeProcess(role, commands[role], env,
+                                          os.path.join(run_dir, 'logs', f'{role}.log'),
+                                          status_dir, keep_fds=(domain_lock.fileno(),),
+                                          niceness=nice)
+        failure = supervise(processes, plant_values.get('peer_loss_policy', 'abort'),
+                            float(plant_values.get('peer_timeout_s', 10.0)), on_progress)
+    except KeyboardInterrupt:
+        interrupted = True
+        failure = 'interrupted by Ctrl-C (or SIGTERM)'
+    finally:
+        for role in STOP_ORDER:
+            if role in processes:
+                processes[role].stop()
+        domain_lock.close()
+    wall_s = time.monotonic() - started_wall
+    summary = None
+    if os.path.exists(os.path.join(run_dir, 'run.mcap')):
+        try:
+            summary = build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
+                                    launch_time_ns)
+        except Exception as error:  # noqa: BLE001 - the run's verdict must still be given
+            failure = failure or f'cannot summarise the recording: {error}'
+    if summary is not None:
+        summary['result'] = 'ok' if failure is None else f'failed: {failure}'
+        _write(os.path.join(run_dir, 'summary.json'),
+               json.dumps(summary, indent=2, allow_nan=True))
+        if on_summary is not None:
+            on_summary(summary)
+        if report:
+            try:
+                from rlv_analysis.report import write_report
+                write_report(run_dir)
+                log(f'report {os.path.join(run_dir, "report.md")}')
+            except Exception as error:  # noqa: BLE001 - a report problem must not hide the verdict
+                log(f'warning: no report: {error}')
+    if failure is not None:
+        # A failed run never looks like a success: the reason sits beside the data.
+        _write(os.path.join(run_dir, 'FAILED'), failure + '\n')
+    exit_code = (EXIT_OK if failure is None else EXIT_INTERRUPTED if interrupted
+                 else EXIT_FAILED)
+    return RunOutcome(exit_code, failure, run_dir, wall_s, summary)
