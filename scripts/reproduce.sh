@@ -7,6 +7,11 @@
 #   scripts/reproduce.sh --quick --skip-sweep --out /tmp/repro
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
 export MPLBACKEND=Agg
-out=()
-case " $* " in *" --out "*|*" --out="*) ;; *) out=(--out "$RLV_ROOT/docs/reproduction") ;; esac
-rlv_exec rlv_sil reproduce "${out[@]}" "$@"
+# The report goes to docs/reproduction/, the recorded runs to runs/ (not tracked).
+defaults=()
+case " $* " in *" --out "*|*" --out="*) ;; *) defaults+=(--out "$RLV_ROOT/docs/reproduction") ;; esac
+case " $* " in
+    *" --work-dir "*|*" --work-dir="*) ;;
+    *) defaults+=(--work-dir "$RLV_ROOT/runs/reproduction-$(date -u +%Y%m%dT%H%M%SZ)") ;;
+esac
+rlv_exec rlv_sil reproduce "${defaults[@]}" "$@"
