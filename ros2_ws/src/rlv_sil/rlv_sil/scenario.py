@@ -144,16 +144,11 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
         result.law_torque_limit_Nm = None
     elif law_torque_limit is not None:
         result.law_torque_limit_Nm = law_torque_limit
-    if controller is not None:
-        result.controller = controller
-    if guidance is not None:
-        result.guidance = guidance
-    if duration_s is not None:
-        result.duration_s = duration_s
-    if rate_hz is not None:
-        result.control_rate_hz = rate_hz
-    if mode is not None:
-        result.mode = mode
+    for attribute, value in (('controller', controller), ('guidance', guidance),
+                             ('duration_s', duration_s), ('control_rate_hz', rate_hz),
+                             ('mode', mode)):
+        if value is not None:
+            setattr(result, attribute, value)
     if torque_limit is not None:
         if torque_limit == 'none':
             result.plant['torque_limit_mode'] = 'none'
