@@ -8,7 +8,7 @@ plant:
     mode: lockstep                  # lockstep | realtime
     control_rate_hz: 100.0          # one step per control period
     duration_s: 20.0
-    integration_substeps: 10        # RK4 sub-steps per period (1 ms at 100 Hz)
+    integration_substeps: 1         # RK4 sub-steps per period: 1 meets the error budget (docs/performance.md)
     realtime_factor: 1.0            # realtime mode only
     inertia_error_scale: 0.2        # true J = 1.2 J0
     inertia_error_matrix_kgm2: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

@@ -82,6 +82,10 @@ class Disturbance:
     def torque_Nm(self, time_s: float) -> np.ndarray:
         return np.zeros(3)
 
+    def breakpoints_s(self, start_s: float, end_s: float) -> list[float]:
+        """Times strictly inside (start, end) where d(t) has a kink (the plant cuts there)."""
+        return []
+
 
 class NoDisturbance(Disturbance):
     pass
@@ -123,6 +127,9 @@ class StepDisturbance(Disturbance):
     def torque_Nm(self, time_s: float) -> np.ndarray:
         return self.value_Nm.copy() if time_s >= self.step_time_s else np.zeros(3)
 
+    def breakpoints_s(self, start_s: float, end_s: float) -> list[float]:
+        return [self.step_time_s] if start_s < self.step_time_s < end_s else []
+
 
 class BandLimitedRandomDisturbance(Disturbance):
     """Gaussian noise through a first-order low-pass, independent per axis, seeded.
@@ -157,6 +164,13 @@ class BandLimitedRandomDisturbance(Disturbance):
                 previous = self.decay * previous + self.gain * noise[row]
                 block[row] = previous
             self.samples = np.vstack((self.samples, block))
+
+    def breakpoints_s(self, start_s: float, end_s: float) -> list[float]:
+        """The sample grid inside (start, end); points within 1 ns of an end are not cuts."""
+        period = self.sample_period_s
+        first = math.floor(start_s / period) + 1
+        return [index * period for index in range(first, math.ceil(end_s / period) + 1)
+                if start_s + 1e-9 < index * period < end_s - 1e-9]
 
     def torque_Nm(self, time_s: float) -> np.ndarray:
         if time_s < 0.0:

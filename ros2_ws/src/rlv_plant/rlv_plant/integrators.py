@@ -28,3 +28,11 @@ def rk4_integrate(derivative: Derivative, time_s: float, state: np.ndarray,
     for index in range(substeps):
         state = rk4_step(derivative, time_s + index * step_s, state, step_s)
     return state
+
+
+def rk4_sample_times(time_s: float, duration_s: float, substeps: int) -> list[tuple]:
+    """Per step of ``rk4_integrate``: the times (t, t + h/2, t + h) its derivative is called at."""
+    step_s = duration_s / substeps
+    half = 0.5 * step_s
+    return [(start, start + half, start + step_s)
+            for start in (time_s + index * step_s for index in range(substeps))]

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rlv_plant import six_dof
+from rlv_plant import kernel, six_dof
 from rlv_plant.injections import Disturbance, NoDisturbance, TorqueLimit, TorqueRateLimit
-from rlv_plant.integrators import rk4_integrate
+from rlv_plant.integrators import rk4_integrate, rk4_sample_times
 from rlv_plant.six_dof import SixDofModel, VehicleProperties
 
 # Beyond these the equations are singular or meaningless: the run is void.
@@ -29,7 +29,7 @@ class PlantConfig:
     torque_limit: TorqueLimit = field(default_factory=TorqueLimit)
     torque_rate_limit: TorqueRateLimit = field(default_factory=TorqueRateLimit)
     disturbance: Disturbance = field(default_factory=NoDisturbance)
-    integration_substeps: int = 10             # RK4 steps per control period
+    integration_substeps: int = 1              # RK4 steps per control period
     # Translational initial state and model switches.
     initial_altitude_m: float = 40_000.0
     initial_longitude_rad: float = 0.0
@@ -75,6 +75,7 @@ class PlantModel:
             attitude, rate))
         self.last_applied_Nm = np.zeros(3)
         self.check_state()
+        self.compiled = kernel.CompiledStep.for_model(self.dynamics, self.state)
 
     @property
     def attitude_rad(self) -> np.ndarray:
@@ -119,20 +120,41 @@ class PlantModel:
         return self.config.disturbance.torque_Nm(time_s)
 
     def advance(self, time_s: float, period_s: float, applied_Nm: np.ndarray) -> None:
-        """Integrate from ``time_s`` over ``period_s`` with the applied torque held."""
+        """Integrate from ``time_s`` over ``period_s`` with the applied torque held.
+
+        The period is split at the disturbance's breakpoints (the random one's
+        sample grid, a step's time) so RK4 never straddles a kink: an injected
+        disturbance acts exactly whatever ``integration_substeps`` is.
+        """
         disturbance = self.config.disturbance
         dynamics = self.dynamics
 
         def derivative(t: float, x: np.ndarray) -> np.ndarray:
             return dynamics.derivative(x, applied_Nm + disturbance.torque_Nm(t))
 
-        try:
-            state = rk4_integrate(derivative, time_s, self.state, period_s,
-                                  self.config.integration_substeps)
-        except (ValueError, ZeroDivisionError, OverflowError) as error:
-            raise InvalidStateError(f'dynamics failed ({error})') from None
+        state = self.state
+        for start_s, duration_s, substeps in integration_segments(
+                time_s, period_s, self.config.integration_substeps,
+                disturbance.breakpoints_s(time_s, time_s + period_s)):
+            try:
+                compiled = self._integrate_compiled(state, start_s, duration_s, substeps,
+                                                    applied_Nm)
+                state = (rk4_integrate(derivative, start_s, state, duration_s, substeps)
+                         if compiled is None else compiled)
+            except (ValueError, ZeroDivisionError, OverflowError) as error:
+                raise InvalidStateError(f'dynamics failed ({error})') from None
         self.state = state
         self.check_state()
+
+    def _integrate_compiled(self, state, start_s, duration_s, substeps, applied_Nm):
+        """The kernel's result, or None: then the pure-Python path takes the segment."""
+        if self.compiled is None:
+            return None
+        disturbance = self.config.disturbance
+        torque = np.array([[applied_Nm + disturbance.torque_Nm(t) for t in times]
+                           for times in rk4_sample_times(start_s, duration_s, substeps)])
+        ok, result = self.compiled.integrate(state, torque, substeps, duration_s / substeps)
+        return result if ok else None
 
     def check_state(self) -> None:
         state = self.state
@@ -154,3 +176,16 @@ class PlantModel:
                 raise InvalidStateError(
                     f'flight-path angle {math.degrees(state[six_dof.GAMMA]):.1f} deg reached '
                     f'the {math.degrees(MAX_ABS_FLIGHT_PATH_RAD):.0f} deg validity limit')
+
+
+def integration_segments(time_s: float, period_s: float, substeps: int, breakpoints_s):
+    """(start, duration, RK4 steps) pieces of one period, cut at ``breakpoints_s``.
+
+    Without breakpoints: the whole period in ``substeps`` steps. With them, each
+    piece gets its share of the steps (at least one).
+    """
+    if not breakpoints_s:
+        return [(time_s, period_s, substeps)]
+    edges = [time_s, *breakpoints_s, time_s + period_s]
+    return [(start, end - start, max(1, math.ceil(substeps * (end - start) / period_s - 1e-9)))
+            for start, end in zip(edges, edges[1:])]

@@ -29,7 +29,7 @@ PARAMETERS = (
                   'pace steps to the wall clock', choices=('lockstep', 'realtime')),
     ParameterSpec('control_rate_hz', 100.0, 'control (step) rate in Hz', 1.0, 10000.0),
     ParameterSpec('duration_s', 20.0, 'simulated duration in s', 0.0, 1.0e5),
-    ParameterSpec('integration_substeps', 10, 'RK4 sub-steps per control period', 1, 10000),
+    ParameterSpec('integration_substeps', 1, 'RK4 sub-steps per control period (1 meets the error budget, docs/performance.md)', 1, 10000),
     ParameterSpec('realtime_factor', 1.0, 'realtime mode: simulated s per wall s', 0.01, 100.0),
     ParameterSpec('nominal_inertia_kgm2', list(NOMINAL_INERTIA_KGM2),
                   'nominal inertia J0, row-major 3x3, kg m^2', length=9),

@@ -128,60 +128,6 @@ class SixDofModel:
         span, chord = self.vehicle.reference_span_m, self.vehicle.reference_chord_m
         return qs * span * c_roll, qs * chord * c_pitch, qs * span * c_yaw
 
-    def translational_rates(self, state, lift, drag, side):
-        """(r', lon', lat', V', gamma', chi') per the module docstring."""
-        radius, _, lat, speed, gamma, chi = state[0:6]
-        sigma = state[SIGMA]
-        mass = self.vehicle.mass_kg
-        g = EARTH_MU_M3PS2 / (radius * radius)
-        w = self.earth_rate
-        sg, cg = math.sin(gamma), math.cos(gamma)
-        sc, cc = math.sin(chi), math.cos(chi)
-        sl, cl = math.sin(lat), math.cos(lat)
-        ss, cs = math.sin(sigma), math.cos(sigma)
-        radius_dot = speed * sg
-        longitude_dot = speed * cg * sc / (radius * cl)
-        latitude_dot = speed * cg * cc / radius
-        speed_dot = (-drag / mass - g * sg
-                     + w * w * radius * cl * (sg * cl - cg * sl * cc))
-        gamma_dot = ((lift * cs - side * ss) / mass - (g - speed * speed / radius) * cg
-                     + 2.0 * w * speed * cl * sc
-                     + w * w * radius * cl * (cg * cl + sg * sl * cc)) / speed
-        chi_dot = ((lift * ss + side * cs) / (mass * cg)
-                   + speed * speed / radius * cg * sc * sl / cl
-                   - 2.0 * w * speed * (sg / cg * cc * cl - sl)
-                   + w * w * radius * sc * sl * cl / cg) / speed
-        return radius_dot, longitude_dot, latitude_dot, speed_dot, gamma_dot, chi_dot
-
-    def velocity_frame_rate(self, state, rates) -> tuple[float, float, float]:
-        """omega_V/I expressed in the velocity frame (rad/s).
-
-        Scalar form of gamma' y + chi' (-sin g, 0, cos g) + Ry(gamma) Rz(chi) w_NED:
-        on 3-vectors plain floats are several times faster than numpy here.
-        """
-        _, longitude_dot, latitude_dot, _, gamma_dot, chi_dot = rates
-        lat, gamma, chi = state[LATITUDE], state[GAMMA], state[CHI]
-        sl, cl = math.sin(lat), math.cos(lat)
-        sg, cg = math.sin(gamma), math.cos(gamma)
-        sc, cc = math.sin(chi), math.cos(chi)
-        rotation = longitude_dot + self.earth_rate
-        n1, n2, n3 = rotation * cl, -latitude_dot, -rotation * sl
-        m1, m2 = cc * n1 + sc * n2, -sc * n1 + cc * n2          # Rz(chi)
-        return (-chi_dot * sg + cg * m1 - sg * n3,               # Ry(gamma)
-                gamma_dot + m2,
-                chi_dot * cg + sg * m1 + cg * n3)
-
-    @staticmethod
-    def body_from_velocity(alpha, beta, sigma, vector) -> tuple[float, float, float]:
-        """C_BV vector = Ry(alpha) Rz(-beta) Rx(sigma) vector, in scalars."""
-        w1, w2, w3 = vector
-        ss, cs = math.sin(sigma), math.cos(sigma)
-        sb, cb = math.sin(beta), math.cos(beta)
-        sa, ca = math.sin(alpha), math.cos(alpha)
-        a2, a3 = cs * w2 + ss * w3, -ss * w2 + cs * w3             # Rx(sigma)
-        b1, b2 = cb * w1 - sb * a2, sb * w1 + cb * a2               # Rz(-beta)
-        return ca * b1 - sa * a3, b2, sa * b1 + ca * a3             # Ry(alpha)
-
     # ------------------------------------------------------------------ total
     def derivative(self, state: np.ndarray, torque_Nm) -> np.ndarray:
         """d state / dt for the total external torque (applied + disturbance), N m.
@@ -190,37 +136,96 @@ class SixDofModel:
         than indexing numpy scalars, and this runs four times per RK4 sub-step.
         """
         x = state.tolist()
-        alpha, beta, sigma, p, q, r = x[6:12]
         tx, ty, tz = torque_Nm.tolist() if isinstance(torque_Nm, np.ndarray) else torque_Nm
-        sa, ca = math.sin(alpha), math.cos(alpha)
-        tb, secb = math.tan(beta), 1.0 / math.cos(beta)
         moment = (0.0, 0.0, 0.0)
         if self.translational or self.aerodynamic_moments:
             air = self.air_data(x)
             moment = self.aerodynamic_moment_Nm(x, air)
         if self.translational:
             lift, drag, side = self.forces_N(x, air)
-            rates = self.translational_rates(x, lift, drag, side)
-            coupling = self.body_from_velocity(alpha, beta, sigma,
-                                               self.velocity_frame_rate(x, rates))
-            relative_p, relative_q, relative_r = p - coupling[0], q - coupling[1], r - coupling[2]
+            rates = translational_rates(x[0], x[2], x[3], x[4], x[5], x[SIGMA], lift, drag,
+                                        side, self.vehicle.mass_kg, self.earth_rate)
         else:
             rates = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-            relative_p, relative_q, relative_r = p, q, r
-        (j11, j12, j13), (j21, j22, j23), (j31, j32, j33) = self.inertia_rows
-        (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = self.inertia_inv_rows
-        hx = j11 * p + j12 * q + j13 * r
-        hy = j21 * p + j22 * q + j23 * r
-        hz = j31 * p + j32 * q + j33 * r
-        mx = tx + moment[0] - (q * hz - r * hy)
-        my = ty + moment[1] - (r * hx - p * hz)
-        mz = tz + moment[2] - (p * hy - q * hx)
-        return np.array((
-            *rates,
-            # [alpha', beta', sigma'] = R(alpha, beta) (omega - C_BV omega_V/I)
-            -ca * tb * relative_p + relative_q - sa * tb * relative_r,
+        return np.array(rates + rotational_rates(
+            x, rates, self.translational, self.earth_rate, tx + moment[0], ty + moment[1],
+            tz + moment[2], self.inertia_rows, self.inertia_inv_rows))
+
+
+# Scalar pieces of the derivative, module functions so that rlv_plant.kernel
+# compiles these very lines: one set of equations for both paths.
+def translational_rates(radius, lat, speed, gamma, chi, sigma, lift, drag, side, mass, w):
+    """(r', lon', lat', V', gamma', chi') per the module docstring; w the Earth rate."""
+    g = EARTH_MU_M3PS2 / (radius * radius)
+    sg, cg = math.sin(gamma), math.cos(gamma)
+    sc, cc = math.sin(chi), math.cos(chi)
+    sl, cl = math.sin(lat), math.cos(lat)
+    ss, cs = math.sin(sigma), math.cos(sigma)
+    radius_dot = speed * sg
+    longitude_dot = speed * cg * sc / (radius * cl)
+    latitude_dot = speed * cg * cc / radius
+    speed_dot = (-drag / mass - g * sg
+                 + w * w * radius * cl * (sg * cl - cg * sl * cc))
+    gamma_dot = ((lift * cs - side * ss) / mass - (g - speed * speed / radius) * cg
+                 + 2.0 * w * speed * cl * sc
+                 + w * w * radius * cl * (cg * cl + sg * sl * cc)) / speed
+    chi_dot = ((lift * ss + side * cs) / (mass * cg)
+               + speed * speed / radius * cg * sc * sl / cl
+               - 2.0 * w * speed * (sg / cg * cc * cl - sl)
+               + w * w * radius * sc * sl * cl / cg) / speed
+    return radius_dot, longitude_dot, latitude_dot, speed_dot, gamma_dot, chi_dot
+
+
+def velocity_frame_rate(lat, gamma, chi, longitude_dot, latitude_dot, gamma_dot, chi_dot, w):
+    """omega_V/I expressed in the velocity frame (rad/s).
+
+    Scalar form of gamma' y + chi' (-sin g, 0, cos g) + Ry(gamma) Rz(chi) w_NED:
+    on 3-vectors plain floats are several times faster than numpy here.
+    """
+    sl, cl = math.sin(lat), math.cos(lat)
+    sg, cg = math.sin(gamma), math.cos(gamma)
+    sc, cc = math.sin(chi), math.cos(chi)
+    rotation = longitude_dot + w
+    n1, n2, n3 = rotation * cl, -latitude_dot, -rotation * sl
+    m1, m2 = cc * n1 + sc * n2, -sc * n1 + cc * n2          # Rz(chi)
+    return (-chi_dot * sg + cg * m1 - sg * n3,               # Ry(gamma)
+            gamma_dot + m2,
+            chi_dot * cg + sg * m1 + cg * n3)
+
+
+def body_from_velocity(alpha, beta, sigma, w1, w2, w3):
+    """C_BV vector = Ry(alpha) Rz(-beta) Rx(sigma) vector, in scalars."""
+    ss, cs = math.sin(sigma), math.cos(sigma)
+    sb, cb = math.sin(beta), math.cos(beta)
+    sa, ca = math.sin(alpha), math.cos(alpha)
+    a2, a3 = cs * w2 + ss * w3, -ss * w2 + cs * w3             # Rx(sigma)
+    b1, b2 = cb * w1 - sb * a2, sb * w1 + cb * a2               # Rz(-beta)
+    return ca * b1 - sa * a3, b2, sa * b1 + ca * a3             # Ry(alpha)
+
+
+def rotational_rates(x, rates, translational, w, mx_ext, my_ext, mz_ext, inertia, inertia_inv):
+    """(alpha', beta', sigma', p', q', r') for the total external moment (N m)."""
+    alpha, beta, sigma, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
+    sa, ca = math.sin(alpha), math.cos(alpha)
+    tb, secb = math.tan(beta), 1.0 / math.cos(beta)
+    relative_p, relative_q, relative_r = p, q, r
+    if translational:
+        v1, v2, v3 = velocity_frame_rate(x[2], x[4], x[5], rates[1], rates[2], rates[4],
+                                         rates[5], w)
+        c1, c2, c3 = body_from_velocity(alpha, beta, sigma, v1, v2, v3)
+        relative_p, relative_q, relative_r = p - c1, q - c2, r - c3
+    (j11, j12, j13), (j21, j22, j23), (j31, j32, j33) = inertia
+    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = inertia_inv
+    hx = j11 * p + j12 * q + j13 * r
+    hy = j21 * p + j22 * q + j23 * r
+    hz = j31 * p + j32 * q + j33 * r
+    mx = mx_ext - (q * hz - r * hy)
+    my = my_ext - (r * hx - p * hz)
+    mz = mz_ext - (p * hy - q * hx)
+    # [alpha', beta', sigma'] = R(alpha, beta) (omega - C_BV omega_V/I)
+    return (-ca * tb * relative_p + relative_q - sa * tb * relative_r,
             sa * relative_p - ca * relative_r,
             secb * (ca * relative_p + sa * relative_r),
             i11 * mx + i12 * my + i13 * mz,
             i21 * mx + i22 * my + i23 * mz,
-            i31 * mx + i32 * my + i33 * mz))
+            i31 * mx + i32 * my + i33 * mz)
