@@ -62,7 +62,17 @@ def drain(executor, node, quiet_spins: int = 3, limit_s: float = 2.0) -> None:
 
 def run(node_class, args=None, name: str | None = None) -> int:
     """Run one node in its own process; returns the exit code."""
-    label = name or node_class.__name__
+    return run_composed([(name or node_class.__name__, node_class)], args)
+
+
+def run_composed(nodes_to_run, args=None) -> int:
+    """Run ``[(label, node_class), ...]`` in this process under one executor.
+
+    One node is the ordinary node process; several are a composed graph (as a
+    component container runs them). The exit code is the first non-zero one of
+    the nodes in order, else 0; every label gets its own status file entry, and
+    the process's CPU goes to the first label (the whole process's cost).
+    """
     # Own signal handling: SIGINT / SIGTERM end the spin loop while the context is
     # still valid, so close() can publish a last status and finalise files.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -71,44 +81,54 @@ def run(node_class, args=None, name: str | None = None) -> int:
     def request_stop(signum, _frame):
         stop['signal'] = signum
     previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
-    node = None
-    exit_code = EXIT_OK
+    nodes = {}
+    exit_codes = {label: EXIT_OK for label, _ in nodes_to_run}
+    label = nodes_to_run[0][0]
     try:
-        node = node_class()
+        for label, node_class in nodes_to_run:
+            nodes[label] = node_class()
         executor = make_executor()
-        executor.add_node(node)
-        spin_until_finished(executor, [node], stop_requested=lambda: stop['signal'] is not None)
-        if stop['signal'] is not None and not node.finished:
-            node.get_logger().info(f'{label}: stopping on signal {stop["signal"]}')
-            node.on_signal()
-            drain(executor, node)
-        exit_code = node.exit_code
+        for node in nodes.values():
+            executor.add_node(node)
+        spin_until_finished(executor, list(nodes.values()),
+                            stop_requested=lambda: stop['signal'] is not None)
+        for label, node in nodes.items():
+            if stop['signal'] is not None and not node.finished:
+                node.get_logger().info(f'{label}: stopping on signal {stop["signal"]}')
+                node.on_signal()
+                drain(executor, node)
+            exit_codes[label] = node.exit_code
     except ConfigurationError as error:
         print(f'[{label}] configuration error: {error}', file=sys.stderr, flush=True)
         status_file.update(label, message=f'configuration error: {error}', failed=True)
-        exit_code = EXIT_CONFIGURATION
+        exit_codes[label] = EXIT_CONFIGURATION
     except (KeyboardInterrupt, ExternalShutdownException):
-        exit_code = EXIT_OK if node is None else node.exit_code
+        exit_codes.update({label: node.exit_code for label, node in nodes.items()})
     except Exception as error:
         # Still a crash (traceback and exit 1), but the reason reaches the runner.
         status_file.update(label, message=f'crashed: {type(error).__name__}: {error}',
                            failed=True)
-        exit_code = EXIT_RUN_FAILED
+        exit_codes[label] = EXIT_RUN_FAILED
         raise
     finally:
-        if node is not None:
-            try:
-                node.close()
-            finally:
-                node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        usage = resource.getrusage(resource.RUSAGE_SELF)
-        # Where the CPU of a run went, for the runner and the bench.
-        status_file.update(label, exit_code=exit_code, cpu_user_s=usage.ru_utime,
-                           cpu_system_s=usage.ru_stime, max_rss_kib=usage.ru_maxrss)
-    return exit_code
+        try:
+            for node in reversed(list(nodes.values())):
+                try:
+                    node.close()
+                finally:
+                    node.destroy_node()
+        finally:
+            rclpy.try_shutdown()
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+            usage = resource.getrusage(resource.RUSAGE_SELF)
+            # Where the CPU of a run went, for the runner and the bench.
+            for index, (label, _) in enumerate(nodes_to_run):
+                cpu = {} if index else {'cpu_user_s': usage.ru_utime,
+                                        'cpu_system_s': usage.ru_stime,
+                                        'max_rss_kib': usage.ru_maxrss}
+                status_file.update(label, exit_code=exit_codes[label], **cpu)
+    return next((code for code in exit_codes.values() if code != EXIT_OK), EXIT_OK)
 
 
 def main_for(node_class, name: str):

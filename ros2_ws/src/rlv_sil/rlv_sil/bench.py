@@ -9,8 +9,11 @@ Measured in one run on one machine:
 (c) cycle / floor; (d) real-time factor of the stepping phase and start-up
     time (command start to first step); (e) in-process cost of one plant step
     and one controller step without ROS; (f) recorder recorded/published
-    counts at 1 kHz. ``--levers`` adds variants (executor, auxiliary topics,
-    diagnostics, compression) at 100 Hz.
+    counts at 1 kHz; (g) messages per step; (h) ``scripts/sil.sh`` end to end
+    (report included) and the report's share. ``--levers`` adds variants at
+    100 Hz, each against the baseline of the same run (issue 12's levers: RK4
+    sub-steps, compiled plant, composed graph; earlier: executor, auxiliary
+    topics, diagnostics, compression, recorder priority).
 Timing targets live here, never in the tests.
 """
 
@@ -131,6 +134,8 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
     for topic, _ in iter_raw_messages(out_dir, list(published)):
         recorded[topic] = recorded.get(topic, 0) + 1
     lost = sum(max(0, count - recorded.get(topic, 0)) for topic, count in published.items())
+    steps = int(values['steps'])
+    messages_per_step = {topic: count / steps for topic, count in published.items()}
     cpu_ms_per_step = {}
     for role in ('plant', 'guidance', 'controller', 'recorder'):
         node = status_file.read(os.path.join(out_dir, 'status'), role) or {}
@@ -147,22 +152,69 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         'lost': lost,
         'mcap_bytes': os.path.getsize(os.path.join(out_dir, 'run.mcap')),
         'cpu_ms_per_step': cpu_ms_per_step,
+        'messages_per_step': messages_per_step,
     }
 
 
+def sil_end_to_end(out_dir: str) -> dict:
+    """``scripts/sil.sh`` for the 20 s reference, launch to exit, and the report's share."""
+    started = time.perf_counter()
+    subprocess.run([sys.executable, '-m', 'rlv_sil.sil_runner', '--out', out_dir],
+                   capture_output=True, text=True, check=True, stdin=subprocess.DEVNULL,
+                   timeout=3600)
+    wall_s = time.perf_counter() - started
+    with open(os.path.join(out_dir, 'summary.json'), encoding='utf-8') as handle:
+        timing = json.load(handle)['timing']
+    from rlv_analysis.report import write_report
+    started = time.perf_counter()
+    write_report(out_dir)                       # again, alone: the report's own cost
+    return {'sil_wall_s': wall_s, 'sil_graph_wall_s': timing['wall_s'],
+            'sil_startup_s': timing['startup_s'], 'sil_stepping_s': timing['stepping_s'],
+            'sil_report_s': time.perf_counter() - started}
+
+
 # ----------------------------------------------------------- (e) physics floor
-def in_process_costs(repeats: int) -> dict:
-    from rlv_controller.laws import make_law
+def plant_step_ms(repeats: int, substeps: int, kernel: str) -> float:
     from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
     values = {spec.name: spec.default for spec in PARAMETERS}
-    plant = build_plant_model(values)
-    inertia = np.array(values['nominal_inertia_kgm2']).reshape(3, 3)
+    values.update(integration_substeps=substeps, disturbance_model='reference_sinusoid')
+    saved = os.environ.get('RLV_PLANT_KERNEL')
+    os.environ['RLV_PLANT_KERNEL'] = kernel
+    try:
+        plant = build_plant_model(values)
+    finally:
+        os.environ.pop('RLV_PLANT_KERNEL') if saved is None else os.environ.update(
+            RLV_PLANT_KERNEL=saved)
     torque = np.array([1e4, -2e4, 5e3])
+    plant.advance(0.0, 0.01, torque)            # the compiled path loads on its first step
     started = time.perf_counter()
-    for step in range(repeats):
+    for step in range(1, repeats + 1):
         plant.advance(step * 0.01, 0.01, torque)
-    plant_ms = (time.perf_counter() - started) / repeats * 1e3
-    result = {'plant_step_ms_100hz': plant_ms}
+    return (time.perf_counter() - started) / repeats * 1e3
+
+
+def kernel_load_s() -> float:
+    """A fresh interpreter: import numba and load the cached plant kernel (start-up cost)."""
+    code = ('import time; t = time.perf_counter(); from rlv_plant import kernel; kernel.load(); '
+            'print(time.perf_counter() - t)')
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                            check=True)
+    return float(result.stdout.strip())
+
+
+def in_process_costs(repeats: int) -> dict:
+    from rlv_controller.laws import make_law
+    from rlv_plant.plant_parameters import PARAMETERS
+    values = {spec.name: spec.default for spec in PARAMETERS}
+    inertia = np.array(values['nominal_inertia_kgm2']).reshape(3, 3)
+    result = {
+        'plant_step_ms_100hz_python_10_substeps': plant_step_ms(repeats, 10, 'python'),
+        'plant_step_ms_100hz_python': plant_step_ms(repeats, values['integration_substeps'],
+                                                    'python'),
+        'plant_step_ms_100hz': plant_step_ms(repeats, values['integration_substeps'],
+                                             'compiled'),
+        'kernel_load_s': kernel_load_s(),
+    }
     for name in ('cabftsmc', 'abftsmc', 'bosmc'):
         law = make_law(name, {}, inertia, 0.01)
         started = time.perf_counter()
@@ -174,6 +226,9 @@ def in_process_costs(repeats: int) -> dict:
 
 LEVERS = {
     'baseline (events executor, all topics)': ({}, []),
+    'lever 1 before: 10 RK4 sub-steps (1 ms)': ({}, ['--set-plant', 'integration_substeps=10']),
+    'lever 2 before: pure-Python plant': ({'RLV_PLANT_KERNEL': 'python'}, []),
+    'lever 5: composed (one process)': ({}, ['--composed']),
     'SingleThreadedExecutor': ({'RLV_EXECUTOR': 'single'}, []),
     'no controller diagnostics': ({}, ['--set-controller', 'publish_diagnostics=false']),
     'auxiliary topics every 10 steps': ({}, ['--set-plant', 'auxiliary_every_steps=10']),
@@ -187,6 +242,10 @@ def write_lever_scenario(directory: str, overrides: list[str]) -> list[str]:
     import yaml
     scenario = {'name': 'bench', 'plant': {}, 'controller_gains': {}}
     recorder = {}
+    args = []
+    if '--composed' in overrides:
+        overrides = [item for item in overrides if item != '--composed']
+        args.append('--composed')
     for flag, assignment in zip(overrides[::2], overrides[1::2]):
         key, value = assignment.split('=', 1)
         value = yaml.safe_load(value)
@@ -199,7 +258,7 @@ def write_lever_scenario(directory: str, overrides: list[str]) -> list[str]:
     path = os.path.join(directory, 'scenario.yaml')
     with open(path, 'w', encoding='utf-8') as handle:
         yaml.safe_dump(scenario, handle)
-    args = ['--scenario', path]
+    args += ['--scenario', path]
     for key, value in recorder.items():
         args += ['--recorder-param', f'{key}:={value}']
     return args
@@ -239,6 +298,7 @@ def main(argv=None) -> int:
             figures[f'recorder_lost_{label}'] = run['lost']
             figures[f'mcap_bytes_per_sim_s_{label}'] = run['mcap_bytes'] / duration
             figures[f'cpu_ms_per_step_{label}'] = run['cpu_ms_per_step']
+            figures[f'messages_per_step_{label}'] = run['messages_per_step']
             if label == '100hz':
                 figures['startup_s'] = run['startup_s']
         log('bench: in-process costs ...')
@@ -254,13 +314,18 @@ def main(argv=None) -> int:
                                 extra, env=dict(os.environ, **env_overrides))
                 figures['levers_100hz'][name] = {'cycle_median_ms': run['cycle_median_ms'],
                                                  'cycle_p99_ms': run['cycle_p99_ms'],
-                                                 'rtf': run['rtf']}
+                                                 'rtf': run['rtf'], 'startup_s': run['startup_s'],
+                                                 'cpu_ms_per_step': run['cpu_ms_per_step']}
+        if not quick:
+            log('bench: scripts/sil.sh end to end ...')
+            figures.update(sil_end_to_end(os.path.join(work, 'sil')))
     figures['targets'] = {
-        'cycle_le_1.3x_floor_100hz': figures['ratio_100hz'] <= 1.3,
         'rtf_ge_10_100hz': figures['rtf_100hz'] >= 10.0,
-        'startup_le_3s': figures['startup_s'] <= 3.0,
-        'rtf_ge_0.8_1khz': figures['rtf_1khz'] >= 0.8,
-        'zero_recorder_loss_1khz': figures['recorder_lost_1khz'] == 0,
+        'rtf_ge_1_1khz': figures['rtf_1khz'] >= 1.0,
+        'cycle_le_1.5x_floor_100hz': figures['ratio_100hz'] <= 1.5,
+        'sil_end_to_end_le_5s': figures.get('sil_wall_s', float('inf')) <= 5.0,
+        'startup_le_2s': figures['startup_s'] <= 2.0,
+        'zero_recorder_loss': figures['recorder_lost_100hz'] == figures['recorder_lost_1khz'] == 0,
     }
     if args.json:
         print(json.dumps(figures, indent=2))
@@ -291,13 +356,28 @@ def format_table(figures: dict) -> str:
         rows.append((f'CPU per step at {label} (whole process, incl. start-up)', 'ms',
                      ', '.join(f'{role} {value:.2f}' for role, value in cpu.items())))
     rows.append(('start-up (command start to first step)', 's', f"{figures['startup_s']:.2f}"))
-    for key in ('plant_step_ms_100hz', 'cabftsmc_step_ms_100hz', 'abftsmc_step_ms_100hz',
-                'bosmc_step_ms_100hz'):
-        rows.append((f'in-process {key.replace("_step_ms_100hz", "")} step (no ROS)', 'ms',
-                     f'{figures[key]:.3f}'))
+    rows.append(('messages per step (100 Hz, published by the plant, controller)', 'msgs',
+                 f"{sum(figures.get('messages_per_step_100hz', {}).values()):.1f}"))
+    for key, label in (('plant_step_ms_100hz_python_10_substeps',
+                        'plant step, pure Python, 10 RK4 sub-steps (before)'),
+                       ('plant_step_ms_100hz_python', 'plant step, pure Python, 1 sub-step'),
+                       ('plant_step_ms_100hz', 'plant step, compiled, 1 sub-step'),
+                       ('cabftsmc_step_ms_100hz', 'cabftsmc step'),
+                       ('abftsmc_step_ms_100hz', 'abftsmc step'),
+                       ('bosmc_step_ms_100hz', 'bosmc step')):
+        rows.append((f'in-process {label} (no ROS)', 'ms', f'{figures[key]:.3f}'))
+    rows.append(('numba import + cached kernel load, fresh process', 's',
+                 f"{figures['kernel_load_s']:.2f}"))
+    if 'sil_wall_s' in figures:
+        rows.append(('scripts/sil.sh end to end (launch to exit, report included)', 's',
+                     f"{figures['sil_wall_s']:.2f}"))
+        rows.append(('  of which graph / start-up / stepping / report', 's',
+                     f"{figures['sil_graph_wall_s']:.2f} / {figures['sil_startup_s']:.2f} / "
+                     f"{figures['sil_stepping_s']:.2f} / {figures['sil_report_s']:.2f}"))
     for name, lever in figures.get('levers_100hz', {}).items():
         rows.append((f'lever: {name}', 'ms', f"{lever['cycle_median_ms']:.3f} median, "
-                                             f"rtf {lever['rtf']:.2f}"))
+                                             f"rtf {lever['rtf']:.2f}, "
+                                             f"start-up {lever['startup_s']:.2f} s"))
     width = max(len(row[0]) for row in rows)
     lines = [f"machine: {figures['machine']['cores']} cores, Python "
              f"{figures['machine']['python']}, load {figures['machine']['load_average_1min']:.2f}"]

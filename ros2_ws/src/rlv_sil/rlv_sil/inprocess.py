@@ -1,12 +1,17 @@
 """Run the graph's node objects in one process under one executor.
 
-Used by the tests (and by anyone who wants a quick closed loop without
-processes): the same node classes as the executables, the same lockstep
-protocol, an own rclpy Context and ROS_DOMAIN_ID.
+``run_graph``: used by the tests (and by anyone who wants a quick closed loop
+without processes): the same node classes as the executables, the same lockstep
+protocol, an own rclpy Context and ROS_DOMAIN_ID. ``composed_main``: the
+``composed`` executable behind ``sil.sh --composed`` - plant, guidance,
+controller and recorder in one process, parameters from the usual
+``--ros-args --params-file`` files (keyed by node name), as a component
+container would run them.
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -65,6 +70,23 @@ class ProbeNode(Node):
 
 def overrides(values: dict) -> list[Parameter]:
     return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def graph_node_classes() -> list[tuple[str, type]]:
+    """(role, node class) of the four-node graph, in the runner's start order."""
+    # Imported here so importing this module does not need every package.
+    from rlv_controller.controller_node import ControllerNode
+    from rlv_guidance.guidance_node import GuidanceNode
+    from rlv_plant.plant_node import PlantNode
+    from rlv_sil.recorder_node import RecorderNode
+    return [('plant', PlantNode), ('recorder', RecorderNode), ('controller', ControllerNode),
+            ('guidance', GuidanceNode)]
+
+
+def composed_main(args=None):
+    """Console script ``composed``: the whole graph in this process."""
+    from rlv_common.node_runtime import run_composed
+    sys.exit(run_composed(graph_node_classes(), args=args))
 
 
 def run_graph(domain_id: int, plant: dict | None = None, guidance: dict | None = None,

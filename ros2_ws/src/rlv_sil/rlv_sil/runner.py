@@ -1,7 +1,9 @@
 """The runner's Python API: one scenario through the whole graph, as processes.
 
 Starts recorder, controller, guidance and plant as separate processes (the
-executables ``ros2 run`` would start), waits for the plant to finish the
+executables ``ros2 run`` would start) - or, with ``composed=True``, all four
+nodes in one process under one executor (the ``composed`` executable of
+``rlv_sil.inprocess``; same topics, same recorded file) - waits for the plant to finish the
 scenario, stops every process it started (SIGINT, then SIGTERM, then SIGKILL
 after grace periods), then summarises the recording. ``scripts/sil.sh`` (the
 ``sil`` executable, ``rlv_sil.sil_runner``) and the reproduction call
@@ -189,6 +191,25 @@ def node_commands(param_files: dict, guidance_replay: str | None,
     return commands
 
 
+def composed_command(param_files: dict, guidance_replay: str | None,
+                     recorder_params=()) -> list[str]:
+    """The one process of a composed run: every node's parameter file, keyed by node name."""
+    if guidance_replay:
+        raise ConfigurationError('--composed runs the guidance node; it does not take '
+                                 '--guidance-replay (use the process graph)')
+    try:
+        command = [executable_path('rlv_sil', 'composed'), '--ros-args']
+    except ExecutableNotFound as error:
+        raise ConfigurationError(str(error)) from None
+    for role in START_ORDER:
+        command += ['--params-file', param_files[role]]
+    for assignment in recorder_params:
+        if ':=' not in assignment:
+            raise ConfigurationError(f'--recorder-param needs NAME:=VALUE, got {assignment!r}')
+        command += ['-p', f'recorder:{assignment}']
+    return command
+
+
 def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
                   launch_time_ns=None) -> dict:
     # Imported here: reading MCAP pulls in rclpy's serialisation, not needed before.
@@ -237,8 +258,8 @@ def _write(path: str, text: str) -> None:
 
 def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto',
                  guidance_replay: str | None = None, recorder_params=(), report: bool = True,
-                 on_start=None, on_progress=None, on_summary=None, log=None) -> RunOutcome:
-    """Fly ``scenario`` through the four-process graph into ``run_dir``.
+                 composed: bool = False, on_start=None, on_progress=None, on_summary=None, log=None) -> RunOutcome:
+    """Fly ``scenario`` through the four-process graph (``composed``: one process) into ``run_dir``.
 
     ``on_start(domain_id)`` runs once the graph is about to start,
     ``on_progress(plant_status)`` while it steps, ``on_summary(summary)`` once
@@ -257,7 +278,8 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     plant_values = scenarios.read_params_file(param_files['plant'], 'plant')
     torque_limit = scenarios.torque_limit_of(scenario, plant_values)
     law_bound = scenarios.law_design_bound_Nm(scenario, plant_values)
-    commands = node_commands(param_files, guidance_replay, recorder_params)
+    commands = (composed_command(param_files, guidance_replay, recorder_params) if composed
+                else node_commands(param_files, guidance_replay, recorder_params))
     try:
         domain, domain_lock = acquire_domain_id(domain_id)
     except DomainUnavailable as error:
@@ -271,7 +293,12 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     processes: dict[str, NodeProcess] = {}
     interrupted = False
     try:
-        for role in START_ORDER:
+        if composed:
+            # One process stands for every role: supervise() asks it about each.
+            graph = NodeProcess('plant', commands, env, os.path.join(run_dir, 'logs',
+                                'composed.log'), status_dir, keep_fds=(domain_lock.fileno(),))
+            processes = {role: graph for role in START_ORDER}
+        for role in () if composed else START_ORDER:
             nice = (RECORDER_NICENESS if role == 'recorder'
                     and os.environ.get('RLV_RECORDER_NICE', '1') == '1' else 0)
             processes[role] = NodeProcess(role, commands[role], env,

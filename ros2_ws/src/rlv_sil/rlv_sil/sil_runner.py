@@ -53,6 +53,9 @@ def parse_args(argv):
                              '.mcap) instead of the guidance node')
     parser.add_argument('--recorder-param', action='append', default=[], metavar='NAME:=VALUE',
                         help='extra recorder parameter (e.g. compression:=none); repeatable')
+    parser.add_argument('--composed', action='store_true',
+                        help='run the four nodes in one process under one executor (as a '
+                             'component container would; same topics and recording)')
     parser.add_argument('--no-report', action='store_true',
                         help='skip report.md and the figures (summary.json is always written)')
     args = parser.parse_args(argv)
@@ -167,7 +170,7 @@ def run(args) -> int:
     progress = Progress()
     outcome = run_scenario(
         scenario, run_dir, domain_id=args.domain_id, guidance_replay=args.guidance_replay,
-        recorder_params=args.recorder_param, report=not args.no_report,
+        recorder_params=args.recorder_param, report=not args.no_report, composed=args.composed,
         on_start=lambda domain: print(f'sil: scenario {scenario.name} -> {run_dir} '
                                       f'(ROS_DOMAIN_ID={domain})', flush=True),
         on_progress=progress.update,
