@@ -325,7 +325,8 @@ def main(argv=None) -> int:
         'cycle_le_1.5x_floor_100hz': figures['ratio_100hz'] <= 1.5,
         'sil_end_to_end_le_5s': figures.get('sil_wall_s', float('inf')) <= 5.0,
         'startup_le_2s': figures['startup_s'] <= 2.0,
-        'zero_recorder_loss': figures['recorder_lost_100hz'] == figures['recorder_lost_1khz'] == 0,
+        'zero_recorder_loss_100hz': figures['recorder_lost_100hz'] == 0,
+        'zero_recorder_loss_1khz': figures['recorder_lost_1khz'] == 0,
     }
     if args.json:
         print(json.dumps(figures, indent=2))
