@@ -27,6 +27,7 @@ setup(
             'replay = rlv_sil.replay_node:main',
             'reproduce = rlv_sil.reproduce_cli:main',
             'bench = rlv_sil.bench:main',
+            'campaign = rlv_sil.campaign:main',
         ],
     },
 )

@@ -131,3 +131,18 @@ def state_stream_digest(path: str) -> str:
                   series.torque_command_Nm, series.applied_torque_Nm):
         digest.update(np.ascontiguousarray(array, dtype='<f8').tobytes())
     return digest.hexdigest()
+
+
+def published_and_recorded(path: str) -> tuple[dict[str, int], dict[str, int]]:
+    """Per topic: what the plant's final status says was published (the torque command:
+    what the plant received), and what the recording holds of those topics."""
+    statuses = read_topics(path, [contract.PLANT_STATUS])[contract.PLANT_STATUS.name]
+    values = {item.key: item.value for item in statuses[-1].values} if statuses else {}
+    published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
+                 if key.startswith('published:')}
+    if 'torque_commands_received' in values:
+        published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
+    recorded = dict.fromkeys(published, 0)
+    for topic, _ in iter_raw_messages(path, list(published)):
+        recorded[topic] += 1
+    return published, recorded

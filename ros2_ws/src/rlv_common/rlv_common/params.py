@@ -36,7 +36,7 @@ BOOL, INTEGER, DOUBLE, STRING, STRING_ARRAY, DOUBLE_ARRAY = (
     'bool', 'integer', 'double', 'string', 'string_array', 'double_array')
 
 
-def _type_of(default: Any) -> str:
+def type_of(default: Any) -> str:
     """The ROS parameter type a default stands for."""
     if isinstance(default, bool):
         return BOOL
@@ -58,7 +58,7 @@ def validate_value(spec: ParameterSpec, value: Any) -> Any:
     def fail(problem: str):
         raise ConfigurationError(f"parameter '{spec.name}': {problem}")
 
-    expected = _type_of(spec.default)
+    expected = type_of(spec.default)
     if expected == DOUBLE and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if expected == DOUBLE_ARRAY:

@@ -12,10 +12,12 @@ plant:
     realtime_factor: 1.0            # realtime mode only
     inertia_error_scale: 0.2        # true J = 1.2 J0
     inertia_error_matrix_kgm2: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    inertia_perturbation: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # P: J -> expm(P/2) J expm(P/2)
     torque_limit_mode: symmetric    # none | symmetric | asymmetric
     torque_rate_limit_Nmps: 0.0     # actuator slew-rate limit, 0: none
     disturbance_model: reference_sinusoid   # none | reference_sinusoid | constant | step | band_limited_random
     disturbance_amplitude_Nm: 1.0e4
+    disturbance_phase_deg: 0.0      # phase of both reference sines
     disturbance_constant_Nm: [0.0, 0.0, 0.0]
     disturbance_step_time_s: 0.0
     disturbance_random_std_Nm: 10000.0
@@ -33,6 +35,9 @@ plant:
     earth_rotation: true
     aerodynamic_forces: true
     aerodynamic_moments: false        # the paper's control input is the total torque
+    aero_lift_scale: 1.0              # factors on CL, CD, CY (dispersions)
+    aero_drag_scale: 1.0
+    aero_side_force_scale: 1.0
     aero_table_dir: ''                # empty: shipped tables in share/rlv_plant/aero
     lockstep_peers: [guidance, controller, recorder]
     startup_timeout_s: 30.0

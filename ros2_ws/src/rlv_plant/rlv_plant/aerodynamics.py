@@ -146,6 +146,22 @@ class AnalyticAerodynamics(AerodynamicModel):
         return lift, drag, self.side_force_slope_per_rad * beta_rad
 
 
+class ScaledAerodynamics(AerodynamicModel):
+    """Another model's CL, CD, CY each times a scale factor (a campaign's dispersion)."""
+
+    def __init__(self, model: AerodynamicModel, lift_scale: float = 1.0,
+                 drag_scale: float = 1.0, side_force_scale: float = 1.0):
+        self.model = model
+        self.scales = (float(lift_scale), float(drag_scale), float(side_force_scale))
+
+    def coefficients(self, alpha_rad, beta_rad, mach):
+        lift, drag, side = self.model.coefficients(alpha_rad, beta_rad, mach)
+        return lift * self.scales[0], drag * self.scales[1], side * self.scales[2]
+
+    def moment_coefficients(self, alpha_rad, beta_rad, mach):
+        return self.model.moment_coefficients(alpha_rad, beta_rad, mach)
+
+
 # ----------------------------------------------------------------- tables
 class _Table1D:
     def __init__(self, name: str, breakpoints: Sequence[float], values: Sequence[float]):

@@ -88,20 +88,23 @@ class NoDisturbance(Disturbance):
 
 
 class ReferenceSinusoidDisturbance(Disturbance):
-    """d(t) = A (1 + sin(pi t / T1) + sin(pi t / T2)) [1, 1, 1] N m.
+    """d(t) = A (1 + sin(pi t / T1 + phi) + sin(pi t / T2 + phi)) [1, 1, 1] N m.
 
-    docs/design.md, section 5 "Reference scenario".
+    docs/design.md, section 5 "Reference scenario"; the phase phi (0 there)
+    lets a campaign meet the disturbance at another point of its cycle.
     """
 
     def __init__(self, amplitude_Nm: float = 1.0e4, period1_s: float = 125.0,
-                 period2_s: float = 250.0):
+                 period2_s: float = 250.0, phase_rad: float = 0.0):
         self.amplitude_Nm = float(amplitude_Nm)
         self.period1_s = float(period1_s)
         self.period2_s = float(period2_s)
+        self.phase_rad = float(phase_rad)
 
     def torque_Nm(self, time_s: float) -> np.ndarray:
-        value = self.amplitude_Nm * (1.0 + math.sin(math.pi * time_s / self.period1_s)
-                                     + math.sin(math.pi * time_s / self.period2_s))
+        phase = self.phase_rad
+        value = self.amplitude_Nm * (1.0 + math.sin(math.pi * time_s / self.period1_s + phase)
+                                     + math.sin(math.pi * time_s / self.period2_s + phase))
         return np.full(3, value)
 
 
@@ -173,12 +176,13 @@ DISTURBANCE_MODELS = ('none', 'reference_sinusoid', 'constant', 'step', 'band_li
 
 def make_disturbance(model: str, amplitude_Nm: float = 1.0e4, constant_Nm=(0.0, 0.0, 0.0),
                      step_time_s: float = 0.0, random_std_Nm: float = 1.0e4,
-                     random_bandwidth_hz: float = 1.0, random_seed: int = 0) -> Disturbance:
+                     random_bandwidth_hz: float = 1.0, random_seed: int = 0,
+                     phase_rad: float = 0.0) -> Disturbance:
     """Build a disturbance model by name (one of ``DISTURBANCE_MODELS``)."""
     if model == 'none':
         return NoDisturbance()
     if model == 'reference_sinusoid':
-        return ReferenceSinusoidDisturbance(amplitude_Nm)
+        return ReferenceSinusoidDisturbance(amplitude_Nm, phase_rad=phase_rad)
     if model == 'constant':
         return ConstantDisturbance(constant_Nm)
     if model == 'step':
@@ -189,10 +193,30 @@ def make_disturbance(model: str, amplitude_Nm: float = 1.0e4, constant_Nm=(0.0, 
 
 
 def true_inertia(nominal_kgm2: np.ndarray, error_scale: float = 0.0,
-                 error_matrix_kgm2: np.ndarray | None = None) -> np.ndarray:
-    """Plant inertia J = J0 + dJ with dJ = scale * J0 (+ an explicit matrix)."""
+                 error_matrix_kgm2: np.ndarray | None = None,
+                 perturbation=None) -> np.ndarray:
+    """Plant inertia J = J0 (1 + scale) + dJ, then the congruence ``perturbation``.
+
+    ``perturbation``: the six elements [p11, p22, p33, p12, p13, p23] of a
+    symmetric matrix P (dimensionless); J becomes E J E with E = expm(P / 2),
+    symmetric positive definite, so J stays symmetric positive definite for any
+    P (a full perturbation of moments and products of inertia; first order:
+    dJ = (P J + J P) / 2). All zeros leave J untouched.
+    """
     nominal = np.asarray(nominal_kgm2, dtype=float)
     inertia = nominal * (1.0 + float(error_scale))
     if error_matrix_kgm2 is not None:
         inertia = inertia + np.asarray(error_matrix_kgm2, dtype=float)
+    if perturbation is not None and np.any(np.asarray(perturbation, dtype=float) != 0.0):
+        half = 0.5 * symmetric_from_elements(perturbation)
+        eigenvalues, vectors = np.linalg.eigh(half)
+        congruence = (vectors * np.exp(eigenvalues)) @ vectors.T
+        inertia = congruence @ inertia @ congruence
+        inertia = 0.5 * (inertia + inertia.T)     # exact symmetry after rounding
     return inertia
+
+
+def symmetric_from_elements(elements) -> np.ndarray:
+    """[a11, a22, a33, a12, a13, a23] -> the symmetric 3x3 matrix."""
+    a11, a22, a33, a12, a13, a23 = (float(value) for value in elements)
+    return np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])

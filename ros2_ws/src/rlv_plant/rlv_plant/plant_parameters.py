@@ -16,7 +16,8 @@ from rlv_common import protocol
 from rlv_common.params import ConfigurationError, ParameterSpec
 from rlv_common.reference_vehicle import (MASS_KG, NOMINAL_INERTIA_KGM2, REFERENCE_AREA_M2,
                                           REFERENCE_CHORD_M, REFERENCE_SPAN_M, TORQUE_LIMIT_NM)
-from rlv_plant.aerodynamics import DEFAULT_TABLE_DIRECTORY, load_default_aerodynamics
+from rlv_plant.aerodynamics import (DEFAULT_TABLE_DIRECTORY, ScaledAerodynamics,
+                                    load_default_aerodynamics)
 from rlv_plant.atmosphere import MAX_ALTITUDE_M as ATMOSPHERE_TOP_M
 from rlv_plant.atmosphere import atmosphere
 from rlv_plant.injections import (DISTURBANCE_MODELS, TorqueLimit, TorqueRateLimit,
@@ -37,6 +38,10 @@ PARAMETERS = (
                   -0.9, 10.0),
     ParameterSpec('inertia_error_matrix_kgm2', [0.0] * 9,
                   'additional inertia error dJ, row-major 3x3, kg m^2', length=9),
+    ParameterSpec('inertia_perturbation', [0.0] * 6, 'full inertia perturbation: elements '
+                  '[p11, p22, p33, p12, p13, p23] of a symmetric P; J becomes E J E with '
+                  'E = expm(P/2), so J stays symmetric positive definite (dimensionless)',
+                  -1.0, 1.0, length=6),
     ParameterSpec('torque_limit_mode', 'symmetric', 'actuator limit: none, symmetric '
                   '(|u_i| <= torque_limit_Nm), asymmetric (lower..upper)',
                   choices=('none', 'symmetric', 'asymmetric')),
@@ -50,6 +55,8 @@ PARAMETERS = (
                   choices=DISTURBANCE_MODELS),
     ParameterSpec('disturbance_amplitude_Nm', 1.0e4, 'reference sinusoid amplitude A, N m',
                   0.0, 1.0e9),
+    ParameterSpec('disturbance_phase_deg', 0.0, 'reference sinusoid phase phi added to both '
+                  'sines, deg', -360.0, 360.0),
     ParameterSpec('disturbance_constant_Nm', [0.0] * 3, 'constant / step disturbance, N m',
                   -1.0e9, 1.0e9, length=3),
     ParameterSpec('disturbance_step_time_s', 0.0, 'step disturbance onset time, s', 0.0, 1.0e5),
@@ -86,6 +93,10 @@ PARAMETERS = (
     ParameterSpec('aerodynamic_forces', True, 'lift, drag and side force act on the trajectory'),
     ParameterSpec('aerodynamic_moments', False, 'add aerodynamic moments to the control torque '
                   '(off: the control input is the total torque, as in the paper)'),
+    ParameterSpec('aero_lift_scale', 1.0, 'factor on the lift coefficient CL', 0.1, 10.0),
+    ParameterSpec('aero_drag_scale', 1.0, 'factor on the drag coefficient CD', 0.1, 10.0),
+    ParameterSpec('aero_side_force_scale', 1.0, 'factor on the side-force coefficient CY',
+                  0.1, 10.0),
     ParameterSpec('aero_table_dir', '', 'directory of CL/CD/CY tables (empty: the shipped '
                   'default tables in share/rlv_plant/aero)'),
     ParameterSpec('lockstep_peers', [protocol.GUIDANCE, protocol.CONTROLLER, protocol.RECORDER],
@@ -113,7 +124,8 @@ def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
     """Translate validated parameters into the pure plant model."""
     nominal = np.array(values['nominal_inertia_kgm2']).reshape(3, 3)
     inertia = true_inertia(nominal, values['inertia_error_scale'],
-                           np.array(values['inertia_error_matrix_kgm2']).reshape(3, 3))
+                           np.array(values['inertia_error_matrix_kgm2']).reshape(3, 3),
+                           values['inertia_perturbation'])
     mode = values['torque_limit_mode']
     if mode == 'none':
         limit = TorqueLimit()
@@ -128,7 +140,8 @@ def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
                                    values['disturbance_step_time_s'],
                                    values['disturbance_random_std_Nm'],
                                    values['disturbance_random_bandwidth_hz'],
-                                   values['disturbance_random_seed'])
+                                   values['disturbance_random_seed'],
+                                   math.radians(values['disturbance_phase_deg']))
     rate = values['torque_rate_limit_Nmps']
     atmosphere_model, aerodynamics = environment_models(values, on_out_of_range)
     config = PlantConfig(
@@ -162,4 +175,8 @@ def environment_models(values: dict, on_out_of_range=None):
         aerodynamics = load_default_aerodynamics(directory, on_out_of_range)
     except (OSError, ValueError) as error:
         raise ConfigurationError(f"parameter 'aero_table_dir': {error}") from None
+    scales = (values['aero_lift_scale'], values['aero_drag_scale'],
+              values['aero_side_force_scale'])
+    if scales != (1.0, 1.0, 1.0):
+        aerodynamics = ScaledAerodynamics(aerodynamics, *scales)
     return atmosphere, aerodynamics

@@ -108,7 +108,7 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
 
 # --------------------------------------------------------- (b, d, f) the graph
 def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), env=None) -> dict:
-    from rlv_analysis.run_data import iter_raw_messages, read_topics
+    from rlv_analysis.run_data import iter_raw_messages, published_and_recorded, read_topics
     from rlv_common import contract, status_file
     command = [sys.executable, '-m', 'rlv_sil.sil_runner', '--rate', str(rate_hz), '--duration',
                str(duration_s), '--out', out_dir, '--no-report', *extra_args]
@@ -124,12 +124,7 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         summary = json.load(handle)
     final = read_topics(out_dir, [contract.PLANT_STATUS])[contract.PLANT_STATUS.name][-1]
     values = {item.key: item.value for item in final.values}
-    published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
-                 if key.startswith('published:')}
-    published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
-    recorded = {}
-    for topic, _ in iter_raw_messages(out_dir, list(published)):
-        recorded[topic] = recorded.get(topic, 0) + 1
+    published, recorded = published_and_recorded(out_dir)
     lost = sum(max(0, count - recorded.get(topic, 0)) for topic, count in published.items())
     cpu_ms_per_step = {}
     for role in ('plant', 'guidance', 'controller', 'recorder'):

@@ -29,6 +29,10 @@ MODES = ('lockstep', 'realtime')
 # The law's design bound when the plant applies no limit: the top of the law's
 # parameter range, i.e. the law never sees its command as saturated.
 UNLIMITED_LAW_BOUND_NM = 1.0e9
+# The validated range of each numeric top-level key.
+NUMBER_RANGES = {'duration_s': (0.0, 1.0e5), 'control_rate_hz': (1.0, 10000.0),
+                 'realtime_factor': (0.01, 100.0),
+                 'law_torque_limit_Nm': (1.0, UNLIMITED_LAW_BOUND_NM)}
 
 
 def controllers() -> tuple[str, ...]:
@@ -105,18 +109,18 @@ def load_scenario(name_or_file: str) -> Scenario:
 
 
 def validate(scenario: Scenario, where: str) -> None:
-    def number(key, low, high):
+    def number(key):
+        low, high = NUMBER_RANGES[key]
         value = getattr(scenario, key)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
                 value) or not low <= value <= high:
             raise ConfigurationError(f'{where}: {key} must be a number in [{low}, {high}], '
                                      f'got {value!r}')
         setattr(scenario, key, float(value))
-    number('duration_s', 0.0, 1.0e5)
-    number('control_rate_hz', 1.0, 10000.0)
-    number('realtime_factor', 0.01, 100.0)
+    for key in ('duration_s', 'control_rate_hz', 'realtime_factor'):
+        number(key)
     if scenario.law_torque_limit_Nm is not None:
-        number('law_torque_limit_Nm', 1.0, UNLIMITED_LAW_BOUND_NM)
+        number('law_torque_limit_Nm')
     if 'torque_limit_Nm' in scenario.controller_gains:
         raise ConfigurationError(f"{where}: controller_gains.torque_limit_Nm: the law's design "
                                  f"bound follows the plant's limit; set law_torque_limit_Nm to "

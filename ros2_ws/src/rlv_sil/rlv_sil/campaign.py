@@ -1,0 +1,432 @@
+"""``scripts/campaign.sh``: a Monte Carlo campaign of scenario runs on Dask.
+
+Each run is one Dask task that flies its resolved scenario through the same
+four-process graph ``scripts/sil.sh`` runs (``runner.run_scenario``, its own
+locked ROS domain) and returns its row; the client writes each row
+atomically as ``DIR/rows/NNNN.json``, rebuilds ``DIR/results.parquet`` and,
+at the end, the report ``DIR/campaign.md`` (``rlv_analysis.campaign_report``).
+Default cluster: a ``LocalCluster`` of worker processes on 127.0.0.1 (one
+thread each, no dashboard); ``--scheduler tcp://HOST:PORT`` uses a cluster
+started with ``dask scheduler`` / ``dask worker``. docs/campaigns.md.
+
+Exit codes: 0 every run completed (passed or not); 1 an infrastructure
+failure (a run without a result); 2 a bad spec or usage; 3 the pass rate is
+below ``--fail-under``; 130 interrupted (rows so far kept, ``--resume`` goes on).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import shutil
+import signal
+import socket
+import sys
+import time
+
+import yaml
+
+from rlv_common.params import ConfigurationError
+from rlv_sil import campaign_spec
+from rlv_sil.runner import EXIT_INTERRUPTED, EXIT_USAGE
+
+EXIT_OK, EXIT_INFRASTRUCTURE, EXIT_FAIL_UNDER = 0, 1, 3
+RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
+STOP_WAIT_S = 30.0                      # Ctrl-C: time for running graphs to stop and report
+POLL_S = 0.25
+PLAIN_PROGRESS_EVERY_S = 10.0
+
+
+def _write_atomic(path: str, text: str) -> None:
+    temporary = f'{path}.tmp-{os.getpid()}'
+    with open(temporary, 'w', encoding='utf-8') as handle:
+        handle.write(text)
+    os.replace(temporary, path)
+
+
+# ------------------------------------------------------------ on the worker
+def _reset_run_dir(run_dir: str) -> None:
+    """A retried or resumed run starts clean: only its scenario.yaml survives."""
+    os.makedirs(run_dir, exist_ok=True)
+    for name in os.listdir(run_dir):
+        if name != 'scenario.yaml':
+            path = os.path.join(run_dir, name)
+            shutil.rmtree(path) if os.path.isdir(path) else os.remove(path)
+
+
+def _stop_requested(event_name: str):
+    """on_progress callback: raises KeyboardInterrupt (the runner's clean stop) once
+    the client has set the campaign's stop Event; asks the scheduler twice a second."""
+    from distributed import Event
+    event = Event(event_name)
+    last = [0.0]
+
+    def check(_status):
+        now = time.monotonic()
+        if now - last[0] >= 0.5:
+            last[0] = now
+            if event.is_set():
+                raise KeyboardInterrupt('campaign stopped')
+    return check
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+        return str(get_worker().address)
+    except ValueError:
+        return f'{socket.gethostname()}:{os.getpid()}'
+
+
+def run_task(task: dict) -> dict:
+    """One run on a Dask worker: its result fields (status ok/aborted/infrastructure or
+    interrupted, failure, metrics, verdicts, digest, counts, wall time, worker)."""
+    from rlv_sil.runner import run_scenario
+    from rlv_sil.scenario import load_scenario
+    run_dir = task['run_dir']
+    fields = {'worker': _worker_name(), 'status': 'infrastructure', 'failure': None}
+    try:
+        _reset_run_dir(run_dir)
+        scenario_file = os.path.join(run_dir, 'scenario.yaml')
+        _write_atomic(scenario_file, task['scenario_yaml'])
+        outcome = run_scenario(load_scenario(scenario_file), run_dir, report=False,
+                               on_progress=_stop_requested(task['stop_event']))
+    except Exception as error:  # noqa: BLE001 - no result: an infrastructure failure
+        fields['failure'] = f'{type(error).__name__}: {error}'.splitlines()[0]
+        return fields
+    fields['wall_s'] = outcome.wall_s
+    if outcome.exit_code == EXIT_INTERRUPTED:
+        return {**fields, 'status': 'interrupted', 'failure': outcome.failure}
+    if outcome.summary is None:
+        fields['failure'] = outcome.failure or 'nothing recorded'
+        return fields
+    try:
+        fields.update(_result_fields(task, run_dir, outcome))
+    except Exception as error:  # noqa: BLE001 - a recording that cannot be read
+        fields['failure'] = f'cannot evaluate the recording: {error}'.splitlines()[0]
+    return fields
+
+
+def _result_fields(task: dict, run_dir: str, outcome) -> dict:
+    from rlv_analysis import criteria as run_criteria
+    from rlv_analysis.campaign_report import metric_columns
+    from rlv_analysis.run_data import find_mcap, load_series, published_and_recorded
+    summary = outcome.summary
+    series = (load_series(run_dir)[0] if run_criteria.needs_series(task['criteria'])
+              else None)
+    verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], series)
+    published, recorded = published_and_recorded(run_dir)
+    status = 'ok' if outcome.failure is None else 'aborted'
+    passed = status == 'ok' and all(verdicts.values())
+    if task['keep_recordings'] == 'failed' and passed:
+        os.remove(find_mcap(run_dir))
+    return {'status': status, 'failure': outcome.failure, 'passed': passed,
+            **{f'pass.{name}': value for name, value in verdicts.items()},
+            **metric_columns(summary['metrics']),
+            'state_digest': summary['state_digest_sha256'],
+            'recorded': sum(recorded.values()), 'published': sum(published.values()),
+            'recorded_equals_published': recorded == published}
+
+
+# ------------------------------------------------------------ on the client
+class Progress:
+    """A live bar on a terminal, plain lines every 10 s in a pipe or CI."""
+
+    def __init__(self, total: int, stream=sys.stdout):
+        self.total, self.stream = total, stream
+        self.tty = stream.isatty()
+        self.started = time.monotonic()
+        self.last_plain = -PLAIN_PROGRESS_EVERY_S
+
+    def update(self, done: int, passed: int, failed: int, running: int, new_done: int,
+               final: bool = False) -> None:
+        elapsed = time.monotonic() - self.started
+        eta = (f'{(self.total - done) * elapsed / new_done:.0f} s' if new_done and
+               done < self.total else '--')
+        text = (f'campaign: {done}/{self.total} done, {passed} passed, {failed} failed, '
+                f'{running} running, ETA {eta}')
+        if self.tty:
+            width = 24
+            filled = int(width * done / max(self.total, 1))
+            self.stream.write(f'\r[{"#" * filled}{"." * (width - filled)}] {text}   ')
+            if final:
+                self.stream.write('\n')
+            self.stream.flush()
+        elif final or elapsed - self.last_plain >= PLAIN_PROGRESS_EVERY_S:
+            self.last_plain = elapsed
+            print(text, file=self.stream, flush=True)
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(
+        prog='scripts/campaign.sh',
+        description='Run a Monte Carlo campaign of SIL runs (dispersions through the whole graph) '
+                    'on Dask; write DIR/results.parquet and the report DIR/campaign.md. '
+                    'Format of SPEC: docs/campaigns.md.')
+    parser.add_argument('spec', metavar='SPEC', help='campaign spec (YAML)')
+    parser.add_argument('--runs', type=int, metavar='N', help="number of runs (default: the spec's)")
+    parser.add_argument('--workers', type=int, metavar='N',
+                        help='local cluster: worker processes, one graph each (default: the '
+                             'number of CPUs)')
+    parser.add_argument('--scheduler', metavar='ADDRESS',
+                        help='use an existing Dask cluster (tcp://HOST:PORT) instead of a local one')
+    parser.add_argument('--out', metavar='DIR',
+                        help='campaign directory (default: campaigns/<name>-<UTC timestamp>/)')
+    parser.add_argument('--resume', action='store_true',
+                        help='go on with the campaign in --out: skip finished runs, redo the rest')
+    parser.add_argument('--fail-under', type=float, metavar='RATE',
+                        help='exit 3 when the pass rate (0..1) is below RATE')
+    parser.add_argument('--keep-recordings', choices=campaign_spec.KEEP_RECORDINGS,
+                        help="keep every run's MCAP (all) or only failed runs' (default: the "
+                             "spec's keep_recordings, else all)")
+    args = parser.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        parser.error('--workers must be >= 1')
+    if args.workers is not None and args.scheduler:
+        parser.error('--workers sizes the local cluster; with --scheduler start the workers '
+                     'you want with dask worker')
+    if args.fail_under is not None and not 0.0 <= args.fail_under <= 1.0:
+        parser.error('--fail-under is a pass rate in [0, 1]')
+    if args.resume and not args.out:
+        parser.error('--resume needs --out DIR (the campaign to go on with)')
+    return args
+
+
+def _identity(spec: campaign_spec.CampaignSpec) -> dict:
+    """What a campaign directory was made from; --resume requires the same."""
+    return {'spec': spec.raw, 'runs': spec.runs, 'seed': spec.seed}
+
+
+def prepare(spec, out_dir: str, resume: bool) -> dict[int, dict]:
+    """Create or check the campaign directory; return the rows already there."""
+    identity_path = os.path.join(out_dir, 'campaign.yaml')
+    rows_dir = os.path.join(out_dir, 'rows')
+    identity = _identity(spec)
+    if os.path.exists(identity_path):
+        with open(identity_path, encoding='utf-8') as handle:
+            stored = yaml.safe_load(handle)
+        if not resume:
+            raise ConfigurationError(f'{out_dir} already holds a campaign; add --resume to go '
+                                     f'on with it, or choose another --out')
+        if stored != yaml.safe_load(yaml.safe_dump(identity)):
+            raise ConfigurationError(f'--resume: {out_dir} holds a campaign of another spec, '
+                                     f'run count or seed')
+    os.makedirs(rows_dir, exist_ok=True)
+    _write_atomic(identity_path, yaml.safe_dump(identity, sort_keys=False))
+    rows = {}
+    for name in sorted(os.listdir(rows_dir)):
+        if name.endswith('.json'):
+            with open(os.path.join(rows_dir, name), encoding='utf-8') as handle:
+                row = json.load(handle)
+            rows[int(row['run'])] = row
+    return rows
+
+
+def write_results(out_dir: str, rows: dict[int, dict]) -> str:
+    """DIR/results.parquet from every row so far, replaced atomically."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    ordered = [rows[index] for index in sorted(rows)]
+    columns: list[str] = []
+    for row in ordered:
+        columns += [name for name in row if name not in columns]
+    table = pa.table({name: pa.array([row.get(name) for row in ordered]) for name in columns})
+    path = os.path.join(out_dir, 'results.parquet')
+    temporary = path + '.tmp'
+    pq.write_table(table, temporary)
+    os.replace(temporary, path)
+    return path
+
+
+def start_cluster(args):
+    """(client, closer): a local cluster on 127.0.0.1 or the --scheduler given."""
+    from distributed import Client, LocalCluster
+    if args.scheduler:
+        try:
+            client = Client(args.scheduler, timeout='20s')
+        except (OSError, TimeoutError) as error:
+            raise ConnectionError(f'cannot reach the Dask scheduler {args.scheduler} '
+                                  f'({error})') from None
+        return client, lambda: client.close(timeout=10)
+    workers = args.workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           host='127.0.0.1', dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    client = Client(cluster)
+
+    def close():
+        # Bounded: a worker still stopping its graph must not hold the campaign's exit.
+        client.close(timeout=10)
+        cluster.close(timeout=20)
+    return client, close
+
+
+class Campaign:
+    def __init__(self, spec, out_dir: str, keep: str, rows: dict[int, dict]):
+        self.spec, self.out_dir, self.keep, self.rows = spec, out_dir, keep, rows
+        self.samples = campaign_spec.sample(spec)
+        self.stop_event = f'rlv-campaign-stop-{os.getpid()}-{time.time_ns()}'
+
+    def run_dir(self, index: int) -> str:
+        return os.path.join(self.out_dir, 'runs', f'{index:04d}')
+
+    def scenario_yaml(self, index: int) -> str:
+        scenario = campaign_spec.apply_values(self.spec.base, self.samples[index],
+                                              f'{self.spec.name}-{index:04d}')
+        return yaml.safe_dump(campaign_spec.scenario_document(scenario), sort_keys=False)
+
+    def write_scenarios(self) -> None:
+        for index in range(self.spec.runs):
+            os.makedirs(self.run_dir(index), exist_ok=True)
+            _write_atomic(os.path.join(self.run_dir(index), 'scenario.yaml'),
+                          self.scenario_yaml(index))
+
+    def record(self, index: int, fields: dict) -> None:
+        row = {'run': index, 'status': fields.get('status'), 'passed': fields.get('passed', False),
+               **campaign_spec.sample_columns(self.spec, self.samples[index]),
+               **{k: v for k, v in fields.items() if k not in ('status', 'passed')},
+               'rerun': f'scripts/sil.sh --scenario '
+                        f'{os.path.join(self.run_dir(index), "scenario.yaml")}'}
+        _write_atomic(os.path.join(self.out_dir, 'rows', f'{index:04d}.json'),
+                      json.dumps(row, allow_nan=True))
+        self.rows[index] = row
+        write_results(self.out_dir, self.rows)
+
+    def counts(self) -> tuple[int, int, int]:
+        results = [row for row in self.rows.values() if row['status'] in RESULT_STATUSES]
+        passed = sum(1 for row in results if row['passed'])
+        return len(results), passed, len(results) - passed
+
+    def run(self, client, progress: Progress) -> bool:
+        """Submit every unfinished run; True when it was interrupted."""
+        from distributed import Event
+        from distributed.client import FutureCancelledError
+        todo = [i for i in range(self.spec.runs)
+                if self.rows.get(i, {}).get('status') not in RESULT_STATUSES]
+        futures = {}
+        for index in todo:
+            task = {'run_dir': os.path.abspath(self.run_dir(index)),
+                    'scenario_yaml': self.scenario_yaml(index), 'criteria': self.spec.criteria,
+                    'keep_recordings': self.keep, 'stop_event': self.stop_event}
+            futures[client.submit(run_task, task, key=f'{self.stop_event}-run-{index:04d}',
+                                  pure=False)] = index
+        threads = max(1, sum(client.nthreads().values()))
+        interrupted, stop_deadline, new_done = False, None, 0
+        while futures:
+            try:
+                for future in [f for f in futures if f.done()]:
+                    index = futures.pop(future)
+                    try:
+                        fields = future.result()
+                    except FutureCancelledError:
+                        continue
+                    except Exception as error:  # noqa: BLE001 - e.g. KilledWorker
+                        fields = {'status': 'infrastructure', 'passed': False,
+                                  'failure': f'{type(error).__name__}: {error}'.splitlines()[0]}
+                    if fields['status'] != 'interrupted':
+                        self.record(index, fields)
+                        new_done += 1
+                done, passed, failed = self.counts()
+                progress.update(done, passed, failed, min(len(futures), threads), new_done)
+                if stop_deadline is not None and time.monotonic() > stop_deadline:
+                    client.cancel(list(futures))
+                    break
+                time.sleep(POLL_S)
+            except KeyboardInterrupt:
+                if interrupted:
+                    continue
+                interrupted = True
+                print('\ncampaign: stopping: running graphs are stopped, results so far kept '
+                      '(--resume goes on)', file=sys.stderr, flush=True)
+                Event(self.stop_event, client=client).set()
+                stop_deadline = time.monotonic() + STOP_WAIT_S
+                queued = [f for f in futures if f.status == 'pending']
+                client.cancel(queued)
+        done, passed, failed = self.counts()
+        progress.update(done, passed, failed, 0, new_done, final=True)
+        return interrupted
+
+
+def _interrupt(signum, _frame):
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
+def run(args) -> int:
+    spec = campaign_spec.load_spec(args.spec, args.runs)
+    stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+    out_dir = args.out or os.path.join('campaigns', f'{spec.name}-{stamp}')
+    rows = prepare(spec, out_dir, args.resume)
+    campaign = Campaign(spec, out_dir, args.keep_recordings or spec.keep_recordings, rows)
+    campaign.write_scenarios()
+    started = time.monotonic()
+    try:
+        client, close = start_cluster(args)
+    except (ConnectionError, OSError) as error:
+        print(f'campaign: error: {error}', file=sys.stderr)
+        return EXIT_INFRASTRUCTURE
+    cluster_s = time.monotonic() - started
+    workers = len(client.nthreads())
+    previous = campaign.counts()[0]
+    print(f'campaign: {spec.name}: {spec.runs} runs ({spec.runs - previous} to do) -> {out_dir} '
+          f'on {args.scheduler or "a local cluster (127.0.0.1)"}, {workers} workers, '
+          f'{sum(client.nthreads().values())} graphs at a time', flush=True)
+    try:
+        interrupted = campaign.run(client, Progress(spec.runs))
+    finally:
+        close()
+    wall_s = time.monotonic() - started
+    session = {'runs_done': campaign.counts()[0] - previous, 'wall_s': wall_s,
+               'cluster_start_s': cluster_s, 'workers': workers,
+               'scheduler': args.scheduler or 'local', 'interrupted': interrupted,
+               'finished_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
+    _append_session(out_dir, spec, session)
+    write_results(out_dir, campaign.rows)
+    from rlv_analysis.campaign_report import write_campaign_report
+    report = write_campaign_report(out_dir)
+    done, passed, _ = campaign.counts()
+    rate = passed / done if done else 0.0
+    per_hour = session['runs_done'] * 3600.0 / wall_s if wall_s > 0 else 0.0
+    print(f'campaign: {done}/{spec.runs} runs with a result, pass rate {rate:.3f}; this session '
+          f'{session["runs_done"]} runs in {wall_s:.1f} s ({per_hour:.0f} runs/hour, '
+          f'{workers} workers); report {report}', flush=True)
+    if interrupted:
+        return EXIT_INTERRUPTED
+    if done < spec.runs:
+        print(f'campaign: {spec.runs - done} runs without a result (infrastructure failure); '
+              f'see the failure column of {os.path.join(out_dir, "results.parquet")}; '
+              f'--resume redoes them', file=sys.stderr)
+        return EXIT_INFRASTRUCTURE
+    if args.fail_under is not None and rate < args.fail_under:
+        print(f'campaign: pass rate {rate:.3f} is below --fail-under {args.fail_under:g}',
+              file=sys.stderr)
+        return EXIT_FAIL_UNDER
+    return EXIT_OK
+
+
+def _append_session(out_dir: str, spec, session: dict) -> None:
+    path = os.path.join(out_dir, 'campaign.json')
+    meta = {'name': spec.name, 'description': spec.description, 'runs': spec.runs,
+            'seed': spec.seed, 'sampling': spec.sampling, 'base': spec.raw.get('base'),
+            'criteria': spec.criteria, 'dispersed': [d.path for d in spec.dispersions],
+            'columns': spec.columns(distinct=True), 'out': out_dir, 'sessions': []}
+    if os.path.exists(path):
+        with open(path, encoding='utf-8') as handle:
+            meta['sessions'] = json.load(handle).get('sessions', [])
+    meta['sessions'].append(session)
+    _write_atomic(path, json.dumps(meta, indent=2))
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        return run(args)
+    except ConfigurationError as error:
+        print(f'campaign: error: {error}', file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == '__main__':
+    sys.exit(main())

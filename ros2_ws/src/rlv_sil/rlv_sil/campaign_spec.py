@@ -1,0 +1,441 @@
+"""Campaign specs: parsing, validation and sampling of Monte Carlo dispersions.
+
+A spec names a base scenario, overrides of its keys, dispersions keyed by
+the scenario's own key paths (``duration_s``, ``plant.<parameter>``,
+``controller_gains.<parameter>``) and per-run criteria; docs/campaigns.md
+describes the format. Everything is checked before any run: a bad spec
+raises ``ConfigurationError`` with one line naming the key. No rclpy, no
+Dask.
+
+Sampling: every dispersion maps uniforms u in [0, 1) through the inverse
+CDF of its distribution. With ``sampling: random`` (default) the uniforms of
+one key in run i come from ``numpy.random.default_rng([seed, i, crc32(key)])``:
+a run's samples depend only on (spec, seed, run index), and adding a
+dispersion does not move the others. ``sampling: latin_hypercube`` draws one
+Latin hypercube over every dimension of the spec (scipy.stats.qmc, seeded),
+so there a run's samples also depend on the number of runs.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import re
+import zlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import yaml
+
+from rlv_common import params as node_params
+from rlv_common.params import ConfigurationError
+from rlv_common.params import ParameterSpec as NodeParameter
+from rlv_sil import scenario as scenarios
+
+SPEC_KEYS = ('name', 'description', 'base', 'runs', 'seed', 'sampling', 'dispersions',
+             'criteria', 'keep_recordings')
+SAMPLINGS = ('random', 'latin_hypercube')
+KEEP_RECORDINGS = ('all', 'failed')
+DISTRIBUTIONS = ('uniform', 'normal', 'truncated_normal', 'log_uniform', 'choice')
+# Set by the runner from the scenario's own keys: dispersing them under plant. would be void.
+RUNNER_OWNED_PLANT_KEYS = ('mode', 'control_rate_hz', 'duration_s', 'realtime_factor',
+                           'lockstep_peers')
+MAX_RUNS = 100_000
+
+
+@dataclass(frozen=True)
+class KeyType:
+    """What a key path accepts: kind number/integer/string/bool, vector length, range."""
+
+    path: str
+    kind: str
+    length: int | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    check: Any = None          # value -> normalised value, raises ConfigurationError
+
+    @property
+    def numeric(self) -> bool:
+        return self.kind == 'number'
+
+
+@dataclass(frozen=True)
+class Dispersion:
+    path: str
+    kind: str                  # one of DISTRIBUTIONS
+    arguments: dict
+    key: KeyType
+    shared: bool = False       # one draw for every element of a vector
+
+    @property
+    def dimensions(self) -> int:
+        if self.kind == 'choice' or self.shared or self.key.length is None:
+            return 1
+        return self.key.length
+
+
+@dataclass
+class CampaignSpec:
+    name: str
+    base: scenarios.Scenario
+    runs: int
+    seed: int
+    sampling: str
+    dispersions: list[Dispersion]
+    criteria: dict
+    keep_recordings: str = 'all'
+    description: str = ''
+    source: str = ''
+    raw: dict = field(default_factory=dict)
+
+    def columns(self, distinct: bool = False) -> list[str]:
+        """The results-table column of every sampled value (one per vector element);
+        ``distinct``: only the first element of a shared vector (the others equal it)."""
+        names = []
+        for dispersion in self.dispersions:
+            if dispersion.key.length is None:
+                names.append(dispersion.path)
+            else:
+                count = 1 if distinct and dispersion.dimensions == 1 else dispersion.key.length
+                names += [f'{dispersion.path}[{i}]' for i in range(count)]
+        return names
+
+
+def _node_key(path: str, spec: NodeParameter) -> KeyType:
+    kind = {node_params.BOOL: 'bool', node_params.INTEGER: 'integer',
+            node_params.DOUBLE: 'number', node_params.DOUBLE_ARRAY: 'number'}.get(
+        node_params.type_of(spec.default), 'string')
+    length = spec.length if isinstance(spec.default, list) else None
+
+    def check(value):
+        try:
+            return node_params.validate_value(spec, value)
+        except ConfigurationError as error:
+            raise ConfigurationError(f'{path}: {str(error).split(": ", 1)[1]}') from None
+    return KeyType(path, kind, length, spec.minimum, spec.maximum, check)
+
+
+# The scenario's own top-level keys a campaign may set or disperse.
+TOP_LEVEL = {
+    'duration_s': NodeParameter('duration_s', 20.0, 'simulated duration, s',
+                                *scenarios.NUMBER_RANGES['duration_s']),
+    'control_rate_hz': NodeParameter('control_rate_hz', 100.0, 'control rate, Hz',
+                                     *scenarios.NUMBER_RANGES['control_rate_hz']),
+    'realtime_factor': NodeParameter('realtime_factor', 1.0, 'realtime factor',
+                                     *scenarios.NUMBER_RANGES['realtime_factor']),
+    'law_torque_limit_Nm': NodeParameter('law_torque_limit_Nm', 3.0e5, "the law's design bound",
+                                         *scenarios.NUMBER_RANGES['law_torque_limit_Nm']),
+    'mode': NodeParameter('mode', 'lockstep', 'run mode', choices=scenarios.MODES),
+    'guidance': NodeParameter('guidance', 'reference', 'guidance profile'),
+}
+
+
+def key_type(path: str, controller: str) -> KeyType:
+    """The type of a scenario key path; ConfigurationError naming it if it does not exist."""
+    if path == 'controller':
+        return _node_key(path, NodeParameter('controller', 'cabftsmc', 'control law',
+                                             choices=scenarios.controllers()))
+    if path in TOP_LEVEL:
+        return _node_key(path, TOP_LEVEL[path])
+    section, _, name = path.partition('.')
+    if section == 'plant' and name:
+        from rlv_plant.plant_parameters import PARAMETERS
+        specs = {spec.name: spec for spec in PARAMETERS}
+        if name in RUNNER_OWNED_PLANT_KEYS:
+            raise ConfigurationError(f'{path}: set by the runner from the scenario; use the '
+                                     f'top-level key instead')
+        if name not in specs:
+            raise ConfigurationError(f'{path}: unknown plant parameter (see '
+                                     f'rlv_plant/plant_parameters.py)')
+        return _node_key(path, specs[name])
+    if section == 'controller_gains' and name:
+        from rlv_controller.laws import law_class
+        from rlv_controller.laws.base import validate_params
+        law = law_class(controller)
+        if name not in law.PARAMETERS or name == 'torque_limit_Nm':
+            raise ConfigurationError(f'{path}: not a gain of law {controller!r} '
+                                     f'(known: {", ".join(sorted(law.PARAMETERS))})')
+        spec = law.PARAMETERS[name]
+
+        def check(value):
+            try:
+                return validate_params(law, {name: value})[name]
+            except ValueError as error:
+                raise ConfigurationError(f'{path}: {error}') from None
+        kind = {'float': 'number', 'float3': 'number', 'int': 'integer'}.get(spec.type, 'bool')
+        return KeyType(path, kind, 3 if spec.type == 'float3' else None, spec.minimum,
+                       spec.maximum, check)
+    raise ConfigurationError(f'{path}: unknown key path; use a top-level scenario key '
+                             f'({", ".join(["controller", *TOP_LEVEL])}), plant.<parameter> '
+                             f'or controller_gains.<parameter>')
+
+
+def _numbers(path: str, value, key: KeyType, what: str) -> np.ndarray:
+    """A scalar or, for a vector key, a scalar (broadcast) or one value per element."""
+    values = np.atleast_1d(np.asarray(value, dtype=object))
+    size = key.length or 1
+    if values.ndim != 1 or values.size not in (1, size) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in values):
+        count = f'a number or {size} numbers' if key.length else 'a number'
+        raise ConfigurationError(f'dispersions.{path}: {what} must be {count}, got {value!r}')
+    return np.broadcast_to(values.astype(float), (size,)).copy()
+
+
+def _in_range(path: str, key: KeyType, low: np.ndarray, high: np.ndarray, kind: str) -> None:
+    if key.minimum is not None and np.any(low < key.minimum) or (
+            key.maximum is not None and np.any(high > key.maximum)):
+        raise ConfigurationError(f'dispersions.{path}: {kind} [{_show(low)}, {_show(high)}] '
+                                 f'leaves the validated range [{key.minimum}, {key.maximum}]')
+
+
+def _show(values: np.ndarray) -> str:
+    return f'{values[0]:g}' if np.all(values == values[0]) else str([float(v) for v in values])
+
+
+def parse_dispersion(path: str, entry, controller: str) -> Dispersion:
+    key = key_type(path, controller)
+    if not isinstance(entry, dict):
+        raise ConfigurationError(f'dispersions.{path}: expected a mapping like '
+                                 f'{{uniform: [low, high]}}, got {entry!r}')
+    entry = dict(entry)
+    shared = entry.pop('shared', False)
+    if not isinstance(shared, bool) or (shared and key.length is None):
+        raise ConfigurationError(f'dispersions.{path}: shared (one draw for every element) '
+                                 f'is true or false, for a vector key only')
+    if len(entry) != 1 or next(iter(entry)) not in DISTRIBUTIONS:
+        raise ConfigurationError(f'dispersions.{path}: give exactly one distribution of '
+                                 f'{", ".join(DISTRIBUTIONS)}; got {sorted(entry)}')
+    kind, arguments = next(iter(entry.items()))
+    if kind == 'choice':
+        values = arguments.get('values') if isinstance(arguments, dict) else arguments
+        weights = arguments.get('weights') if isinstance(arguments, dict) else None
+        if not isinstance(values, list) or not values:
+            raise ConfigurationError(f'dispersions.{path}: choice needs a non-empty list of values')
+        checked = [key.check(value) for value in values]
+        if weights is not None:
+            if (not isinstance(weights, list) or len(weights) != len(values) or not all(
+                    isinstance(w, (int, float)) and w >= 0 for w in weights) or sum(weights) <= 0):
+                raise ConfigurationError(f'dispersions.{path}: choice weights must be '
+                                         f'{len(values)} non-negative numbers, not all zero')
+            weights = [float(w) / sum(weights) for w in weights]
+        return Dispersion(path, kind, {'values': checked, 'weights': weights}, key, shared)
+    if not key.numeric:
+        raise ConfigurationError(f'dispersions.{path}: {kind} does not fit a {key.kind} '
+                                 f'parameter; use choice')
+    if kind in ('uniform', 'log_uniform'):
+        if not isinstance(arguments, list) or len(arguments) != 2:
+            raise ConfigurationError(f'dispersions.{path}: {kind} takes [low, high]')
+        low, high = (_numbers(path, value, key, bound)
+                     for value, bound in zip(arguments, ('low', 'high')))
+        if np.any(low > high) or (kind == 'log_uniform' and np.any(low <= 0)):
+            raise ConfigurationError(f'dispersions.{path}: {kind} needs '
+                                     f'{"0 < " if kind == "log_uniform" else ""}low <= high')
+        _in_range(path, key, low, high, kind)
+        return Dispersion(path, kind, {'low': low, 'high': high}, key, shared)
+    names = ('mean', 'std') + (('low', 'high') if kind == 'truncated_normal' else ())
+    if not isinstance(arguments, dict) or set(arguments) != set(names):
+        raise ConfigurationError(f'dispersions.{path}: {kind} takes {{{", ".join(names)}}}')
+    values = {name: _numbers(path, arguments[name], key, name) for name in names}
+    if np.any(values['std'] <= 0):
+        raise ConfigurationError(f'dispersions.{path}: {kind} needs std > 0')
+    if kind == 'truncated_normal':
+        if np.any(values['low'] >= values['high']):
+            raise ConfigurationError(f'dispersions.{path}: truncated_normal needs low < high')
+        _in_range(path, key, values['low'], values['high'], kind)
+    return Dispersion(path, kind, values, key, shared)
+
+
+def _inverse_cdf(dispersion: Dispersion, u: np.ndarray):
+    """Map uniforms (one per dimension) to the parameter's value."""
+    arguments = dispersion.arguments
+    if dispersion.kind == 'choice':
+        weights = arguments['weights'] or [1.0 / len(arguments['values'])] * len(
+            arguments['values'])
+        index = min(int(np.searchsorted(np.cumsum(weights), u[0], side='right')),
+                    len(weights) - 1)
+        return copy.deepcopy(arguments['values'][index])
+    from scipy import stats
+    if dispersion.kind == 'uniform':
+        value = arguments['low'] + u * (arguments['high'] - arguments['low'])
+    elif dispersion.kind == 'log_uniform':
+        low, high = np.log(arguments['low']), np.log(arguments['high'])
+        value = np.exp(low + u * (high - low))
+    elif dispersion.kind == 'normal':
+        value = arguments['mean'] + arguments['std'] * stats.norm.ppf(u)
+    else:
+        mean, std = arguments['mean'], arguments['std']
+        value = stats.truncnorm.ppf(u, (arguments['low'] - mean) / std,
+                                    (arguments['high'] - mean) / std, loc=mean, scale=std)
+    value = np.broadcast_to(value, (dispersion.key.length or 1,))
+    if dispersion.key.length is None:
+        return float(value[0])
+    return [float(v) for v in value]
+
+
+def sample(spec: CampaignSpec) -> list[dict[str, Any]]:
+    """Every run's sampled values, key path -> value; checked against each key's range."""
+    dimensions = [d.dimensions for d in spec.dispersions]
+    lhs = None
+    if spec.sampling == 'latin_hypercube' and sum(dimensions):
+        from scipy.stats import qmc
+        lhs = qmc.LatinHypercube(d=sum(dimensions), seed=spec.seed).random(spec.runs)
+    samples = []
+    for index in range(spec.runs):
+        values, offset = {}, 0
+        for dispersion, size in zip(spec.dispersions, dimensions):
+            if lhs is not None:
+                u = lhs[index, offset:offset + size]
+            else:
+                stream = [spec.seed, index, zlib.crc32(dispersion.path.encode())]
+                u = np.random.default_rng(stream).random(size)
+            offset += size
+            value = _inverse_cdf(dispersion, u)
+            try:
+                values[dispersion.path] = dispersion.key.check(value)
+            except ConfigurationError as error:
+                raise ConfigurationError(f'dispersions.{dispersion.path}: run {index} drew a '
+                                         f'value out of range ({error}); use truncated_normal '
+                                         f'or narrower bounds') from None
+            if isinstance(values[dispersion.path], np.ndarray):
+                values[dispersion.path] = [float(v) for v in values[dispersion.path]]
+        samples.append(values)
+    return samples
+
+
+def sample_columns(spec: CampaignSpec, values: dict) -> dict[str, Any]:
+    """One run's samples as results-table columns (one per vector element)."""
+    columns = {}
+    for dispersion in spec.dispersions:
+        value = values[dispersion.path]
+        if dispersion.key.length is None:
+            columns[dispersion.path] = value
+        else:
+            columns.update({f'{dispersion.path}[{i}]': v for i, v in enumerate(value)})
+    return columns
+
+
+def apply_values(base: scenarios.Scenario, values: dict, name: str) -> scenarios.Scenario:
+    """The base scenario with key path -> value assignments applied, validated."""
+    result = copy.deepcopy(base)
+    result.name = name
+    for path, value in values.items():
+        section, _, key = path.partition('.')
+        if key:
+            getattr(result, section)[key] = value
+        else:
+            setattr(result, path, value)
+    scenarios.validate(result, name)
+    return result
+
+
+def scenario_document(scenario: scenarios.Scenario) -> dict:
+    """A scenario file's content: ``load_scenario`` of it gives back ``scenario``."""
+    document = {'name': scenario.name, 'description': scenario.description,
+                'duration_s': scenario.duration_s, 'control_rate_hz': scenario.control_rate_hz,
+                'mode': scenario.mode, 'guidance': scenario.guidance,
+                'controller': scenario.controller, 'realtime_factor': scenario.realtime_factor,
+                'plant': scenario.plant, 'controller_gains': scenario.controller_gains}
+    if scenario.law_torque_limit_Nm is not None:
+        document['law_torque_limit_Nm'] = scenario.law_torque_limit_Nm
+    return document
+
+
+def _overrides(data: dict, controller: str) -> dict:
+    """Top-level scenario keys of the spec (``plant: {...}`` or ``plant.x: ...``) by path."""
+    values = {}
+    for name, value in data.items():
+        if name in SPEC_KEYS:
+            continue
+        if name in ('plant', 'controller_gains'):
+            if not isinstance(value, dict):
+                raise ConfigurationError(f'{name}: must be a mapping of parameters')
+            values.update({f'{name}.{key}': item for key, item in value.items()})
+        else:
+            values[name] = value
+    checked = {}
+    for path, value in values.items():
+        if path in ('name', 'description'):
+            raise ConfigurationError(f'{path}: a campaign names its runs itself')
+        checked[path] = key_type(path, controller).check(value)
+        if isinstance(checked[path], np.ndarray):
+            checked[path] = [float(v) for v in checked[path]]
+    return checked
+
+
+def parse_spec(data, source: str = '<spec>', runs: int | None = None) -> CampaignSpec:
+    """Validate a spec document; ``runs`` (the --runs option) wins over its own."""
+    if not isinstance(data, dict):
+        raise ConfigurationError(f'{source}: a campaign spec must be a YAML mapping')
+    if 'base' not in data:
+        raise ConfigurationError('base: missing (a shipped scenario name or a scenario file)')
+    base_name = data['base']
+    if isinstance(base_name, str) and not os.path.isabs(base_name) and base_name.endswith(
+            ('.yaml', '.yml')) and not os.path.isfile(base_name):
+        # A scenario file next to the spec.
+        base_name = os.path.join(os.path.dirname(os.path.abspath(source)), base_name)
+    try:
+        base = scenarios.load_scenario(str(base_name))
+    except ConfigurationError as error:
+        raise ConfigurationError(f'base: {error}') from None
+    controller = data.get('controller', base.controller)
+    overrides = _overrides(data, controller if isinstance(controller, str) else base.controller)
+    base = apply_values(base, overrides, base.name)
+    runs = data.get('runs', 1) if runs is None else runs
+    if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= MAX_RUNS:
+        raise ConfigurationError(f'runs: must be an integer in [1, {MAX_RUNS}], got {runs!r}')
+    seed = data.get('seed', 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigurationError(f'seed: must be a non-negative integer, got {seed!r}')
+    sampling = data.get('sampling', 'random')
+    if sampling not in SAMPLINGS:
+        raise ConfigurationError(f'sampling: must be one of {", ".join(SAMPLINGS)}, '
+                                 f'got {sampling!r}')
+    keep = data.get('keep_recordings', 'all')
+    if keep not in KEEP_RECORDINGS:
+        raise ConfigurationError(f'keep_recordings: must be one of {", ".join(KEEP_RECORDINGS)}, '
+                                 f'got {keep!r}')
+    entries = data.get('dispersions') or {}
+    if not isinstance(entries, dict):
+        raise ConfigurationError('dispersions: must be a mapping of key path -> distribution')
+    dispersions = [parse_dispersion(str(path), entry, base.controller)
+                   for path, entry in entries.items()]
+    from rlv_analysis.criteria import parse_criteria
+    criteria = parse_criteria(data.get('criteria'))
+    name = data.get('name') or os.path.splitext(os.path.basename(source))[0]
+    if not isinstance(name, str) or not name.replace('-', '').replace('_', '').isalnum():
+        raise ConfigurationError(f'name: letters, digits, - and _ only, got {name!r}')
+    spec = CampaignSpec(name, base, runs, seed, sampling, dispersions, criteria, keep,
+                        str(data.get('description', '')), source, copy.deepcopy(data))
+    sample(spec)     # an out-of-range draw is a bad spec, found before any run
+    return spec
+
+
+class _SpecLoader(yaml.SafeLoader):
+    """YAML 1.2 floats: 5.0e3 and 1e-3 are numbers (YAML 1.1 reads them as strings)."""
+
+
+_SpecLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?|\.[0-9_]+(?:[eE][-+]?'
+               r'[0-9]+)?|[0-9][0-9_]*[eE][-+]?[0-9]+|\.inf|\.Inf|\.INF|\.nan|\.NaN|\.NAN)$'),
+    list('-+0123456789.'))
+
+
+def load_spec(path: str, runs: int | None = None) -> CampaignSpec:
+    try:
+        with open(path, encoding='utf-8') as handle:
+            data = yaml.load(handle, Loader=_SpecLoader)  # noqa: S506 - a SafeLoader subclass
+    except FileNotFoundError:
+        raise ConfigurationError(f'{path}: campaign spec not found') from None
+    except yaml.YAMLError as error:
+        raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
+    unknown = sorted(set(data or {}) - set(SPEC_KEYS) - scenarios.SCENARIO_KEYS) if isinstance(
+        data, dict) else []
+    dotted = [key for key in unknown if '.' in str(key)]
+    if sorted(set(unknown) - set(dotted)):
+        raise ConfigurationError(f'{sorted(set(unknown) - set(dotted))[0]}: unknown spec key; '
+                                 f'known: {", ".join(SPEC_KEYS)} and the scenario keys')
+    return parse_spec(data, path, runs)

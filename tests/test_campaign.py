@@ -1,0 +1,221 @@
+"""Monte Carlo campaigns: spec validation, sampling, the local and an external Dask cluster,
+resume after an interruption, a killed worker, and rerun-by-scenario digest equality."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from rlv_common.params import ConfigurationError
+from rlv_sil import campaign_spec
+
+SHORT = {'name': 'short', 'base': 'case2', 'runs': 4, 'seed': 11, 'duration_s': 2.0,
+         'dispersions': {'plant.inertia_error_scale': {'uniform': [-0.2, 0.4]},
+                         'plant.initial_attitude_deg': {'normal': {'mean': [2, 1, 5],
+                                                                   'std': [1, 0.5, 2]}},
+                         'plant.torque_limit_Nm': {'uniform': [2.5e5, 3.5e5], 'shared': True}},
+         'criteria': {'max_error_after_deg': {'after_s': 1.5, 'limit': 5.0}}}
+
+
+def write_spec(tmp_path, **changes) -> str:
+    path = tmp_path / 'spec.yaml'
+    path.write_text(yaml.safe_dump({**SHORT, **changes}))
+    return str(path)
+
+
+def campaign(*args, timeout=240, **kwargs):
+    return subprocess.run([sys.executable, '-m', 'rlv_sil.campaign', *args], capture_output=True,
+                          text=True, timeout=timeout, stdin=subprocess.DEVNULL, **kwargs)
+
+
+def rows_of(out_dir) -> dict[int, dict]:
+    rows_dir = os.path.join(out_dir, 'rows')
+    rows = [json.load(open(os.path.join(rows_dir, n))) for n in sorted(os.listdir(rows_dir))]
+    return {row['run']: row for row in rows}
+
+
+@pytest.mark.parametrize('changes, key', [
+    ({'dispersions': {'plant.inertia_scale': {'uniform': [0, 1]}}}, 'plant.inertia_scale'),
+    ({'dispersions': {'plant.disturbance_model': {'uniform': [0, 1]}}},
+     'plant.disturbance_model'),
+    ({'dispersions': {'plant.initial_attitude_deg': {'uniform': [0, 120]}}},
+     'plant.initial_attitude_deg'),
+    ({'dispersions': {'plant.initial_attitude_deg': {'normal': {'mean': 80, 'std': 20}}}},
+     'plant.initial_attitude_deg'),
+    ({'dispersions': {'plant.initial_attitude_deg': {'uniform': [[0, 1], [1, 2]]}}},
+     'plant.initial_attitude_deg'),
+    ({'dispersions': {'plant.aero_lift_scale': {'gaussian': [0, 1]}}}, 'plant.aero_lift_scale'),
+    ({'dispersions': {'controller_gains.no_such_gain': {'uniform': [0, 1]}}},
+     'controller_gains.no_such_gain'),
+    ({'runs': 0}, 'runs'),
+    ({'criteria': {'settling_time_s': {}}}, 'criteria.settling_time_s'),
+    ({'duration_s': -1}, 'duration_s'),
+])
+def test_bad_spec_names_the_key(tmp_path, changes, key):
+    with pytest.raises(ConfigurationError) as error:
+        campaign_spec.load_spec(write_spec(tmp_path, **changes))
+    message = str(error.value)
+    assert key in message and '\n' not in message
+
+
+def test_bad_spec_exits_2_before_any_run(tmp_path):
+    out = tmp_path / 'out'
+    spec = write_spec(tmp_path, dispersions={'plant.no_such_key': {'uniform': [0, 1]}})
+    result = campaign(spec, '--out', str(out))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'plant.no_such_key' in lines[0]
+    assert not out.exists()
+
+
+def test_sampling_depends_only_on_spec_seed_and_index(tmp_path):
+    spec = campaign_spec.load_spec(write_spec(tmp_path))
+    first = campaign_spec.sample(spec)
+    assert first == campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path)))
+    assert campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path), runs=2)) == first[:2]
+    assert campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path, seed=12))) != first
+    more = dict(SHORT['dispersions'], **{'plant.disturbance_phase_deg': {'uniform': [0, 360]}})
+    extended = campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path,
+                                                                       dispersions=more)))
+    assert [{k: v for k, v in run.items() if k in first[0]} for run in extended] == first
+    limits = [run['plant.torque_limit_Nm'] for run in first]
+    assert all(len(set(limit)) == 1 and 2.5e5 <= limit[0] <= 3.5e5 for limit in limits)
+
+
+def test_latin_hypercube_fills_every_stratum(tmp_path):
+    spec = campaign_spec.load_spec(write_spec(tmp_path, runs=10, sampling='latin_hypercube'))
+    scales = [run['plant.inertia_error_scale'] for run in campaign_spec.sample(spec)]
+    strata = np.floor((np.array(scales) + 0.2) / 0.6 * 10).astype(int)
+    assert sorted(strata) == list(range(10))
+
+
+def test_choice_and_log_uniform(tmp_path):
+    spec = campaign_spec.load_spec(write_spec(tmp_path, runs=20, dispersions={
+        'controller': {'choice': ['cabftsmc', 'abftsmc']},
+        'plant.disturbance_amplitude_Nm': {'log_uniform': [1e3, 1e5]}}))
+    samples = campaign_spec.sample(spec)
+    assert {run['controller'] for run in samples} == {'cabftsmc', 'abftsmc'}
+    assert all(1e3 <= run['plant.disturbance_amplitude_Nm'] <= 1e5 for run in samples)
+
+
+def test_local_campaign_end_to_end_and_rerun_digest(tmp_path):
+    """4 runs through the local cluster; the table reads in pyarrow and DuckDB; a run's
+    scenario.yaml through sil reproduces its state digest bit for bit."""
+    out = tmp_path / 'out'
+    result = campaign(write_spec(tmp_path), '--out', str(out), '--workers', '2',
+                      '--keep-recordings', 'failed')
+    assert result.returncode == 0, result.stderr
+    assert 'campaign: 4/4 done' in result.stdout
+    import duckdb
+    import pyarrow.parquet as pq
+    table = pq.read_table(out / 'results.parquet').to_pydict()
+    assert table['run'] == [0, 1, 2, 3]
+    assert set(table['status']) == {'ok'} and all(table['recorded_equals_published'])
+    for column in ('plant.inertia_error_scale', 'plant.initial_attitude_deg[2]',
+                   'plant.torque_limit_Nm[0]', 'pass.max_error_after_deg', 'passed',
+                   'settling_time_s.alpha', 'control_energy_N2m2s', 'state_digest', 'wall_s',
+                   'worker', 'chattering_Nmps.roll', 'time_in_saturation_s.pitch'):
+        assert column in table
+    assert len(set(table['state_digest'])) == 4
+    count, = duckdb.sql(f"select count(*) from '{out / 'results.parquet'}' "
+                        f"where status = 'ok'").fetchall()[0]
+    assert count == 4
+    report = (out / 'campaign.md').read_text()
+    assert 'Wilson interval' in report and 'runs per hour' in report
+    assert (out / 'figures' / 'histograms.png').exists()
+    for run in range(4):   # only failed runs keep their recording
+        kept = any(n.endswith('.mcap') for n in os.listdir(out / 'runs' / f'{run:04d}'))
+        assert kept == (not table['passed'][run])
+    rerun = tmp_path / 'rerun'
+    result = subprocess.run([sys.executable, '-m', 'rlv_sil.sil_runner', '--scenario',
+                             str(out / 'runs' / '0001' / 'scenario.yaml'), '--out', str(rerun),
+                             '--no-report'], capture_output=True, text=True, timeout=120,
+                            stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((rerun / 'summary.json').read_text())
+    assert summary['state_digest_sha256'] == table['state_digest'][1]
+
+
+def test_interrupted_campaign_resumes(tmp_path):
+    out = tmp_path / 'out'
+    spec = write_spec(tmp_path, runs=3)
+    process = subprocess.Popen([sys.executable, '-m', 'rlv_sil.campaign', spec, '--out',
+                                str(out), '--workers', '1'], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / 'rows' / '0000.json').exists():
+            assert time.monotonic() < deadline and process.poll() is None
+            time.sleep(0.1)
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=90)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, stderr
+    before = rows_of(out)
+    assert 0 in before and len(before) < 3
+    assert campaign(spec, '--out', str(out)).returncode == 2       # no silent overwrite
+    result = campaign(spec, '--out', str(out), '--resume', '--workers', '1')
+    assert result.returncode == 0, result.stderr
+    after = rows_of(out)
+    assert sorted(after) == [0, 1, 2]
+    assert after[0] == before[0]                                   # finished runs are skipped
+    assert len(json.load(open(out / 'campaign.json'))['sessions']) == 2
+
+
+def test_external_scheduler_two_workers_and_a_killed_worker(tmp_path):
+    """dask scheduler + two dask worker processes on loopback; one worker is killed
+    mid-run: its run is retried on the other, and every row appears exactly once."""
+    dask = shutil.which('dask', path=os.path.dirname(sys.executable)) or shutil.which('dask')
+    scheduler_file = tmp_path / 'scheduler.json'
+    started = [subprocess.Popen([dask, 'scheduler', '--host', '127.0.0.1', '--port', '0',
+                                 '--no-dashboard', '--scheduler-file', str(scheduler_file)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists():
+            assert time.monotonic() < deadline
+            time.sleep(0.1)
+        time.sleep(0.2)
+        address = json.loads(scheduler_file.read_text())['address']
+        for _ in range(2):
+            started.append(subprocess.Popen(
+                [dask, 'worker', address, '--nthreads', '1', '--no-nanny', '--no-dashboard',
+                 '--host', '127.0.0.1'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        out = tmp_path / 'out'
+        spec = write_spec(tmp_path, runs=3, duration_s=3.0)
+        process = subprocess.Popen([sys.executable, '-m', 'rlv_sil.campaign', spec, '--out',
+                                    str(out), '--scheduler', address], stdout=subprocess.PIPE,
+                                   stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+        status = out / 'runs' / '0000' / 'status' / 'plant.json'
+        deadline = time.monotonic() + 120
+        while not status.exists() or json.loads(status.read_text() or '{}').get(
+                'sim_time_s', 0) < 0.5:
+            assert time.monotonic() < deadline and process.poll() is None
+            time.sleep(0.05)
+        started[1].kill()                          # a worker dies with a graph running
+        stdout, stderr = process.communicate(timeout=180)
+        assert process.returncode == 0, stderr
+        rows = rows_of(out)
+        assert sorted(rows) == [0, 1, 2]
+        assert {row['status'] for row in rows.values()} == {'ok'}
+        assert len({row['worker'] for row in rows.values()}) >= 1
+        assert 'campaign: 3/3 done' in stdout
+    finally:
+        for child in reversed(started):
+            if child.poll() is None:
+                child.terminate()
+                try:
+                    child.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    child.kill()
