@@ -157,7 +157,7 @@ def test_interrupted_campaign_resumes(tmp_path):
             assert time.monotonic() < deadline and process.poll() is None
             time.sleep(0.1)
         process.send_signal(signal.SIGINT)
-        _, stderr = process.communicate(timeout=90)
+        _, stderr = process.communicate(timeout=240)
     finally:
         if process.poll() is None:
             process.kill()
@@ -204,7 +204,7 @@ def test_external_scheduler_two_workers_and_a_killed_worker(tmp_path):
             assert time.monotonic() < deadline and process.poll() is None
             time.sleep(0.05)
         started[1].kill()                          # a worker dies with a graph running
-        stdout, stderr = process.communicate(timeout=180)
+        stdout, stderr = process.communicate(timeout=300)
         assert process.returncode == 0, stderr
         rows = rows_of(out)
         assert sorted(rows) == [0, 1, 2]

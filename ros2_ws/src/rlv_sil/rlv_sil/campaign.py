@@ -374,9 +374,9 @@ def run(args) -> int:
           f'{sum(client.nthreads().values())} graphs at a time', flush=True)
     try:
         interrupted = campaign.run(client, Progress(spec.runs))
+        wall_s = time.monotonic() - started     # to the last result: closing is not the runs'
     finally:
         close()
-    wall_s = time.monotonic() - started
     session = {'runs_done': campaign.counts()[0] - previous, 'wall_s': wall_s,
                'cluster_start_s': cluster_s, 'workers': workers,
                'scheduler': args.scheduler or 'local', 'interrupted': interrupted,
