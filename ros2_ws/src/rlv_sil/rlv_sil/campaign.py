@@ -21,7 +21,6 @@ import json
 import logging
 import os
 import shutil
-import signal
 import socket
 import sys
 import time
@@ -30,7 +29,7 @@ import yaml
 
 from rlv_common.params import ConfigurationError
 from rlv_sil import campaign_spec
-from rlv_sil.runner import EXIT_INTERRUPTED, EXIT_USAGE
+from rlv_sil.runner import EXIT_INTERRUPTED
 
 EXIT_OK, EXIT_INFRASTRUCTURE, EXIT_FAIL_UNDER = 0, 1, 3
 RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
@@ -349,10 +348,6 @@ class Campaign:
         return interrupted
 
 
-def _interrupt(signum, _frame):
-    raise KeyboardInterrupt(f'signal {signum}')
-
-
 def run(args) -> int:
     spec = campaign_spec.load_spec(args.spec, args.runs)
     stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
@@ -419,14 +414,8 @@ def _append_session(out_dir: str, spec, session: dict) -> None:
 
 
 def main(argv=None) -> int:
-    args = parse_args(sys.argv[1:] if argv is None else argv)
-    signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        return run(args)
-    except ConfigurationError as error:
-        print(f'campaign: error: {error}', file=sys.stderr)
-        return EXIT_USAGE
-
+    from rlv_sil.sil_runner import cli_main
+    return cli_main('campaign', parse_args, run, argv)
 
 if __name__ == '__main__':
     sys.exit(main())

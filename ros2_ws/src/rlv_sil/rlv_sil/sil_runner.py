@@ -186,16 +186,22 @@ def _interrupt(signum, _frame):
     raise KeyboardInterrupt(f'signal {signum}')
 
 
-def main(argv=None) -> int:
-    args = parse_args(sys.argv[1:] if argv is None else argv)
+def cli_main(program: str, parse, execute, argv=None) -> int:
+    """An entry point's frame: options, SIGTERM as Ctrl-C, a ConfigurationError as one
+    line and exit 2."""
+    args = parse(sys.argv[1:] if argv is None else argv)
     # SIGTERM stops the graph as cleanly as Ctrl-C does (the nodes run in their own
     # sessions, so only this process can stop them).
     signal.signal(signal.SIGTERM, _interrupt)
     try:
-        return run(args)
+        return execute(args)
     except ConfigurationError as error:
-        print(f'sil: error: {error}', file=sys.stderr)
+        print(f'{program}: error: {error}', file=sys.stderr)
         return EXIT_USAGE
+
+
+def main(argv=None) -> int:
+    return cli_main('sil', parse_args, run, argv)
 
 
 if __name__ == '__main__':
