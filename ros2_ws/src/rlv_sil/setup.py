@@ -28,6 +28,7 @@ setup(
             'reproduce = rlv_sil.reproduce_cli:main',
             'bench = rlv_sil.bench:main',
             'composed = rlv_sil.inprocess:composed_main',
+            'campaign = rlv_sil.campaign:main',
         ],
     },
 )
