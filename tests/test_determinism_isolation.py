@@ -75,7 +75,7 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
     assert sil.returncode == 130, stdout + stderr
     assert 'interrupted by Ctrl-C' in stderr
     from mcap.reader import make_reader
-    with open(out / 'run.mcap', 'rb') as stream:
+    with open(out / 'bag' / 'bag_0.mcap', 'rb') as stream:
         assert make_reader(stream).get_summary() is not None, 'finalized'
     from rlv_analysis.run_data import load_series
     series, statuses = load_series(str(out))

@@ -40,7 +40,7 @@ class Run:
         self.run_dir = run_dir
         self.returncode = result.returncode
         self.output = result.stdout + result.stderr
-        assert os.path.exists(os.path.join(run_dir, 'run.mcap')), (
+        assert os.path.exists(os.path.join(run_dir, 'bag', 'bag_0.mcap')), (
             f'{name}: nothing recorded\n{self.output[-3000:]}')
         self.series, self.statuses = load_series(run_dir)
         limited = name in ('case1c', 'case2')

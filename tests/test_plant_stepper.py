@@ -87,9 +87,9 @@ def test_the_module_imports_without_rclpy():
 def test_start_waits_for_peers_then_publishes_step_zero():
     stepper, output = make()
     stepper.wait_for_peers(CREATED_S)
-    stepper.watchdog(START_S, lambda: (['controller'], []))
+    stepper.watchdog(START_S, lambda: (['controller'], [], []))
     assert not stepper.started and output.events == []
-    stepper.watchdog(START_S, lambda: ([], []))
+    stepper.watchdog(START_S, lambda: ([], [], []))
     assert stepper.started and output.events == [('state', 0)]
     assert [(level, message, values['state']) for level, message, values in output.statuses] == [
         (OK, 'waiting for peers', 'waiting'), (OK, 'running', 'running')]
@@ -98,14 +98,17 @@ def test_start_waits_for_peers_then_publishes_step_zero():
     assert stepper.awaiting_torque and stepper.final_step == 100
 
 
-def test_start_up_timeout_aborts_with_the_missing_peers():
+def test_start_up_timeout_aborts_naming_the_peers_that_did_not_appear():
     stepper, output = make(startup_timeout_s=2.0)
-    stepper.watchdog(101.9, lambda: (['controller'], ['/clock has 0/1 subscribers']))
+    pending = lambda: (['controller', 'guidance'], ['/clock has 0/1 subscribers'],  # noqa: E731
+                       ['controller'])
+    stepper.watchdog(101.9, pending)
     assert not stepper.finished
-    stepper.watchdog(102.1, lambda: (['controller'], ['/clock has 0/1 subscribers']))
+    stepper.watchdog(102.1, pending)
     assert stepper.finished and stepper.exit_code == 1
-    assert stepper.end_reason == ("start-up timed out after 2.0 s: missing peers ['controller']; "
-                                  'unmatched: /clock has 0/1 subscribers')
+    assert stepper.end_reason == ('start-up timed out after 2.0 s: peers that did not appear: '
+                                  'controller; appeared but not ready: guidance; plant '
+                                  'endpoints unmatched: /clock has 0/1 subscribers')
     level, message, values = output.statuses[-1]
     assert (level, values['state'], values['steps']) == (ERROR, 'aborted', 0)
     assert 'stepping_wall_s' not in values
@@ -304,7 +307,7 @@ def test_the_final_step_finishes_the_run():
                                    'rejected_nonfinite=0 rejected_absurd=0 stale_or_duplicate=0 '
                                    'future_stamp=0 torque_commands_received=3 '
                                    'guidance_commands_received=3 peers_lost=0 '
-                                   'steps_without_controller=0 final_step=2 period_ns=10000000 '
+                                   'steps_without_controller=0 final_step=2 recorder_in_window=0 period_ns=10000000 '
                                    'sim_time_s=0.020000 stepping_wall_s=2.000000 '
                                    'startup_wall_s=0.500000 published:/clock=3')
     answer(stepper)
@@ -356,3 +359,30 @@ def test_status_values_are_numbers_formatted_with_six_decimals_as_text():
                                  'peers_lost', 'steps_without_controller']
     assert format_value(values['stepping_wall_s']) == '0.500000'
     assert format_value(7) == '7' and format_value(20.0) == '20.000000'
+
+
+def test_a_recorder_ready_before_step_0_joins_the_window_uninvited():
+    stepper, output = make()                          # lockstep_peers: guidance, controller
+    assert not stepper.recorder_in_loop
+    stepper.on_recorder_ready()
+    stepper.watchdog(START_S, lambda: ([], [], []))
+    assert stepper.recorder_in_loop and stepper.status_values(START_S)['recorder_in_window'] == 1
+
+
+def test_a_recorder_ready_after_step_0_stays_out_of_the_window():
+    stepper, output = make()
+    stepper.watchdog(START_S, lambda: ([], [], []))
+    stepper.on_recorder_ready()
+    assert not stepper.recorder_in_loop
+
+
+def test_an_optional_recorder_that_falls_silent_leaves_the_window_without_abort():
+    stepper, output = make(recorder_window_steps=1)
+    stepper.on_recorder_ready()
+    stepper.watchdog(START_S, lambda: ([], [], []))
+    for step in range(3):
+        stepper.on_torque_command(step * stepper.period_ns, 0.0, 0.0, 0.0, START_S)
+    assert stepper.waiting_for_recorder
+    stepper.watchdog(START_S + 100.0)
+    assert not stepper.finished and not stepper.recorder_in_loop
+    assert not stepper.waiting_for_recorder and stepper.counters['peers_lost'] == 1

@@ -14,6 +14,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from conftest import REPO_ROOT
+from rlv_analysis.run_data import find_mcap
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 DURATION_S = 3.0
@@ -41,7 +42,7 @@ def plant_published_counts(run_dir) -> dict[str, int]:
 
 
 def test_mcap_reader_sees_a_finalized_ros2_file(recorded_run):
-    with open(recorded_run / 'run.mcap', 'rb') as stream:
+    with open(find_mcap(str(recorded_run)), 'rb') as stream:
         reader = make_reader(stream)
         header = reader.get_header()
         summary = reader.get_summary()
@@ -65,9 +66,9 @@ def test_mcap_reader_sees_a_finalized_ros2_file(recorded_run):
 
 def test_counts_equal_what_the_nodes_published(recorded_run):
     published = plant_published_counts(recorded_run)
-    with open(recorded_run / 'run.mcap', 'rb') as stream:
-        stats = make_reader(stream).get_summary().statistics
-        channels = make_reader(open(recorded_run / 'run.mcap', 'rb')).get_summary().channels
+    with open(find_mcap(str(recorded_run)), 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    stats, channels = summary.statistics, summary.channels
     counts = {channels[cid].topic: count for cid, count in stats.channel_message_counts.items()}
     for topic, count in published.items():
         assert counts.get(topic, 0) == count, topic
@@ -79,12 +80,16 @@ def test_counts_equal_what_the_nodes_published(recorded_run):
 
 def test_mcap_ros2_decoder_reads_every_message(recorded_run):
     stamps, attitude = [], []
-    with open(recorded_run / 'run.mcap', 'rb') as stream:
+    with open(find_mcap(str(recorded_run)), 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for schema, channel, message, decoded in reader.iter_decoded_messages():
             if channel.topic == '/rlv/attitude':
                 stamp = decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec
-                assert message.publish_time == stamp
+                # Log time: the latest /clock at receipt (a whole step, within the recorder
+                # window of 100 steps); publish time: the plant's wall clock (DDS source time).
+                assert message.log_time % 10_000_000 == 0
+                assert abs(message.log_time - stamp) <= 100 * 10_000_000
+                assert message.publish_time > 1_600_000_000 * 10**9
                 assert decoded.header.frame_id == 'rlv/body_frd'
                 stamps.append(stamp)
                 attitude.append((decoded.vector.x, decoded.vector.y, decoded.vector.z))
@@ -98,14 +103,15 @@ def test_rosbags_reads_the_run_directory_and_agrees(recorded_run):
     from rlv_analysis.run_data import load_series
     typestore = get_typestore(Stores.ROS2_JAZZY)
     torques = []
-    with Reader(recorded_run) as reader:
+    with Reader(recorded_run / 'bag') as reader:
         assert reader.message_count > 0
         topics = reader.topics
         assert topics['/rlv/torque_command'].msgtype == 'geometry_msgs/msg/WrenchStamped'
         assert topics['/rlv/torque_command'].msgcount == STEPS
         connections = [c for c in reader.connections if c.topic == '/rlv/torque_command']
         qos = connections[0].ext.offered_qos_profiles[0]
-        assert qos.depth == 1000
+        # As the graph reports the controller's publisher (rmw_fastrtps: history unknown).
+        assert qos.reliability.name == 'RELIABLE' and qos.durability.name == 'TRANSIENT_LOCAL'
         for connection, _, raw in reader.messages(connections=connections):
             msg = typestore.deserialize_cdr(raw, connection.msgtype)
             torques.append((msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z))
@@ -114,10 +120,12 @@ def test_rosbags_reads_the_run_directory_and_agrees(recorded_run):
 
 
 def start_recorder(out_dir, domain_id, *extra):
+    """A recorder writing the bag directory ``out_dir/bag``."""
     from rlv_common.resolve import executable_path
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     return subprocess.Popen(
-        [executable_path('rlv_sil', 'recorder'), '--ros-args', '-p', f'output_dir:={out_dir}',
+        [executable_path('rlv_sil', 'recorder'), '--ros-args', '-p',
+         f'output_dir:={out_dir}/bag',
          '-p', 'chunk_size_bytes:=4096', '-p', 'compression:=none',
          '-p', 'graph_roles:=[recorder]', '-p', 'plant_timeout_s:=600.0', *extra],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -166,11 +174,14 @@ def test_interrupted_recorder_leaves_a_finalized_file(tmp_path, domain_id, ros_c
         if recorder.poll() is None:
             recorder.kill()
     assert recorder.returncode == 0, output
-    with open(tmp_path / 'run.mcap', 'rb') as stream:
+    with open(tmp_path / 'bag' / 'bag_0.mcap', 'rb') as stream:
         summary = make_reader(stream).get_summary()
     assert summary is not None, 'summary written: the file is finalized'
     assert summary.statistics.message_count == published
-    assert (tmp_path / 'metadata.yaml').exists()
+    metadata = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    assert metadata['rosbag2_bagfile_information']['custom_data']['rlv.recording'] == (
+        'interrupted')
+    assert sorted(os.listdir(tmp_path / 'bag')) == ['bag_0.mcap', 'metadata.yaml']
 
 
 def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_id, ros_context):
@@ -185,8 +196,8 @@ def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_i
             recorder.kill()
     from rlv_analysis.run_data import RunDataError, iter_raw_messages
     with pytest.raises(RunDataError, match='not finalized.*--recover'):
-        next(iter_raw_messages(str(tmp_path / 'run.mcap')))
-    readable = count_readable(tmp_path / 'run.mcap')
+        next(iter_raw_messages(str(tmp_path / 'bag')))
+    readable = count_readable(tmp_path / 'bag' / 'bag_0.mcap')
     # 4 KiB chunks of ~100-byte records: at most one chunk (~50 messages) is lost.
     assert published - 60 <= readable <= published
     assert readable > 100
@@ -216,7 +227,7 @@ def test_recorder_also_records_topics_matching_a_pattern(tmp_path, domain_id, ro
         if recorder.poll() is None:
             recorder.kill()
     assert recorder.returncode == 0, output
-    with open(tmp_path / 'run.mcap', 'rb') as stream:
+    with open(tmp_path / 'bag' / 'bag_0.mcap', 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         texts = [decoded.data for _, channel, _, decoded in reader.iter_decoded_messages()
                  if channel.topic == '/rlv_test/chatter']

@@ -36,7 +36,7 @@ def record(directory, *args):
     """A short real run through the four node processes; its summary as the runner wrote it."""
     result = run_script(SIL, '--duration', '3', '--controller', 'abftsmc', *args,
                         '--out', str(directory))
-    assert (directory / 'run.mcap').exists(), result.stdout + result.stderr
+    assert (directory / 'bag' / 'bag_0.mcap').exists(), result.stdout + result.stderr
     assert (directory / 'summary.json').exists(), result.stdout + result.stderr
     return json.loads((directory / 'summary.json').read_text())
 
@@ -160,10 +160,11 @@ def test_truncated_mcap_gives_one_line_error(reported_run, tmp_path):
     broken = tmp_path / 'broken'
     broken.mkdir()
     shutil.copytree(run_dir / 'params', broken / 'params')
-    data = (run_dir / 'run.mcap').read_bytes()
-    (broken / 'run.mcap').write_bytes(data[:len(data) // 2])
+    data = (run_dir / 'bag' / 'bag_0.mcap').read_bytes()
+    (broken / 'bag').mkdir()
+    (broken / 'bag' / 'bag_0.mcap').write_bytes(data[:len(data) // 2])
     line = one_line_error(run_script(REPORT, str(broken)))
-    assert line.startswith('report: error:') and 'run.mcap' in line
+    assert line.startswith('report: error:') and 'bag_0.mcap' in line
     assert not (broken / 'report.md').exists()
     assert not (broken / 'summary.json').exists()
 

@@ -31,7 +31,8 @@ def test_sil_runs_a_short_scenario_through_four_processes(tmp_path):
     assert summary['controller'] == 'cabftsmc' and summary['torque_limit'] == '300000 N m'
     assert summary['metrics']['samples'] == 301
     assert summary['plant_final_status'] == 'finished'
-    assert (out / 'run.mcap').stat().st_size > 0 and (out / 'metadata.yaml').exists()
+    assert sorted(os.listdir(out / 'bag')) == ['bag_0.mcap', 'metadata.yaml']
+    assert (out / 'bag' / 'bag_0.mcap').stat().st_size > 0
 
 
 @pytest.mark.parametrize('args,message', [

@@ -100,7 +100,8 @@ def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]
     guidance = settings.params.get('guidance', {})
     lines = [f'# Run report: {settings.scenario} ({settings.controller})', '',
              f'- run directory: `{os.path.abspath(run.run_dir)}`',
-             f'- recording: `{os.path.basename(run.mcap)}` ({m["samples"]} control steps, '
+             f'- recording: `{os.path.relpath(run.mcap, run.run_dir)}` '
+             f'({m["samples"]} control steps, '
              f'{m["duration_s"]:.2f} s simulated, period {m["control_period_s"] * 1e3:.3g} ms)',
              f'- scenario: **{settings.scenario}**; controller: **{settings.controller}**; '
              f'mode: {settings.mode or "—"}; '
@@ -143,8 +144,8 @@ def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]
         lines += [f'**{node}**', '', '| parameter | value |', '|---|---|']
         lines += [f'| {key} | {_value_text(value)} |' for key, value in shown.items()]
         lines.append('')
-    lines += ['Open `run.mcap` in Foxglove Studio with `docs/foxglove-layout.json` for the '
-              'interactive plots.', '']
+    lines += ['Open `bag/bag_0.mcap` in Foxglove Studio with `docs/foxglove-layout.json` for '
+              'the interactive plots.', '']
     return '\n'.join(lines)
 
 

@@ -1,4 +1,7 @@
-"""Load a recorded run (MCAP) into aligned numpy series, keyed by step stamp."""
+"""Load a recorded run (MCAP) into aligned numpy series, keyed by step stamp.
+
+Where a run keeps its bag: ``rlv_analysis.run_layout`` (``find_mcap``, re-exported here).
+"""
 
 from __future__ import annotations
 
@@ -15,24 +18,11 @@ from rclpy.serialization import deserialize_message
 
 from rlv_common import contract
 from rlv_analysis.metrics import RunSeries
+from rlv_analysis.run_layout import (BAG_DIR_NAME, RunDataError, bag_directory,  # noqa: F401
+                                     find_mcap)
 
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
-
-
-class RunDataError(RuntimeError):
-    """A run directory or MCAP file that cannot be read."""
-
-
-def find_mcap(path: str) -> str:
-    if os.path.isdir(path):
-        files = sorted(f for f in os.listdir(path) if f.endswith('.mcap'))
-        if not files:
-            raise RunDataError(f'{path}: no .mcap file in the run directory')
-        return os.path.join(path, files[0])
-    if not os.path.exists(path):
-        raise RunDataError(f'{path}: no such file or run directory')
-    return path
 
 
 def iter_raw_messages(path: str, topics=None, recover: bool = False):

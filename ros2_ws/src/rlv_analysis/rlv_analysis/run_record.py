@@ -16,6 +16,7 @@ import yaml
 
 from rlv_analysis.metrics import RunSeries, compute_metrics
 from rlv_analysis.run_data import RunDataError, find_mcap, load_series, read_topics
+from rlv_analysis.run_layout import BAG_DIR_NAME, bag_directory
 from rlv_common import contract
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 
@@ -68,11 +69,14 @@ class RunRecord:
 
 
 def run_directory(path: str) -> str:
-    """A run directory given itself or its .mcap file."""
+    """A run directory given itself, its bag directory or its .mcap file."""
+    path = os.path.abspath(path)
     if os.path.isfile(path) and path.endswith('.mcap'):
-        return os.path.dirname(os.path.abspath(path))
+        path = os.path.dirname(path)
     if not os.path.isdir(path):
         raise RunDataError(f'{path}: no such run directory')
+    if os.path.basename(path) == BAG_DIR_NAME and not os.path.isdir(bag_directory(path)):
+        return os.path.dirname(path)        # RUN_DIR/bag given: the run is its parent
     return path
 
 

@@ -20,6 +20,7 @@ from std_msgs.msg import String
 from rlv_common import cdr
 # Roles and run states (the 'state' value of /rlv/plant/status) live in protocol.
 from rlv_common.protocol import (ALL_ROLES, CONTROL_LOOP_DEPTH, CONTROLLER,  # noqa: F401
+                                 REQUIRED_BY_DEFAULT,
                                  FINAL_RUN_STATES,
                                  GUIDANCE, PLANT, RECORDER, RUN_ABORTED, RUN_DEGRADED,
                                  RUN_FINISHED, RUN_INTERRUPTED, RUN_RUNNING, RUN_WAITING)

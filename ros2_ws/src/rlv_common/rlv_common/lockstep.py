@@ -5,8 +5,10 @@ stamped t_k; guidance answers with the command stamped t_k; the controller,
 once it holds attitude, rate and command stamped t_k, answers with the torque
 stamped t_k; the plant integrates to t_{k+1}. Before step 0 every node waits
 until its own endpoints are matched (see ``contract.TOPOLOGY``) and announces
-its role on the latched ready topic; the plant starts when all active roles
-have announced, or fails with a clear error after its start-up timeout.
+its role on the latched ready topic; the plant starts when all required roles
+have announced, or fails with a clear error after its start-up timeout. A
+recorder that announces before step 0 without being required joins the
+recorder window all the same.
 
 Simulation time is exact integer nanoseconds: t_k = k * period_ns.
 """
@@ -28,6 +30,12 @@ class StartupGate:
         self.active_roles = tuple(active_roles)
         self.publishers = publishers
         self.subscriptions = subscriptions
+        # Writers do not wait for the recorder's readers: the recorder announces only once
+        # its own readers see every writer, and transient-local history (deeper than the
+        # recorder window) hands it what was written before a writer matched it. So an
+        # optional recorder never holds the graph back, and a missing one is named alone.
+        self.writer_waits_for = tuple(role for role in self.active_roles
+                                      if role != contract.RECORDER)
 
     def unmatched(self) -> list[str]:
         """Human-readable list of endpoints still waiting for peers."""
@@ -35,7 +43,7 @@ class StartupGate:
         for topic, publisher in self.publishers.items():
             if topic not in contract.TOPOLOGY:
                 continue
-            needed = contract.expected_subscribers(topic, self.active_roles)
+            needed = contract.expected_subscribers(topic, self.writer_waits_for)
             have = publisher.get_subscription_count()
             if have < needed:
                 waiting.append(f'{publisher.topic_name} has {have}/{needed} subscribers')
@@ -62,6 +70,10 @@ class ReadyRoster:
 
     def missing(self) -> list[str]:
         return sorted(self.expected - self.ready)
+
+    def absent(self, node_names) -> list[str]:
+        """The missing roles with no node of that name in the graph: they never appeared."""
+        return [role for role in self.missing() if role not in set(node_names)]
 
 
 def step_time_ns(step: int, period_ns: int) -> int:

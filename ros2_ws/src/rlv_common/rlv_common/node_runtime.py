@@ -25,9 +25,12 @@ from rlv_common.protocol import EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED  # 
 
 
 
-def make_executor(context=None):
-    """The executor every node process uses (RLV_EXECUTOR=events|single; events measured ~40 % faster per step)."""
-    if os.environ.get('RLV_EXECUTOR', 'events') == 'events':
+def make_executor(context=None, kind: str | None = None):
+    """The executor every node process uses (RLV_EXECUTOR=events|single; events measured ~40 % faster per step).
+
+    ``kind`` overrides the variable for a node that needs one (the recorder: the events
+    executor cannot call a subscription callback with its message info)."""
+    if (kind or os.environ.get('RLV_EXECUTOR', 'events')) == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
@@ -75,7 +78,7 @@ def run(node_class, args=None, name: str | None = None) -> int:
     exit_code = EXIT_OK
     try:
         node = node_class()
-        executor = make_executor()
+        executor = make_executor(kind=getattr(node_class, 'EXECUTOR', None))
         executor.add_node(node)
         spin_until_finished(executor, [node], stop_requested=lambda: stop['signal'] is not None)
         if stop['signal'] is not None and not node.finished:

@@ -24,8 +24,9 @@ from rlv_common.node_runtime import EXIT_OK, EXIT_RUN_FAILED
 from rlv_common.params import ConfigurationError, ParameterSpec
 
 PEER_PARAMETERS = (
-    ParameterSpec('graph_roles', list(contract.ALL_ROLES),
-                  'roles present in this graph (decides how many peers to wait for)'),
+    ParameterSpec('graph_roles', list(contract.REQUIRED_BY_DEFAULT),
+                  'roles this node waits for before announcing (add recorder to make '
+                  'the plant wait for a recorder too)'),
     ParameterSpec('startup_timeout_s', 30.0, 'wall time to wait for matched peers, s',
                   0.1, 3600.0),
     ParameterSpec('plant_timeout_s', 15.0, 'wall time of plant silence after which this '

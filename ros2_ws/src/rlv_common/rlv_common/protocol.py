@@ -7,6 +7,8 @@ re-export them; pure modules (the plant's stepper) import them from here.
 
 PLANT, GUIDANCE, CONTROLLER, RECORDER = 'plant', 'guidance', 'controller', 'recorder'
 ALL_ROLES = (PLANT, GUIDANCE, CONTROLLER, RECORDER)
+# A graph started node by node: the recorder is optional (it joins if it is up first).
+REQUIRED_BY_DEFAULT = (PLANT, GUIDANCE, CONTROLLER)
 
 RUN_WAITING, RUN_RUNNING, RUN_DEGRADED = 'waiting', 'running', 'degraded'
 RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED = 'finished', 'aborted', 'interrupted'

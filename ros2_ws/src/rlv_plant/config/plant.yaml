@@ -34,7 +34,7 @@ plant:
     aerodynamic_forces: true
     aerodynamic_moments: false        # the paper's control input is the total torque
     aero_table_dir: ''                # empty: shipped tables in share/rlv_plant/aero
-    lockstep_peers: [guidance, controller, recorder]
+    lockstep_peers: [guidance, controller]   # add recorder to require one (sil.sh does)
     startup_timeout_s: 30.0
     peer_timeout_s: 10.0
     peer_loss_policy: abort           # abort | hold | zero_torque

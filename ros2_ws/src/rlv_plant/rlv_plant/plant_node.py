@@ -63,16 +63,15 @@ class PlantNode(Node):
         subscriptions = {contract.TORQUE_COMMAND: self.subscribe_raw(
             contract.TORQUE_COMMAND, lambda data, now: self.stepper.on_torque_command(
                 *contract.TORQUE_COMMAND.codec.decode(data), now))}
-        if contract.RECORDER in active_roles:
-            subscriptions[contract.RECORDER_ACK] = self.subscribe_raw(
-                contract.RECORDER_ACK, lambda data, now: self.stepper.on_recorder_ack(
-                    contract.RECORDER_ACK.codec.decode(data), now))
+        # Always: a recorder that is not required may still join before step 0.
+        subscriptions[contract.RECORDER_ACK] = self.subscribe_raw(
+            contract.RECORDER_ACK, lambda data, now: self.stepper.on_recorder_ack(
+                contract.RECORDER_ACK.codec.decode(data), now))
         if contract.GUIDANCE in active_roles:
             self.subscribe_raw(contract.GUIDANCE_COMMAND, lambda data, _: (
                 self.stepper.on_guidance_command(contract.GUIDANCE_COMMAND.codec.decode(data)[0])))
         self.roster = ReadyRoster(active_roles)
-        self.create_subscription(String, contract.LOCKSTEP_READY.name,
-                                 lambda msg: self.roster.announce(msg.data),
+        self.create_subscription(String, contract.LOCKSTEP_READY.name, self.on_ready,
                                  contract.LOCKSTEP_READY.qos)
         self.gate = StartupGate(contract.PLANT, active_roles, self.publishers_by_topic,
                                 subscriptions)
@@ -80,13 +79,19 @@ class PlantNode(Node):
         self.stepper = LockstepStepper(self.model, self, values, period_ns, time.monotonic())
         self.stepper.wait_for_peers(time.monotonic())
         self.watchdog = self.create_timer(0.05, lambda: self.stepper.watchdog(
-            time.monotonic(), lambda: (self.roster.missing(), self.gate.unmatched())),
+            time.monotonic(), lambda: (self.roster.missing(), self.gate.unmatched(),
+                                       self.roster.absent(self.get_node_names()))),
             clock=self.wall_clock)
         self.get_logger().info(
             f'plant ready to start: mode={values["mode"]}, rate={values["control_rate_hz"]} Hz, '
             f'duration={values["duration_s"]} s ({self.stepper.final_step} steps), '
             f'torque limit={values["torque_limit_mode"]}, '
             f'disturbance={values["disturbance_model"]}, peers={list(values["lockstep_peers"])}')
+
+    def on_ready(self, msg: String) -> None:
+        self.roster.announce(msg.data)
+        if msg.data == contract.RECORDER:
+            self.stepper.on_recorder_ready()
 
     def subscribe_raw(self, topic, callback):
         """Subscribe to the CDR bytes of ``topic``; ``callback(data, wall_now_s)``."""

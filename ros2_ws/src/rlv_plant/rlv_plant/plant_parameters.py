@@ -88,8 +88,9 @@ PARAMETERS = (
                   '(off: the control input is the total torque, as in the paper)'),
     ParameterSpec('aero_table_dir', '', 'directory of CL/CD/CY tables (empty: the shipped '
                   'default tables in share/rlv_plant/aero)'),
-    ParameterSpec('lockstep_peers', [protocol.GUIDANCE, protocol.CONTROLLER, protocol.RECORDER],
-                  'roles that must be ready before step 0 (guidance, controller, recorder)'),
+    ParameterSpec('lockstep_peers', list(protocol.REQUIRED_BY_DEFAULT[1:]),
+                  'roles that must be ready before step 0 (guidance, controller; add recorder '
+                  'to require one); a recorder ready before step 0 joins the window anyway'),
     ParameterSpec('startup_timeout_s', 30.0, 'wall time to wait for peers before failing',
                   0.1, 3600.0),
     ParameterSpec('peer_timeout_s', 10.0, 'lockstep: wall time without the awaited message '

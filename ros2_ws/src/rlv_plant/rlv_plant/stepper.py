@@ -100,21 +100,24 @@ class LockstepStepper:
         self.publish_status(OK, 'waiting for peers', RUN_WAITING, now_s)
 
     def watchdog(self, now_s: float,
-                 pending: Callable[[], tuple[list, list]] = lambda: ([], [])) -> None:
-        """Periodic check. Before step 0 ``pending()`` gives (missing peers, unmatched
-        endpoints): stepping starts when both are empty, the run fails after
-        ``startup_timeout_s``. In lockstep, a peer silent for ``peer_timeout_s`` is lost."""
+                 pending: Callable[[], tuple[list, list, list]] = lambda: ([], [], [])) -> None:
+        """Periodic check. Before step 0 ``pending()`` gives (required peers not ready,
+        unmatched endpoints, the not-ready peers absent from the graph): stepping starts
+        when the first two are empty, the run fails after ``startup_timeout_s`` naming the
+        absent peers. In lockstep, a peer silent for ``peer_timeout_s`` is lost."""
         if self.finished:
             return
         if not self.started:
-            missing, unmatched = pending()
+            missing, unmatched, absent = pending()
             timeout = self.values['startup_timeout_s']
             if not missing and not unmatched:
                 self.start(now_s)
             elif now_s - self.created_wall_s > timeout:
-                self.end_run(ERROR, f'start-up timed out after {timeout} s: missing peers '
-                                    f'{missing or "none"}; unmatched: '
-                                    f'{"; ".join(unmatched) or "none"}', now_s)
+                not_ready = [role for role in missing if role not in absent]
+                self.end_run(ERROR, f'start-up timed out after {timeout} s: peers that did not '
+                                    f'appear: {", ".join(absent) or "none"}; appeared but not '
+                                    f'ready: {", ".join(not_ready) or "none"}; plant endpoints '
+                                    f'unmatched: {"; ".join(unmatched) or "none"}', now_s)
             return
         if self.mode != 'lockstep' or (self.degraded and not self.waiting_for_recorder):
             return
@@ -155,6 +158,12 @@ class LockstepStepper:
         """Apply ``peer_loss_policy`` to a peer that stopped answering."""
         policy = self.values['peer_loss_policy']
         self.counters['peers_lost'] += 1
+        if role == RECORDER and RECORDER not in self.peers:
+            # A recorder that joined without being required only leaves the window.
+            self.output.log(ERROR, f'peer lost: {reason}; the optional recorder leaves the '
+                                   f'window, flying on')
+            self.release_recorder(now_s)
+            return
         if policy == 'abort':
             self.end_run(ERROR, f'peer lost: {reason}', now_s, lost=role)
             return
@@ -163,19 +172,27 @@ class LockstepStepper:
         self.publish_status(WARN, f'degraded: {role} lost ({reason}); policy {policy}',
                             RUN_DEGRADED, now_s, lost=role)
         if role == RECORDER:
-            self.recorder_in_loop = False
-            if self.waiting_for_recorder:
-                self.waiting_for_recorder = False
-                self.publish_state(now_s)
+            self.release_recorder(now_s)
         elif self.mode == 'lockstep':
             # Without the controller nothing answers: step from a fast wall-clock timer.
             self.degraded = True
             self.output.start_timer(DEGRADED_STEP_PERIOD_S)
 
+    def release_recorder(self, now_s: float) -> None:
+        self.recorder_in_loop = False
+        if self.waiting_for_recorder:
+            self.waiting_for_recorder = False
+            self.publish_state(now_s)
+
     def policy_torque(self) -> np.ndarray:
         if self.values['peer_loss_policy'] == 'zero_torque':
             return np.zeros(3)
         return self.last_valid_torque_Nm
+
+    def on_recorder_ready(self) -> None:
+        """A recorder announced: before step 0 it joins the window, required or not."""
+        if not self.started:
+            self.recorder_in_loop = True
 
     def on_recorder_ack(self, stamp_ns: int, now_s: float) -> None:
         self.last_recorder_ack_step = stamp_ns // self.period_ns
@@ -301,6 +318,7 @@ class LockstepStepper:
     def status_values(self, now_s: float) -> dict:
         values = dict(self.counters)
         values['final_step'] = self.final_step
+        values['recorder_in_window'] = int(self.recorder_in_loop)
         values['period_ns'] = self.period_ns
         values['sim_time_s'] = self.step * self.period_s
         if self.stepping_started_wall_s is not None:

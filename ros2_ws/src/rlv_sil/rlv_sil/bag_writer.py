@@ -1,123 +1,139 @@
-"""Writes a rosbag2-compatible MCAP run directory (no rclpy import).
+"""Writes a rosbag2 (Jazzy, storage mcap) bag directory (no rclpy import).
 
-``<run_dir>/<name>.mcap`` with profile ``ros2``, ``ros2msg`` schemas, ``cdr``
-messages and ``offered_qos_profiles`` channel metadata, plus ``metadata.yaml``
-(rosbag2 bag format version 9) written when the bag is closed.
+``<bag_dir>/<basename>_0.mcap`` and ``<bag_dir>/metadata.yaml``, laid out as
+``ros2 bag record -s mcap --use-sim-time`` lays them out (docs/design.md §9): profile ``ros2``,
+``ros2msg`` schemas in rosbag2's text layout, ``cdr`` messages with sequence 0, channel
+metadata ``offered_qos_profiles`` and ``topic_type_hash``, the ``rosbag2`` metadata
+record (``serialized_metadata``) at open and at close, schema and channel records written
+just before their channel's first message, ``metadata.yaml`` version 9 at close.
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Callable
 
-import yaml
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType, IndexType, Writer
 
+from rlv_sil import bag_format
 from rlv_sil.message_definitions import ros2msg_schema
 
-DURATION_INFINITE = {'sec': 9223372036, 'nsec': 854775807}
+COMPRESSIONS = {'none': CompressionType.NONE, 'zstd': CompressionType.ZSTD,
+                'lz4': CompressionType.LZ4}
+DEFAULT_CHUNK_SIZE_BYTES = 768 * 1024        # rosbag2's mcap default (libmcap chunkSize)
+LIBRARY = 'rlv_sil bag_writer (python mcap)'
 
-
-def qos_metadata_yaml(history: str, depth: int, reliability: str, durability: str) -> str:
-    """``offered_qos_profiles`` as rosbag2 (Jazzy) writes it."""
-    profile = {
-        'history': history, 'depth': depth, 'reliability': reliability,
-        'durability': durability, 'deadline': DURATION_INFINITE,
-        'lifespan': DURATION_INFINITE, 'liveliness': 'automatic',
-        'liveliness_lease_duration': DURATION_INFINITE,
-        'avoid_ros_namespace_conventions': False,
-    }
-    return yaml.safe_dump([profile], sort_keys=False)
+# describe(topic, type) -> (offered QoS profile maps, RIHS01 type hash or '').
+Describe = Callable[[str, str], tuple[list, str]]
 
 
 @dataclass
-class ChannelInfo:
-    channel_id: int
-    topic: str
+class TopicRecord:
+    name: str
     type_name: str
-    qos_yaml: str
     count: int = 0
+    channel_id: int | None = None          # registered at its first message
+    offered_qos_profiles: list = field(default_factory=list)
+    type_description_hash: str = ''
+
+
+def bag_file_name(bag_dir: str) -> str:
+    """``<basename>_0.mcap``, the name rosbag2 gives the first file (reindex needs it)."""
+    return f'{os.path.basename(os.path.normpath(bag_dir))}_0.mcap'
 
 
 class BagWriter:
-    """MCAP writer for one run; ``close()`` finalises the file and metadata."""
+    """One bag directory; ``close(custom_data)`` finalises the MCAP and writes metadata.yaml.
 
-    def __init__(self, run_dir: str, name: str = 'run', chunk_size: int = 256 * 1024,
-                 compression: str = 'zstd'):
-        os.makedirs(run_dir, exist_ok=True)
-        self.run_dir = run_dir
-        self.file_name = f'{name}.mcap'
-        self.path = os.path.join(run_dir, self.file_name)
+    ``bag_dir`` must not exist yet (as rosbag2 refuses an existing one).
+    """
+
+    def __init__(self, bag_dir: str, describe: Describe, ros_distro: str,
+                 chunk_size: int = DEFAULT_CHUNK_SIZE_BYTES, compression: str = 'none'):
+        if compression not in COMPRESSIONS:
+            raise ValueError(f'compression must be one of {sorted(COMPRESSIONS)}, '
+                             f'got {compression!r}')
+        os.makedirs(bag_dir)
+        self.bag_dir = bag_dir
+        self.file_name = bag_file_name(bag_dir)
+        self.path = os.path.join(bag_dir, self.file_name)
+        self.describe = describe
+        self.ros_distro = ros_distro
         self._stream = open(self.path, 'wb')
-        kinds = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-                 'none': CompressionType.NONE}
-        if compression not in kinds:
-            raise ValueError(f'compression must be one of {sorted(kinds)}, got {compression!r}')
-        self.compression = compression
-        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=kinds[compression])
-        self._writer.start(profile='ros2', library='rlv_sil recorder')
+        # No attachment index: rosbag2's libmcap omits empty summary groups.
+        self._writer = Writer(self._stream, chunk_size=chunk_size,
+                              compression=COMPRESSIONS[compression],
+                              index_types=IndexType.ALL & ~IndexType.ATTACHMENT)
+        self._writer.start(profile='ros2', library=LIBRARY)
         self._schemas: dict[str, int] = {}
-        self.channels: dict[str, ChannelInfo] = {}
-        self.first_log_time_ns = None
-        self.last_log_time_ns = None
+        self.topics: dict[str, TopicRecord] = {}
+        self.first_log_time_ns: int | None = None
+        self.last_log_time_ns: int | None = None
         self.closed = False
+        self._add_rosbag2_record({})
 
-    def add_channel(self, topic: str, type_name: str, qos_yaml: str) -> ChannelInfo:
-        if type_name not in self._schemas:
-            self._schemas[type_name] = self._writer.register_schema(
-                name=type_name, encoding='ros2msg',
-                data=ros2msg_schema(type_name).encode('utf-8'))
-        channel_id = self._writer.register_channel(
-            topic=topic, message_encoding='cdr', schema_id=self._schemas[type_name],
-            metadata={'offered_qos_profiles': qos_yaml})
-        info = ChannelInfo(channel_id, topic, type_name, qos_yaml)
-        self.channels[topic] = info
-        return info
+    def add_topic(self, name: str, type_name: str) -> TopicRecord:
+        ros2msg_schema(type_name)       # fail now, not at the first message
+        record = TopicRecord(name, type_name)
+        self.topics[name] = record
+        return record
 
-    def write(self, channel: ChannelInfo, data: bytes, log_time_ns: int,
+    def _register(self, topic: TopicRecord) -> None:
+        topic.offered_qos_profiles, topic.type_description_hash = self.describe(
+            topic.name, topic.type_name)
+        if topic.type_name not in self._schemas:
+            self._schemas[topic.type_name] = self._writer.register_schema(
+                name=topic.type_name, encoding='ros2msg',
+                data=ros2msg_schema(topic.type_name).encode('utf-8'))
+        topic.channel_id = self._writer.register_channel(
+            topic=topic.name, message_encoding='cdr', schema_id=self._schemas[topic.type_name],
+            metadata={'offered_qos_profiles': bag_format.emit(topic.offered_qos_profiles),
+                      'topic_type_hash': topic.type_description_hash})
+
+    def write(self, topic: TopicRecord, data: bytes, log_time_ns: int,
               publish_time_ns: int) -> None:
-        self._writer.add_message(channel_id=channel.channel_id, log_time=log_time_ns,
-                                 data=data, publish_time=publish_time_ns,
-                                 sequence=channel.count)
-        channel.count += 1
-        if self.first_log_time_ns is None:
+        if topic.channel_id is None:
+            self._register(topic)
+        self._writer.add_message(channel_id=topic.channel_id, log_time=log_time_ns, data=data,
+                                 publish_time=publish_time_ns, sequence=0)
+        topic.count += 1
+        if self.first_log_time_ns is None or log_time_ns < self.first_log_time_ns:
             self.first_log_time_ns = log_time_ns
-        self.last_log_time_ns = log_time_ns
+        if self.last_log_time_ns is None or log_time_ns > self.last_log_time_ns:
+            self.last_log_time_ns = log_time_ns
 
-    def close(self) -> None:
+    def information(self, custom_data: dict[str, str]) -> dict:
+        """The bag's metadata now (rosbag2's BagMetadata as a map)."""
+        if self.first_log_time_ns is None:
+            start, duration = bag_format.UNSET_START_NS, 0
+        else:
+            start, duration = self.first_log_time_ns, self.last_log_time_ns - self.first_log_time_ns
+        topics = [{'name': topic.name, 'type': topic.type_name,
+                   'offered_qos_profiles': topic.offered_qos_profiles,
+                   'type_description_hash': topic.type_description_hash,
+                   'message_count': topic.count} for topic in self.topics.values()]
+        return bag_format.bag_information(topics, self.file_name, start, duration,
+                                          custom_data, self.ros_distro)
+
+    def _add_rosbag2_record(self, custom_data: dict[str, str]) -> None:
+        self._writer.add_metadata('rosbag2', {
+            'serialized_metadata': bag_format.emit(self.information(custom_data))})
+
+    def close(self, custom_data: dict[str, str] | None = None) -> None:
+        """As rosbag2's close: the final ``rosbag2`` record (after the last chunk), then
+        metadata.yaml, then the MCAP summary."""
         if self.closed:
             return
         self.closed = True
+        custom_data = custom_data or {}
+        for topic in self.topics.values():
+            if topic.channel_id is None:        # no message: described for metadata.yaml only
+                topic.offered_qos_profiles, topic.type_description_hash = self.describe(
+                    topic.name, topic.type_name)
+        self._writer.flush()        # closes the open chunk, as libmcap's write(Metadata)
+        self._add_rosbag2_record(custom_data)
+        with open(os.path.join(self.bag_dir, 'metadata.yaml'), 'w', encoding='utf-8') as handle:
+            handle.write(bag_format.metadata_yaml(self.information(custom_data)))
         self._writer.finish()
         self._stream.close()
-        self.write_metadata()
-
-    def write_metadata(self) -> None:
-        start = self.first_log_time_ns or 0
-        duration = (self.last_log_time_ns or start) - start
-        total = sum(info.count for info in self.channels.values())
-        metadata = {'rosbag2_bagfile_information': {
-            'version': 9,
-            'storage_identifier': 'mcap',
-            'duration': {'nanoseconds': duration},
-            'starting_time': {'nanoseconds_since_epoch': start},
-            'message_count': total,
-            'topics_with_message_count': [
-                {'topic_metadata': {'name': info.topic, 'type': info.type_name,
-                                    'serialization_format': 'cdr',
-                                    'offered_qos_profiles': info.qos_yaml,
-                                    'type_description_hash': ''},
-                 'message_count': info.count}
-                for info in self.channels.values()],
-            'compression_format': '',
-            'compression_mode': '',
-            'relative_file_paths': [self.file_name],
-            'files': [{'path': self.file_name,
-                       'starting_time': {'nanoseconds_since_epoch': start},
-                       'duration': {'nanoseconds': duration},
-                       'message_count': total}],
-            'custom_data': {},
-            'ros_distro': 'jazzy',
-        }}
-        with open(os.path.join(self.run_dir, 'metadata.yaml'), 'w', encoding='utf-8') as handle:
-            yaml.safe_dump(metadata, handle, sort_keys=False)

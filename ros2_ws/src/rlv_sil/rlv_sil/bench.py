@@ -5,7 +5,9 @@ Measured in one run on one machine:
     and message type (Vector3Stamped);
 (b) lockstep cycle time of the full graph (plant, guidance, controller,
     recorder) on the reference scenario at 100 Hz and 1 kHz, from the
-    recorder's receive times of consecutive ``/clock`` messages;
+    publish times of consecutive recorded ``/clock`` messages (the DDS source
+    timestamp: the plant's wall clock when it sent step k; the log time is
+    simulated time, as rosbag2 records with --use-sim-time);
 (c) cycle / floor; (d) real-time factor of the stepping phase and start-up
     time (command start to first step); (e) in-process cost of one plant step
     and one controller step without ROS; (f) recorder recorded/published
@@ -108,7 +110,7 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
 
 # --------------------------------------------------------- (b, d, f) the graph
 def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), env=None) -> dict:
-    from rlv_analysis.run_data import iter_raw_messages, read_topics
+    from rlv_analysis.run_data import find_mcap, iter_raw_messages, read_topics
     from rlv_common import contract, status_file
     command = [sys.executable, '-m', 'rlv_sil.sil_runner', '--rate', str(rate_hz), '--duration',
                str(duration_s), '--out', out_dir, '--no-report', *extra_args]
@@ -117,9 +119,9 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
                             stdin=subprocess.DEVNULL, timeout=3600)
     if result.returncode != 0:
         raise RuntimeError(f'graph run failed: {result.stderr.strip().splitlines()[-1:]}')
-    clock_log_ns = [message.log_time for _, message in
-                    iter_raw_messages(out_dir, [contract.CLOCK.name])]
-    cycles_ms = np.diff(np.array(clock_log_ns)) * 1e-6
+    clock_sent_ns = [message.publish_time for _, message in
+                     iter_raw_messages(out_dir, [contract.CLOCK.name])]
+    cycles_ms = np.diff(np.array(clock_sent_ns)) * 1e-6
     with open(os.path.join(out_dir, 'summary.json'), encoding='utf-8') as handle:
         summary = json.load(handle)
     final = read_topics(out_dir, [contract.PLANT_STATUS])[contract.PLANT_STATUS.name][-1]
@@ -142,10 +144,10 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         'cycle_p99_ms': percentile(cycles_ms, 99),
         'steps': int(values['steps']),
         'rtf': summary['timing']['rtf_stepping'],
-        'startup_s': (clock_log_ns[0] - started) * 1e-9,
+        'startup_s': (clock_sent_ns[0] - started) * 1e-9,
         'recorded': sum(recorded.values()), 'published': sum(published.values()),
         'lost': lost,
-        'mcap_bytes': os.path.getsize(os.path.join(out_dir, 'run.mcap')),
+        'mcap_bytes': os.path.getsize(find_mcap(out_dir)),
         'cpu_ms_per_step': cpu_ms_per_step,
     }
 

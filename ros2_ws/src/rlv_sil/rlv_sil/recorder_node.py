@@ -1,17 +1,25 @@
-"""Recorder node: writes every contract topic of a run to MCAP, losslessly.
+"""Recorder node: writes every contract topic of a run to a rosbag2 bag directory, losslessly.
+
+The bag is what ``ros2 bag record -s mcap --use-sim-time`` writes (``rlv_sil.bag_writer``,
+docs/design.md §9): log time = the latest ``/clock`` the recorder received (simulated time
+of receipt), publish time = the DDS source timestamp (the publisher's wall clock), QoS and
+type hashes as the graph reports the publishers.
 
 It is a lockstep peer: it announces readiness only when all its subscriptions
 are matched, and it acknowledges the applied-torque stamps it has written (the
 last message the plant publishes for a step) every ``ack_every_steps`` steps on
-``/rlv/recorder/ack``; the plant never runs more
-than its ``recorder_window_steps`` ahead. When the plant reports the end of
-the run (with its per-topic published counts) the recorder waits until it
-holds that many messages of each topic, then finalises the file.
+``/rlv/recorder/ack``. Announced before step 0 it is in the plant's window (the plant never
+runs more than ``recorder_window_steps`` ahead) and records the run completely; started
+later it records from where it joined, and the bag's ``custom_data`` says so. When the
+plant reports the end of the run (with its per-topic published counts) the recorder waits
+until it holds that many messages of each topic, then finalises the bag.
 """
 
 from __future__ import annotations
 
+import datetime
 import fnmatch
+import os
 import time
 
 from rclpy.clock import Clock as RosClock
@@ -26,14 +34,17 @@ from rlv_common.node_runtime import EXIT_OK, EXIT_RUN_FAILED, main_for
 from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
                                reject_undeclared)
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_sil.bag_writer import BagWriter, qos_metadata_yaml
+from rlv_sil import bag_format
+from rlv_sil.bag_writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE_BYTES, BagWriter
+from rlv_sil.message_definitions import type_description_hash
 
 PARAMETERS = PEER_PARAMETERS + (
-    ParameterSpec('output_dir', '', 'run directory to write (created); required'),
-    ParameterSpec('bag_name', 'run', 'file name of the .mcap inside output_dir'),
-    ParameterSpec('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
-    ParameterSpec('chunk_size_bytes', 262144, 'MCAP chunk size; a kill -9 loses at most the '
-                  'open chunk', 1024, 64 * 1024 * 1024),
+    ParameterSpec('output_dir', '', 'bag directory to create (must not exist); default '
+                  'rlv_<UTC timestamp> in the working directory'),
+    ParameterSpec('compression', 'none', "MCAP chunk compression ('none' as rosbag2's default)",
+                  choices=tuple(COMPRESSIONS)),
+    ParameterSpec('chunk_size_bytes', DEFAULT_CHUNK_SIZE_BYTES, 'MCAP chunk size (rosbag2: '
+                  '768 KiB); a kill -9 loses at most the open chunk', 1024, 64 * 1024 * 1024),
     ParameterSpec('ack_every_steps', 10, 'acknowledge progress to the plant every N steps',
                   1, contract.CONTROL_LOOP_DEPTH // 4),
     ParameterSpec('extra_topics', '', 'also record topics matching these comma-separated '
@@ -41,50 +52,65 @@ PARAMETERS = PEER_PARAMETERS + (
     ParameterSpec('finish_timeout_s', 10.0, 'wall time to wait for the last messages after '
                   'the plant reported the end', 0.1, 600.0),
 )
+# A recorder that joined after step 0 cannot know which messages it can still get: it
+# finalises once nothing new arrived for this long after the end.
+LATE_JOINER_QUIET_S = 1.0
 
 EXTRA_TOPIC_QOS = QoSProfile(depth=contract.CONTROL_LOOP_DEPTH,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
 
-# Messages whose CDR payload starts with a builtin_interfaces/Time (a Header or
-# the Clock): their publish time is that stamp, read without deserialising.
-_NO_STAMP_TYPES = {'diagnostic_msgs/msg/DiagnosticStatus'}
 
 
-def _history_name(qos) -> str:
-    return qos.history.name.lower()
+def default_bag_dir() -> str:
+    """``rlv_<UTC timestamp>`` in the working directory, as rosbag2's ``rosbag2_<time>``."""
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+    return os.path.abspath(f'rlv_{stamp}')
 
 
-def qos_yaml_for(topic: contract.Topic) -> str:
-    return qos_metadata_yaml(_history_name(topic.qos), topic.qos.depth,
-                             topic.qos.reliability.name.lower(), topic.qos.durability.name.lower())
+def offered_qos_map(qos) -> dict:
+    """A publisher's QoS as the graph reports it, in rosbag2's spelling (enum names)."""
+    return bag_format.qos_profile_map(
+        qos.history.name.lower(), qos.depth, qos.reliability.name.lower(),
+        qos.durability.name.lower(), qos.deadline.nanoseconds, qos.lifespan.nanoseconds,
+        qos.liveliness.name.lower(), qos.liveliness_lease_duration.nanoseconds,
+        bool(qos.avoid_ros_namespace_conventions))
 
 
 class RecorderNode(LockstepPeer, Node):
+    EXECUTOR = 'single'     # the events executor cannot hand a callback its message info
+
     def __init__(self, **node_kwargs):
         super().__init__('recorder', **node_kwargs)
         values = declare_and_read(self, PARAMETERS)
         reject_undeclared(self)
-        if not values['output_dir']:
-            raise ConfigurationError("parameter 'output_dir' is required (the run directory)")
         self.values = values
+        bag_dir = values['output_dir'] or default_bag_dir()
         try:
-            self.bag = BagWriter(values['output_dir'], values['bag_name'],
+            self.bag = BagWriter(bag_dir, self.describe_topic,
+                                 os.environ.get('ROS_DISTRO') or 'jazzy',
                                  values['chunk_size_bytes'], values['compression'])
+        except FileExistsError:
+            raise ConfigurationError(f"parameter 'output_dir': {bag_dir} already exists "
+                                     f"(a bag directory must be new)") from None
         except OSError as error:
-            raise ConfigurationError(f"parameter 'output_dir': cannot write "
-                                     f"{values['output_dir']}: {error}") from None
+            raise ConfigurationError(f"parameter 'output_dir': cannot write {bag_dir}: "
+                                     f"{error}") from None
+        self.sim_now_ns = 0          # the latest /clock received: the log time
+        self.first_clock_ns: int | None = None
         self.ack_publisher = self.create_publisher(Clock, contract.RECORDER_ACK.name,
                                                    contract.RECORDER_ACK.qos)
         subscriptions = {}
         for topic in contract.RECORDED_TOPICS:
-            channel = self.bag.add_channel(topic.name, topic.type_name, qos_yaml_for(topic))
+            record = self.bag.add_topic(topic.name, topic.type_name)
             subscriptions[topic] = self.create_subscription(
-                topic.msg_type, topic.name, self.make_callback(topic, channel), topic.qos,
+                topic.msg_type, topic.name, self.make_callback(topic, record), topic.qos,
                 raw=True)
-        self.step_end_channel = self.bag.channels[contract.APPLIED_TORQUE.name]
+        self.step_end = self.bag.topics[contract.APPLIED_TORQUE.name]
         self.expected_counts: dict[str, int] | None = None
+        self.in_window: bool | None = None      # known from the plant's final status
         self.end_deadline_wall_s = None
+        self.last_write_wall_s = time.monotonic()
         # Diagnostics are optional (publish_diagnostics: false): not needed to start. When
         # they exist, the controller's own gate waits until they reach the recorder.
         required = {topic: subscription for topic, subscription in subscriptions.items()
@@ -100,60 +126,55 @@ class RecorderNode(LockstepPeer, Node):
                               clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(subscriptions)} topics to {self.bag.path}')
 
+    def describe_topic(self, name: str, type_name: str) -> tuple[list, str]:
+        """(offered QoS profiles, type hash) of ``name`` as the graph reports its publishers,
+        as rosbag2's recorder takes them; the installed hash where no publisher reports one."""
+        infos = self.get_publishers_info_by_topic(name)
+        hashes = {str(info.topic_type_hash) for info in infos}
+        type_hash = hashes.pop() if len(hashes) == 1 else ''
+        return ([offered_qos_map(info.qos_profile) for info in infos],
+                type_hash or type_description_hash(type_name))
+
     def discover_extra_topics(self) -> None:
         """Subscribe (raw) to new topics matching ``extra_topics``."""
         for name, types in self.get_topic_names_and_types():
-            if name in self.bag.channels or not any(
+            if name in self.bag.topics or not any(
                     fnmatch.fnmatchcase(name, pattern) for pattern in self.extra_patterns):
                 continue
             type_name = types[0]
             try:
                 message_type = message_class(type_name)
-                channel = self.bag.add_channel(name, type_name, qos_metadata_yaml(
-                    'keep_last', contract.CONTROL_LOOP_DEPTH, 'reliable', 'volatile'))
+                record = self.bag.add_topic(name, type_name)
             except (ImportError, AttributeError, OSError, ValueError) as error:
                 self.get_logger().warning(f'cannot record {name} ({type_name}): {error}')
                 continue
-            fields = list(message_type.get_fields_and_field_types().items())
-            stamped = bool(fields) and fields[0][1] in ('std_msgs/Header',
-                                                        'builtin_interfaces/Time')
             # Volatile: compatible with any publisher (a transient-local reader is not).
             self.extra_subscriptions[name] = self.create_subscription(
-                message_type, name, self.make_raw_callback(channel, stamped),
-                EXTRA_TOPIC_QOS, raw=True)
+                message_type, name, self.make_callback(None, record), EXTRA_TOPIC_QOS, raw=True)
             self.get_logger().info(f'recording extra topic {name} ({type_name})')
 
-    def make_raw_callback(self, channel, stamped: bool):
-        def on_message(data: bytes) -> None:
-            if self.bag.closed:
-                return
-            log_time_ns = time.time_ns()
-            publish_time_ns = log_time_ns
-            if stamped:
-                publish_time_ns = cdr.unpack_stamp_ns(data)
-            self.bag.write(channel, data, log_time_ns, publish_time_ns)
-        return on_message
-
-    def make_callback(self, topic: contract.Topic, channel):
-        stamped = topic.type_name not in _NO_STAMP_TYPES
+    def make_callback(self, topic: contract.Topic | None, record):
+        """``topic`` is None for an extra topic (no lockstep role)."""
+        is_clock = topic is contract.CLOCK
         is_step_end = topic is contract.APPLIED_TORQUE
-        plant_driven = contract.publisher_role(topic) == contract.PLANT if (
-            topic in contract.TOPOLOGY) else False
+        plant_driven = topic in contract.TOPOLOGY and (
+            contract.publisher_role(topic) == contract.PLANT)
         ack_every = self.values['ack_every_steps']
 
-        def on_message(data: bytes) -> None:
+        def on_message(data: bytes, info: dict) -> None:
             if self.bag.closed:
                 return
-            log_time_ns = time.time_ns()
-            if stamped:
-                publish_time_ns = cdr.unpack_stamp_ns(data)
-            else:
-                publish_time_ns = log_time_ns
-            self.bag.write(channel, data, log_time_ns, publish_time_ns)
+            if is_clock:
+                stamp_ns = contract.CLOCK.codec.decode(data)
+                if self.first_clock_ns is None:
+                    self.first_clock_ns = stamp_ns
+                self.sim_now_ns = max(self.sim_now_ns, stamp_ns)
+            self.bag.write(record, data, self.sim_now_ns, info['source_timestamp'])
+            self.last_write_wall_s = time.monotonic()
             if plant_driven:
                 self.note_plant_alive()
-            if is_step_end and channel.count % ack_every == 0:
-                self.acknowledge(publish_time_ns)
+            if is_step_end and record.count % ack_every == 0:
+                self.acknowledge(cdr.unpack_stamp_ns(data))
         return on_message
 
     def acknowledge(self, stamp_ns: int) -> None:
@@ -169,9 +190,10 @@ class RecorderNode(LockstepPeer, Node):
         expected[contract.TORQUE_COMMAND.name] = int(values.get('torque_commands_received', 0))
         expected[contract.GUIDANCE_COMMAND.name] = int(values.get('guidance_commands_received', 0))
         self.expected_counts = expected
+        self.in_window = values.get('recorder_in_window', '1') == '1'
         self.end_deadline_wall_s = time.monotonic() + self.values['finish_timeout_s']
         # Unblock a plant that might be waiting on the window while it ends.
-        if self.step_end_channel.count:
+        if self.step_end.count:
             self.acknowledge(steps * int(values.get('period_ns', 0)))
         # Wall-clock timer: simulated time stops with the plant.
         self.create_timer(0.02, self.check_complete,
@@ -180,7 +202,7 @@ class RecorderNode(LockstepPeer, Node):
     def missing_counts(self) -> dict[str, tuple[int, int]]:
         missing = {}
         for topic_name, count in (self.expected_counts or {}).items():
-            have = self.bag.channels[topic_name].count if topic_name in self.bag.channels else 0
+            have = self.bag.topics[topic_name].count if topic_name in self.bag.topics else 0
             if have < count:
                 missing[topic_name] = (have, count)
         return missing
@@ -189,14 +211,36 @@ class RecorderNode(LockstepPeer, Node):
         if self.finished:
             return
         missing = self.missing_counts()
+        now = time.monotonic()
         if not missing:
             self.end_peer(EXIT_OK, f'run recorded completely ({self.total()} messages)')
-        elif time.monotonic() > self.end_deadline_wall_s:
-            detail = ', '.join(f'{name} {have}/{count}' for name, (have, count) in missing.items())
-            self.end_peer(EXIT_RUN_FAILED, f'messages lost: {detail}')
+        elif not self.in_window and now - self.last_write_wall_s > LATE_JOINER_QUIET_S:
+            self.end_peer(EXIT_OK, f'recorded from where it joined ({self.total()} messages; '
+                                   f'missing {self.missing_text(missing)})')
+        elif now > self.end_deadline_wall_s:
+            self.end_peer(EXIT_RUN_FAILED, f'messages lost: {self.missing_text(missing)}')
+
+    @staticmethod
+    def missing_text(missing: dict) -> str:
+        return ', '.join(f'{name} {have}/{count}' for name, (have, count) in missing.items())
+
+    def custom_data(self) -> dict[str, str]:
+        """What the bag holds, in its metadata (rosbag2's free custom_data map)."""
+        data = {'rlv.joined': ('unknown' if self.in_window is None else
+                               'before_start' if self.in_window else 'during_run')}
+        if self.expected_counts is None:
+            data['rlv.recording'] = 'interrupted'
+        else:
+            missing = self.missing_counts()
+            data['rlv.recording'] = 'partial' if missing else 'complete'
+            if missing:
+                data['rlv.missing'] = self.missing_text(missing)
+        if self.first_clock_ns is not None:
+            data['rlv.first_clock_ns'] = str(self.first_clock_ns)
+        return data
 
     def total(self) -> int:
-        return sum(info.count for info in self.bag.channels.values())
+        return sum(record.count for record in self.bag.topics.values())
 
     def on_signal(self) -> None:
         """Interrupted: stop, but the runtime drains what already arrived (work_done)."""
@@ -206,10 +250,10 @@ class RecorderNode(LockstepPeer, Node):
         return self.total()
 
     def close(self) -> None:
-        self.bag.close()
-        counts = ' '.join(f'{info.topic}={info.count}' for info in self.bag.channels.values()
-                          if info.count)
-        self.get_logger().info(f'finalised {self.bag.path}: {counts}')
+        self.bag.close(self.custom_data())
+        counts = ' '.join(f'{record.name}={record.count}' for record in self.bag.topics.values()
+                          if record.count)
+        self.get_logger().info(f'finalised {self.bag.bag_dir}: {counts}')
         super().close()
 
 

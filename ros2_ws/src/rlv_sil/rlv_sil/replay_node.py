@@ -3,7 +3,8 @@
 Three ways to drive the replay:
 
 - ``original`` (default): republish the selected topics with the recorded
-  timing (log time deltas divided by ``--rate``), optionally with the
+  timing (log time deltas divided by ``--rate``; log time is the simulated
+  time of receipt, so ``--rate 1`` is simulated pace, as ``ros2 bag play``), optionally with the
   recording's ``/clock`` (``--clock``) and in a loop (``--loop``).
 - ``--follow-clock``: act as a lockstep peer (default role ``guidance``): on
   every ``/clock`` tick of a live plant publish the recorded messages stamped

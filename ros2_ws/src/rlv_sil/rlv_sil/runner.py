@@ -18,6 +18,7 @@ import subprocess
 import time
 from dataclasses import dataclass
 
+from rlv_analysis.run_layout import bag_directory
 from rlv_common import status_file
 from rlv_common.domain import DomainUnavailable, acquire_domain_id
 from rlv_common.params import ConfigurationError
@@ -202,8 +203,9 @@ def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
     stepping_s = float(values.get('stepping_wall_s', 'nan'))
     startup_s = float(values.get('startup_wall_s', 'nan'))
     if launch_time_ns is not None:
+        # Publish time is the plant's wall clock at the first /clock (log time is sim time).
         for _, first_clock in iter_raw_messages(run_dir, [contract.CLOCK.name]):
-            startup_s = (first_clock.log_time - launch_time_ns) * 1e-9
+            startup_s = (first_clock.publish_time - launch_time_ns) * 1e-9
             break
     sim_s = float(values.get('sim_time_s', 'nan'))
     metrics = compute_metrics(series, torque_limit)
@@ -220,7 +222,7 @@ def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
         'plant_final_status': final.message if final else None,
         'plant_counters': {k: v for k, v in values.items() if not k.startswith('published:')
                            and k not in ('stepping_wall_s', 'startup_wall_s', 'sim_time_s',
-                                         'period_ns', 'final_step')},
+                                         'period_ns', 'final_step', 'recorder_in_window')},
         'timing': {'wall_s': wall_s, 'startup_s': startup_s, 'stepping_s': stepping_s,
                    'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
                    'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')},
@@ -248,7 +250,7 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     the graph cleanly and returns EXIT_INTERRUPTED.
     """
     log = log or (lambda line: None)
-    if os.path.exists(os.path.join(run_dir, 'run.mcap')):
+    if os.path.exists(bag_directory(run_dir)):
         raise ConfigurationError(f'{run_dir} already holds a run; choose another output')
     status_dir = os.path.join(run_dir, 'status')
     os.makedirs(os.path.join(run_dir, 'logs'), exist_ok=True)
@@ -290,7 +292,7 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
         domain_lock.close()
     wall_s = time.monotonic() - started_wall
     summary = None
-    if os.path.exists(os.path.join(run_dir, 'run.mcap')):
+    if os.path.isdir(bag_directory(run_dir)):
         try:
             summary = build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
                                     launch_time_ns)

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
+from rlv_analysis.run_layout import bag_directory
 from rlv_common import reference_vehicle
 from rlv_common.params import ConfigurationError
 
@@ -249,7 +250,8 @@ def node_parameter_files(scenario: Scenario, run_dir: str, graph_roles) -> dict[
                        'graph_roles': list(graph_roles)})
     recorder = read_params_file(os.path.join(share_dir('rlv_sil'), 'config', 'recorder.yaml'),
                                 'recorder')
-    recorder.update({'output_dir': os.path.abspath(run_dir), 'graph_roles': list(graph_roles)})
+    recorder.update({'output_dir': os.path.abspath(bag_directory(run_dir)),
+                     'graph_roles': list(graph_roles)})
     files = {}
     for node_name, values in (('plant', plant), ('guidance', guidance),
                               ('controller', controller), ('recorder', recorder)):

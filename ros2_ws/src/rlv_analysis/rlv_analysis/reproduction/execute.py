@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 from rlv_analysis.run_record import load_run
 from rlv_analysis.reproduction.plan import CASE_KEYS, RunSpec
-from rlv_analysis.run_data import RunDataError
+from rlv_analysis.run_data import RunDataError, find_mcap
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 RETRIES = 2                       # a run failing outside the control loop is run again
@@ -66,7 +66,9 @@ def is_result(exit_code, failure) -> bool:
 
 def saved_outcome(run_dir: str) -> dict | None:
     """The outcome saved beside a reusable recording; None: record the run (again)."""
-    if not os.path.exists(os.path.join(run_dir, 'run.mcap')):
+    try:
+        find_mcap(run_dir)
+    except RunDataError:
         return None
     try:
         with open(os.path.join(run_dir, SAVED_OUTCOME), encoding='utf-8') as handle:

@@ -196,7 +196,7 @@ def header_section(report: Report) -> list[str]:
     if source:
         lines.append(f'- source: {source}')
     return lines + [
-        f'- recordings: `{display_path(report.work_dir)}/<run>/run.mcap` (not committed; '
+        f'- recordings: `{display_path(report.work_dir)}/<run>/bag/bag_0.mcap` (not committed; '
         'rerun the command to regenerate them)',
         '- every measured number below is computed by `rlv_analysis.reproduction` from the '
         'MCAP of the run it names (metrics: `rlv_analysis.metrics.compute_metrics`); only '
@@ -344,7 +344,7 @@ def runs_section(report: Report) -> list[str]:
     lines += [call_text(run.request) for run in report.results]
     lines += ['```', '',
               'Inspect any run with `scripts/report.sh RUN_DIR` (per-run report and figures) or '
-              '`scripts/compare.sh RUN_A RUN_B`; open `run.mcap` in Foxglove Studio with '
+              '`scripts/compare.sh RUN_A RUN_B`; open `RUN_DIR/bag/bag_0.mcap` in Foxglove Studio with '
               '`docs/foxglove-layout.json`.', '']
     if report.dropped:
         lines += ['**Missing sweep points** (no usable recording after retries): '
