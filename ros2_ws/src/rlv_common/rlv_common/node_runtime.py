@@ -24,10 +24,12 @@ from rlv_common.params import ConfigurationError
 from rlv_common.protocol import EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED  # noqa: F401
 
 
+def make_executor(context=None, kind: str | None = None):
+    """The executor every node process uses (RLV_EXECUTOR=events|single; events measured ~40 % faster per step).
 
-def make_executor(context=None):
-    """The executor every node process uses (RLV_EXECUTOR=events|single; events measured ~40 % faster per step)."""
-    if os.environ.get('RLV_EXECUTOR', 'events') == 'events':
+    ``kind`` overrides the variable for a node that needs one (the recorder: the events
+    executor cannot call a subscription callback with its message info)."""
+    if (kind or os.environ.get('RLV_EXECUTOR', 'events')) == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
@@ -87,7 +89,9 @@ def run_composed(nodes_to_run, args=None) -> int:
     try:
         for label, node_class in nodes_to_run:
             nodes[label] = node_class()
-        executor = make_executor()
+        # One executor for all: the single-threaded one if any node needs it (the recorder).
+        needs = {getattr(node_class, 'EXECUTOR', None) for _, node_class in nodes_to_run}
+        executor = make_executor(kind='single' if 'single' in needs else None)
         for node in nodes.values():
             executor.add_node(node)
         spin_until_finished(executor, list(nodes.values()),
