@@ -34,7 +34,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from rlv_common import contract
+from rlv_common import cdr, contract
 from rlv_common.messages import message_class, torque_array
 from rlv_common.node_runtime import EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED, make_executor
 from rlv_common.peer import LockstepPeer
@@ -55,6 +55,18 @@ class RecordedMessage:
         self.topic, self.data, self.log_time_ns, self.stamp_ns = topic, data, log_time_ns, stamp_ns
 
 
+def header_stamp_ns(type_name: str, message) -> int:
+    """The message's own stamp (its Header's, or a Clock's time); else its log time.
+
+    A bag's publish time is the publisher's wall clock (as rosbag2 records it),
+    so the step a message belongs to is read from the CDR itself.
+    """
+    fields = list(message_class(type_name).get_fields_and_field_types())
+    if fields[:1] == ['header'] or type_name == contract.CLOCK.type_name:
+        return cdr.unpack_stamp_ns(message.data)
+    return message.log_time
+
+
 def load_recording(path: str, topics: set[str] | None) -> tuple[list, dict[str, str]]:
     """Messages of the selected topics in log-time order, and each topic's type name."""
     mcap_path = find_mcap(path)
@@ -70,7 +82,7 @@ def load_recording(path: str, topics: set[str] | None) -> tuple[list, dict[str, 
                     continue
                 types[channel.topic] = schema.name
                 messages.append(RecordedMessage(channel.topic, message.data, message.log_time,
-                                                message.publish_time))
+                                                header_stamp_ns(schema.name, message)))
     except (McapError, OSError, ValueError, EOFError, AttributeError) as error:
         raise RunDataError(f'{mcap_path}: cannot read MCAP ({error})') from None
     if topics is not None:
