@@ -37,10 +37,12 @@ def wait_for_sim_time(status_dir, sim_time_s: float, timeout_s: float = 60.0) ->
 
 
 def every_step_has_a_torque_or_a_miss(counters: dict) -> bool:
-    """Realtime invariant: each step applied a torque that came in time, or counted a miss."""
+    """Realtime invariant: each step applied a torque that came in time, counted a miss,
+    or was flown by the peer-loss policy."""
     accepted = (int(counters['torque_commands_received']) - int(counters['stale_or_duplicate'])
                 - int(counters['future_stamp']))
-    return accepted + int(counters['deadline_misses']) == int(counters['steps'])
+    return accepted + int(counters['deadline_misses']) + int(
+        counters['steps_without_controller']) == int(counters['steps'])
 
 
 @pytest.fixture

@@ -15,14 +15,15 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import REPO_ROOT, wait_for_sim_time
+from conftest import REPO_ROOT, every_step_has_a_torque_or_a_miss, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
 
-def write_scenario(tmp_path, name='faulty', **plant):
+def write_scenario(tmp_path, name='faulty', scenario=None, **plant):
     path = tmp_path / f'{name}.yaml'
-    path.write_text(yaml.safe_dump({'name': name, 'duration_s': 20.0, 'plant': plant}))
+    path.write_text(yaml.safe_dump({'name': name, 'duration_s': 20.0, **(scenario or {}),
+                                    'plant': plant}))
     return str(path)
 
 
@@ -64,12 +65,12 @@ def wait_for_stepping(out_dir, timeout_s=60.0, sim_time_s=2.0):
     wait_for_sim_time(out_dir / 'status', sim_time_s, timeout_s)
 
 
-def kill_node_mid_run(tmp_path, node_executable, **plant):
+def kill_node_mid_run(tmp_path, node_executable, scenario=None, kill_at_s=2.0, **plant):
     out = tmp_path / 'run'
-    scenario = write_scenario(tmp_path, **plant)
+    scenario = write_scenario(tmp_path, scenario=scenario, **plant)
     sil = start_sil('--scenario', scenario, '--out', str(out), '--no-report')
     try:
-        wait_for_stepping(out)
+        wait_for_stepping(out, sim_time_s=kill_at_s)
         pid = child_pid(sil.pid, node_executable)
         assert pid is not None, f'{node_executable} process not found'
         os.kill(pid, signal.SIGKILL)
@@ -89,42 +90,90 @@ def final_status(run_dir, recover=False):
     return final, {item.key: item.value for item in final.values}
 
 
-def test_killed_controller_aborts_the_run_and_is_named(tmp_path):
-    code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'controller_node', peer_timeout_s=1.0)
-    assert code == 1
+# The runner's notice, not the plant's own timeout, must act: the timeout is far away.
+NOTICE_ONLY = {'peer_timeout_s': 60.0}
+# Realtime at a fifth of real time: 50 ms of wall time per step, so the runner's notice
+# (a pidfd wake-up, then the plant's next tick or 50 ms watchdog) lands within a few
+# steps even on a loaded machine; the target is 10 steps (0.1 s simulated at 100 Hz).
+REALTIME = {'mode': 'realtime', 'realtime_factor': 0.2, 'duration_s': 1.5}
+MAX_STEPS_BEFORE_LOSS_ACTED = 10
+
+
+def recorded_applied_torques(run_dir):
+    """Every step's applied torque (N m, by stamp), also the steps no controller answered."""
+    from rlv_analysis.run_data import read_topics
+    from rlv_common import contract
+    messages = read_topics(str(run_dir), [contract.APPLIED_TORQUE])[contract.APPLIED_TORQUE.name]
+    by_stamp = {contract.ns_from_stamp(m.header.stamp): (m.wrench.torque.x, m.wrench.torque.y,
+                                                         m.wrench.torque.z) for m in messages}
+    return np.array([by_stamp[stamp] for stamp in sorted(by_stamp)])
+
+
+def status_messages(run_dir):
+    from rlv_analysis.run_data import read_topics
+    from rlv_common import contract
+    return [m.message for m in
+            read_topics(str(run_dir), [contract.PLANT_STATUS])[contract.PLANT_STATUS.name]]
+
+
+@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
+@pytest.mark.parametrize('policy', ['abort', 'hold', 'zero_torque'])
+def test_a_killed_controller_is_acted_on_from_the_runners_notice(tmp_path, mode, policy):
+    realtime = mode == 'realtime'
+    code, stdout, stderr, out = kill_node_mid_run(
+        tmp_path, 'controller_node', scenario=REALTIME if realtime else None,
+        kill_at_s=0.3 if realtime else 2.0, peer_loss_policy=policy, progress_period_s=0.1,
+        **NOTICE_ONLY)
+    assert code == 1, 'a dead node is always a failed run'
     assert 'controller node died (killed by SIGKILL' in stderr
-    assert 'peer lost: no torque command from the controller' in stderr
+    notice = 'controller process ended (killed by SIGKILL), seen by the runner'
     status, values = final_status(out)                  # finalized: the recorder was stopped
-    assert values['state'] == 'aborted' and values['lost_peer'] == 'controller'
-    assert 200 <= int(values['steps']) < 2001
-    assert (out / 'FAILED').read_text().startswith('controller node died')
-
-
-def test_hold_policy_flies_on_without_the_controller(tmp_path):
-    code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'controller_node', peer_timeout_s=1.0,
-                                                  peer_loss_policy='hold')
-    assert code == 1, 'a dead node is still a failed run'
-    assert 'controller node died' in stderr and 'policy hold' in stderr
-    status, values = final_status(out)
-    assert values['state'] == 'finished' and int(values['steps']) == 2001
-    assert int(values['steps_without_controller']) > 0
-    from rlv_analysis.run_data import load_series
-    series, _ = load_series(str(out))
-    assert np.all(np.isfinite(series.attitude_rad))
+    flown_unanswered = int(values['steps_before_loss_acted'])
+    if realtime:
+        assert flown_unanswered <= MAX_STEPS_BEFORE_LOSS_ACTED
+    else:
+        assert flown_unanswered == 0, 'lockstep waits for the torque: nothing flies uncontrolled'
+    final_step = int(values['final_step'])
+    if policy == 'abort':
+        assert f'plant: peer lost: {notice}' in stderr
+        assert values['state'] == 'aborted' and values['lost_peer'] == 'controller'
+        assert int(values['steps']) < final_step
+        assert (out / 'FAILED').read_text().startswith('controller node died')
+        return
+    assert f'policy {policy}' in stderr
+    assert f'degraded: controller lost ({notice}); policy {policy}' in status_messages(out)
+    assert values['state'] == 'finished' and int(values['steps']) == final_step + 1
+    flown_by_policy = int(values['steps_without_controller'])
+    assert flown_by_policy > 0
+    applied = recorded_applied_torques(out)
+    assert len(applied) == final_step + 1
+    # The policy flew the last steps: zero torque, or the torque of the last answered step
+    # (held through the steps flown unanswered before the notice too).
+    policy_steps = applied[-flown_by_policy:]
+    if policy == 'zero_torque':
+        assert np.all(policy_steps == 0.0)
+    else:
+        held = applied[-flown_by_policy - flown_unanswered - 1]
+        assert np.all(applied[-flown_by_policy - flown_unanswered:] == held)
+        assert np.any(held != 0.0)
+    if realtime:
+        assert every_step_has_a_torque_or_a_miss(values)
 
 
 def test_killed_guidance_is_told_apart_from_the_controller(tmp_path):
-    code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'guidance_node', peer_timeout_s=1.0)
+    code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'guidance_node', **NOTICE_ONLY)
     assert code == 1
     assert 'guidance node died' in stderr
-    assert 'no guidance command from the guidance' in stderr
-    assert final_status(out)[1]['lost_peer'] == 'guidance'
+    assert 'plant: peer lost: guidance process ended (killed by SIGKILL)' in stderr
+    values = final_status(out)[1]
+    assert values['lost_peer'] == 'guidance' and values['steps_before_loss_acted'] == '0'
 
 
 def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
-    code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'rlv_sil/recorder', peer_timeout_s=1.0)
+    code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'rlv_sil/recorder', **NOTICE_ONLY)
     assert code == 1
-    assert 'recorder node died' in stderr and 'acknowledgement' in stderr
+    assert 'recorder node died' in stderr
+    assert 'plant: peer lost: recorder process ended (killed by SIGKILL)' in stderr
     from rlv_analysis.run_data import RunDataError, load_series
     with pytest.raises(RunDataError, match='not finalized'):
         load_series(str(out))

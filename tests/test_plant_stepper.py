@@ -42,8 +42,9 @@ class RecordingOutput:
     def log(self, level, text):
         self.logs.append((level, text))
 
-    def progress(self, sim_time_s, final_time_s, stepping_wall_s, rtf):
-        self.progress_calls.append((sim_time_s, final_time_s, stepping_wall_s, rtf))
+    def progress(self, sim_time_s, final_time_s, stepping_wall_s, rtf, recorder_lag_steps):
+        self.progress_calls.append((sim_time_s, final_time_s, stepping_wall_s, rtf,
+                                    recorder_lag_steps))
 
     def start_timer(self, period_s):
         self.timers.append(period_s)
@@ -270,7 +271,11 @@ def test_realtime_deadline_misses_hold_the_torque_then_hand_over_to_the_policy()
     assert output.logs[-1] == (ERROR, 'peer lost: 6 consecutive deadline misses from the '
                                       'controller (t=0.060 s); policy zero_torque: flying on')
     assert output.applied()[-1] == (0.0, 0.0, 0.0) and stepper.step == 7
+    assert stepper.counters['steps_before_loss_acted'] == 6
     assert output.timers == [0.01]               # realtime: the realtime timer steps on
+    stepper.on_timer(START_S)                    # the policy flies: not a deadline miss
+    assert stepper.counters['deadline_misses'] == 6
+    assert stepper.counters['steps_without_controller'] == 1
     answer(stepper)                              # a late controller is used again
     stepper.on_timer(START_S)
     assert output.applied()[-1] == TORQUE and stepper.consecutive_misses == 0
@@ -304,7 +309,8 @@ def test_the_final_step_finishes_the_run():
                                    'rejected_nonfinite=0 rejected_absurd=0 stale_or_duplicate=0 '
                                    'future_stamp=0 torque_commands_received=3 '
                                    'guidance_commands_received=3 peers_lost=0 '
-                                   'steps_without_controller=0 final_step=2 period_ns=10000000 '
+                                   'steps_without_controller=0 steps_before_loss_acted=0 '
+                                   'final_step=2 period_ns=10000000 '
                                    'sim_time_s=0.020000 stepping_wall_s=2.000000 '
                                    'startup_wall_s=0.500000 published:/clock=3')
     answer(stepper)
@@ -339,10 +345,10 @@ def test_progress_reports_simulated_and_wall_time():
     stepper, output = started(progress_period_s=0.02)
     answer(stepper, now_s=101.0)
     answer(stepper, now_s=101.5)
-    assert output.progress_calls[0] == (0.0, 1.0, 0.0, 0.0)
+    assert output.progress_calls[0] == (0.0, 1.0, 0.0, 0.0, 1)     # no ack yet: -1
     assert len(output.progress_calls) == 2
-    sim_s, final_s, wall_s, rtf = output.progress_calls[1]
-    assert (sim_s, final_s, wall_s) == (pytest.approx(0.02), pytest.approx(1.0), 1.0)
+    sim_s, final_s, wall_s, rtf, lag = output.progress_calls[1]
+    assert (sim_s, final_s, wall_s, lag) == (pytest.approx(0.02), pytest.approx(1.0), 1.0, 3)
     assert rtf == pytest.approx(0.02)
 
 
@@ -356,3 +362,69 @@ def test_status_values_are_numbers_formatted_with_six_decimals_as_text():
                                  'peers_lost', 'steps_without_controller']
     assert format_value(values['stepping_wall_s']) == '0.500000'
     assert format_value(7) == '7' and format_value(20.0) == '20.000000'
+
+
+@pytest.mark.parametrize('policy', ['abort', 'hold', 'zero_torque'])
+def test_a_peer_death_told_by_the_runner_is_acted_on_at_once_in_lockstep(policy):
+    stepper, output = started(peer_loss_policy=policy)
+    answer(stepper)
+    answer(stepper)                              # the plant now waits for step 2's torque
+    stepper.peer_died('controller', 'controller process ended (killed by SIGKILL)', START_S)
+    assert stepper.counters['steps_before_loss_acted'] == 0
+    assert stepper.counters['peers_lost'] == 1 and output.statuses[-1][2]['lost_peer'] == 'controller'
+    if policy == 'abort':
+        assert stepper.finished and stepper.exit_code == 1 and stepper.step == 2
+        assert stepper.end_reason == 'peer lost: controller process ended (killed by SIGKILL)'
+        return
+    assert not stepper.finished and output.timers == [DEGRADED_STEP_PERIOD_S]
+    stepper.peer_died('controller', 'again', START_S)          # once per role
+    stepper.peer_died('guidance', 'guidance ended', START_S)   # no second degraded timer
+    assert stepper.counters['peers_lost'] == 2 and len(output.timers) == 1
+    for _ in range(3):
+        stepper.on_timer(START_S)
+    expected = TORQUE if policy == 'hold' else (0.0, 0.0, 0.0)
+    assert output.applied() == [TORQUE, TORQUE] + [expected] * 3
+    assert stepper.counters['steps_without_controller'] == 3
+
+
+@pytest.mark.parametrize('policy', ['abort', 'hold', 'zero_torque'])
+def test_a_peer_death_told_by_the_runner_ends_the_held_steps_in_realtime(policy):
+    stepper, output = started(mode='realtime', peer_loss_policy=policy)
+    answer(stepper)
+    stepper.on_timer(START_S)
+    for _ in range(4):                           # the controller died: 4 ticks hold the torque
+        stepper.on_guidance_command(stepper.step * PERIOD_NS)
+        stepper.on_timer(START_S)
+    stepper.peer_died('controller', 'controller process ended (exit code 1)', START_S)
+    assert stepper.counters['steps_before_loss_acted'] == 4
+    assert stepper.counters['deadline_misses'] == 4 and stepper.step == 5
+    if policy == 'abort':
+        assert stepper.finished and stepper.exit_code == 1
+        return
+    stepper.on_timer(START_S)
+    stepper.on_timer(START_S)
+    expected = TORQUE if policy == 'hold' else (0.0, 0.0, 0.0)
+    assert output.applied() == [TORQUE] * 5 + [expected] * 2
+    assert stepper.counters['steps_without_controller'] == 2
+    assert stepper.counters['deadline_misses'] == 4
+
+
+def test_a_peer_death_before_step_zero_fails_the_start_up_and_unknown_roles_are_ignored():
+    stepper, output = make(lockstep_peers=['controller'])
+    stepper.peer_died('guidance', 'guidance process ended (exit code 2)', START_S)
+    assert not stepper.finished                  # not a peer of this plant
+    stepper.peer_died('controller', 'controller process ended (exit code 2)', START_S)
+    assert stepper.finished and stepper.exit_code == 1
+    assert stepper.end_reason == 'start-up failed: controller process ended (exit code 2)'
+
+
+def test_peer_loss_notices_are_read_once_per_role(tmp_path):
+    from rlv_common import status_file
+    notices = status_file.PeerLossNotices(str(tmp_path))
+    assert notices.poll() == []
+    status_file.notify_peer_lost(str(tmp_path), 'controller', 'controller died')
+    assert notices.poll() == [('controller', 'controller died')]
+    assert notices.poll() == []
+    status_file.notify_peer_lost(str(tmp_path), 'recorder', 'recorder died')
+    assert notices.poll() == [('recorder', 'recorder died')]
+    assert status_file.PeerLossNotices(None).poll() == []

@@ -5,6 +5,12 @@ node keeps ``<role>.json`` there: the plant its run state, counters and
 progress while it steps, every node its exit code and CPU seconds when its
 process ends. Files are replaced atomically, so a reader never sees half a
 file. Without the variable nothing is written (a node started by hand).
+
+The runner writes one file the other way: ``peer_lost.json``, the roles whose
+process it saw end, so the plant applies its peer-loss policy at once instead
+of after its own ``peer_timeout_s`` (docs/reliability.md). A file rather than a
+signal: it names the role and the reason, it cannot arrive before the plant is
+ready to handle it, and the plant reads it from its own timers.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ import json
 import os
 
 STATUS_DIR_ENV = 'RLV_STATUS_DIR'
+PEER_LOST = 'peer_lost'     # <status dir>/peer_lost.json: {role: reason} from the runner
 
 _values: dict[tuple[str, str], dict] = {}   # what this process wrote, per (directory, role)
 
@@ -28,12 +35,16 @@ def update(role: str, **values) -> None:
         return
     merged = _values.setdefault((directory, role), {'role': role})
     merged.update(values)
-    path = os.path.join(directory, f'{role}.json')
+    _replace(directory, role, merged)
+
+
+def _replace(directory: str, name: str, content: dict) -> None:
+    path = os.path.join(directory, f'{name}.json')
     temporary = f'{path}.{os.getpid()}.tmp'
     try:
         os.makedirs(directory, exist_ok=True)
         with open(temporary, 'w', encoding='utf-8') as handle:
-            json.dump(merged, handle, allow_nan=True)
+            json.dump(content, handle, allow_nan=True)
         os.replace(temporary, path)
     except OSError:
         pass    # status is advisory: a full disk must not stop a node's run
@@ -46,3 +57,41 @@ def read(directory: str, role: str) -> dict | None:
             return json.load(handle)
     except (OSError, ValueError):
         return None
+
+
+def notify_peer_lost(directory: str, role: str, reason: str) -> None:
+    """The runner: add ``role`` (whose process ended) to ``peer_lost.json``."""
+    notices = read(directory, PEER_LOST) or {}
+    notices[role] = reason
+    _replace(directory, PEER_LOST, notices)
+
+
+class PeerLossNotices:
+    """The plant's reader of ``peer_lost.json``: each lost role once.
+
+    ``poll()`` costs one ``stat`` while nothing changed, so the plant may call it
+    on every realtime tick. Without a status directory it never reports.
+    """
+
+    def __init__(self, directory: str | None):
+        self.path = None if directory is None else os.path.join(directory, f'{PEER_LOST}.json')
+        self.signature = None
+        self.reported: set[str] = set()
+
+    def poll(self) -> list[tuple[str, str]]:
+        """``(role, reason)`` of the roles noticed since the last call."""
+        if self.path is None:
+            return []
+        try:
+            info = os.stat(self.path)
+        except OSError:
+            return []
+        signature = (info.st_ino, info.st_mtime_ns, info.st_size)
+        if signature == self.signature:
+            return []
+        self.signature = signature
+        notices = read(os.path.dirname(self.path), PEER_LOST) or {}
+        fresh = [(role, str(reason)) for role, reason in notices.items()
+                 if role not in self.reported]
+        self.reported.update(role for role, _ in fresh)
+        return fresh

@@ -79,9 +79,8 @@ class PlantNode(Node):
         self.wall_clock = RosClock(clock_type=ClockType.STEADY_TIME)
         self.stepper = LockstepStepper(self.model, self, values, period_ns, time.monotonic())
         self.stepper.wait_for_peers(time.monotonic())
-        self.watchdog = self.create_timer(0.05, lambda: self.stepper.watchdog(
-            time.monotonic(), lambda: (self.roster.missing(), self.gate.unmatched())),
-            clock=self.wall_clock)
+        self.notices = status_file.PeerLossNotices(status_file.status_directory())
+        self.watchdog = self.create_timer(0.05, self.on_watchdog, clock=self.wall_clock)
         self.get_logger().info(
             f'plant ready to start: mode={values["mode"]}, rate={values["control_rate_hz"]} Hz, '
             f'duration={values["duration_s"]} s ({self.stepper.final_step} steps), '
@@ -94,13 +93,26 @@ class PlantNode(Node):
                                         lambda data: callback(data, time.monotonic()),
                                         topic.qos, raw=True)
 
+    def on_watchdog(self) -> None:
+        self.check_peer_notices()
+        self.stepper.watchdog(time.monotonic(),
+                              lambda: (self.roster.missing(), self.gate.unmatched()))
+
+    def on_timer(self) -> None:
+        self.check_peer_notices()
+        self.stepper.on_timer(time.monotonic())
+
+    def check_peer_notices(self) -> None:
+        """Peers the runner saw die (rlv_common.status_file.PeerLossNotices)."""
+        for role, reason in self.notices.poll():
+            self.stepper.peer_died(role, reason, time.monotonic())
+
     def status_values(self) -> dict:
         return self.stepper.status_values(time.monotonic())
 
     # ------------------------------------------------------- PlantOutput
     def start_timer(self, period_s: float) -> None:
-        self.create_timer(period_s, lambda: self.stepper.on_timer(time.monotonic()),
-                          clock=self.wall_clock)
+        self.create_timer(period_s, self.on_timer, clock=self.wall_clock)
 
     def publish_state(self, time_ns: int, trajectory: bool) -> None:
         self.publish(contract.CLOCK, contract.CLOCK.codec.encode(time_ns))
@@ -146,11 +158,12 @@ class PlantNode(Node):
             self.get_logger().error(text)
 
     def progress(self, sim_time_s: float, final_time_s: float, stepping_wall_s: float,
-                 rtf: float) -> None:
+                 rtf: float, recorder_lag_steps: int) -> None:
         self.get_logger().info(f'progress t={sim_time_s:.2f}/{final_time_s:.2f} s '
                                f'wall={stepping_wall_s:.2f} s rtf={rtf:.2f}')
         status_file.update('plant', sim_time_s=sim_time_s, final_time_s=final_time_s,
-                           stepping_wall_s=stepping_wall_s, rtf=rtf)
+                           stepping_wall_s=stepping_wall_s, rtf=rtf,
+                           recorder_lag_steps=recorder_lag_steps)
 
     # ------------------------------------------------------- the end
     def on_signal(self) -> None:

@@ -26,7 +26,9 @@ OK, WARN, ERROR = 0, 1, 2
 DEGRADED_STEP_PERIOD_S = 1e-4     # lockstep without a controller: step from a fast timer
 COUNTERS = ('steps', 'deadline_misses', 'rejected_nonfinite', 'rejected_absurd',
             'stale_or_duplicate', 'future_stamp', 'torque_commands_received',
-            'guidance_commands_received', 'peers_lost', 'steps_without_controller')
+            'guidance_commands_received', 'peers_lost', 'steps_without_controller',
+            'steps_before_loss_acted')
+CONTROL_ROLES = (GUIDANCE, CONTROLLER)     # without either, no torque answers a step
 
 
 def format_value(value) -> str:
@@ -51,7 +53,8 @@ class PlantOutput(Protocol):
     def log(self, level: int, text: str) -> None: ...
 
     def progress(self, sim_time_s: float, final_time_s: float, stepping_wall_s: float,
-                 rtf: float) -> None: ...
+                 rtf: float, recorder_lag_steps: int) -> None:
+        """``recorder_lag_steps``: steps ahead of the recorder's last acknowledgement."""
 
     def start_timer(self, period_s: float) -> None:
         """Call ``on_timer`` every ``period_s`` wall seconds from now on."""
@@ -63,7 +66,11 @@ class LockstepStepper:
     ``values`` are the plant's validated parameters (``plant_parameters.PARAMETERS``).
     Entry points, each with the wall time ``now_s``: ``wait_for_peers``,
     ``watchdog``, ``on_torque_command``, ``on_guidance_command``,
-    ``on_recorder_ack``, ``on_timer``, ``interrupt``.
+    ``on_recorder_ack``, ``on_timer``, ``peer_died``, ``interrupt``.
+
+    ``steps_before_loss_acted``: the steps flown without an answer from the
+    guidance / controller side when its loss was acted on (realtime: the
+    consecutive deadline misses; lockstep: 0, the plant waits for the torque).
     """
 
     def __init__(self, model: PlantModel, output: PlantOutput, values: dict, period_ns: int,
@@ -87,6 +94,7 @@ class LockstepStepper:
         self.last_guidance_stamp_ns = -1
         self.consecutive_misses = 0
         self.lost_roles: set[str] = set()
+        self.control_lost = False      # the guidance or the controller is lost
         self.degraded = False          # lockstep, controller side lost: the fast timer steps
         self.counters = dict.fromkeys(COUNTERS, 0)
         self.created_wall_s = created_wall_s
@@ -151,10 +159,21 @@ class LockstepStepper:
             return GUIDANCE
         return CONTROLLER
 
+    def peer_died(self, role: str, reason: str, now_s: float) -> None:
+        """The runner saw ``role``'s process end: act now, not after ``peer_timeout_s``."""
+        if self.finished or role not in self.peers or role in self.lost_roles:
+            return
+        if not self.started:
+            self.end_run(ERROR, f'start-up failed: {reason}', now_s, lost=role)
+            return
+        self.peer_lost(role, reason, now_s)
+
     def peer_lost(self, role: str, reason: str, now_s: float) -> None:
         """Apply ``peer_loss_policy`` to a peer that stopped answering."""
         policy = self.values['peer_loss_policy']
         self.counters['peers_lost'] += 1
+        if role in CONTROL_ROLES and not self.control_lost:
+            self.counters['steps_before_loss_acted'] = self.consecutive_misses
         if policy == 'abort':
             self.end_run(ERROR, f'peer lost: {reason}', now_s, lost=role)
             return
@@ -167,7 +186,9 @@ class LockstepStepper:
             if self.waiting_for_recorder:
                 self.waiting_for_recorder = False
                 self.publish_state(now_s)
-        elif self.mode == 'lockstep':
+            return
+        self.control_lost = True
+        if self.mode == 'lockstep' and not self.degraded:
             # Without the controller nothing answers: step from a fast wall-clock timer.
             self.degraded = True
             self.output.start_timer(DEGRADED_STEP_PERIOD_S)
@@ -196,7 +217,8 @@ class LockstepStepper:
             elapsed = now_s - self.stepping_started_wall_s
             sim_s = time_ns * 1e-9
             self.output.progress(sim_s, self.final_step * self.period_s, elapsed,
-                                 sim_s / elapsed if elapsed > 0 else 0.0)
+                                 sim_s / elapsed if elapsed > 0 else 0.0,
+                                 self.step - self.last_recorder_ack_step)
 
     def on_torque_command(self, stamp_ns: int, torque_x: float, torque_y: float,
                           torque_z: float, now_s: float) -> None:
@@ -242,25 +264,28 @@ class LockstepStepper:
         if self.finished:
             return
         torque = self.pending_torque_Nm
-        if torque is None:
+        self.pending_torque_Nm = None
+        if torque is not None:
+            self.consecutive_misses = 0
+        elif self.control_lost:
+            # The policy flies this step: no deadline was missed by a live peer.
+            self.counters['steps_without_controller'] += 1
+            torque = self.policy_torque()
+        else:
             # Missed deadline: hold the last torque, count it.
             self.counters['deadline_misses'] += 1
             self.consecutive_misses += 1
             torque = self.last_valid_torque_Nm
             lost_after = self.values['peer_timeout_s'] * self.values['realtime_factor'] / (
                 self.period_s)
-            if self.consecutive_misses > lost_after and not self.lost_roles:
+            if self.consecutive_misses > lost_after:
                 role = self.silent_role()
                 self.peer_lost(role, f'{self.consecutive_misses} consecutive deadline misses '
                                      f'from the {role} (t={self.step * self.period_s:.3f} s)',
                                now_s)
                 if self.finished:
                     return
-            if self.lost_roles:
                 torque = self.policy_torque()
-        else:
-            self.consecutive_misses = 0
-        self.pending_torque_Nm = None
         self.complete_step(torque, now_s)
 
     def complete_step(self, commanded_Nm: np.ndarray, now_s: float) -> None:

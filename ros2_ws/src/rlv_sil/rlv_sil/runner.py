@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import selectors
 import signal
 import subprocess
 import time
@@ -36,6 +37,7 @@ START_ORDER = ('recorder', 'controller', 'guidance', 'plant')
 STOP_ORDER = ('plant', 'guidance', 'controller', 'recorder')   # the plant's final status first
 STOP_GRACE_S = 5.0
 POLL_S = 0.05
+NOTICE_GRACE_S = 5.0    # policy abort: the plant's time to act on a peer-lost notice
 RECORDER_NICENESS = 5   # the recorder is flow-controlled: let the control loop go first
 
 
@@ -117,35 +119,72 @@ def describe_exit(code: int) -> str:
     return f'exit code {code}'
 
 
+class ExitWatch:
+    """Wakes the supervisor the moment a node process ends (a pidfd per process).
+
+    Where pidfds are unavailable ``wait`` is a plain sleep: the supervisor then
+    sees a death within ``POLL_S``.
+    """
+
+    def __init__(self, processes: dict[str, NodeProcess]):
+        self.selector = selectors.DefaultSelector()
+        for node in processes.values():
+            try:
+                self.selector.register(os.pidfd_open(node.process.pid), selectors.EVENT_READ)
+            except (AttributeError, OSError):
+                continue
+
+    def wait(self, timeout_s: float) -> None:
+        if not self.selector.get_map():
+            time.sleep(timeout_s)
+            return
+        for key, _ in self.selector.select(timeout_s):
+            self.selector.unregister(key.fd)      # an ended process stays readable
+            os.close(key.fd)
+
+    def close(self) -> None:
+        for key in list(self.selector.get_map().values()):
+            os.close(key.fd)
+        self.selector.close()
+
+
 def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort',
-              peer_timeout_s: float = 10.0, on_progress=None) -> str | None:
+              on_progress=None) -> str | None:
     """Wait for the run to end; return None on success, else a one-line reason.
 
-    A peer that dies is named. With ``peer_loss_policy`` abort the plant is
-    given its peer timeout to notice and record why before the graph stops;
-    with hold / zero_torque the plant flies on and the run still completes.
+    A peer that dies is named, and the plant is told at once through
+    ``peer_lost.json`` in the status directory (``status_file.notify_peer_lost``):
+    it applies ``peer_loss_policy`` from its next timer tick. With abort the
+    plant gets ``NOTICE_GRACE_S`` to record why before the graph is stopped;
+    with hold / zero_torque it flies on and the run still completes.
     ``on_progress(plant_status)`` is called with the plant's status file.
     """
     plant = processes['plant']
     dead: dict[str, int] = {}
     last_progress = None
-    while plant.poll() is None:
-        for role, node in processes.items():
-            if role == 'plant' or role in dead or node.poll() in (None, 0):
-                continue
-            dead[role] = node.poll()
-        if dead and peer_loss_policy == 'abort':
-            try:
-                plant.process.wait(timeout=peer_timeout_s + 5.0)
-            except subprocess.TimeoutExpired:
-                pass
-            break
-        if on_progress is not None:
-            current = plant.status()
-            if current.get('sim_time_s') != last_progress:
-                last_progress = current.get('sim_time_s')
-                on_progress(current)
-        time.sleep(POLL_S)
+    abort_deadline = None
+    watch = ExitWatch(processes)
+    try:
+        while plant.poll() is None:
+            for role, node in processes.items():
+                if role == 'plant' or role in dead or node.poll() in (None, 0):
+                    continue
+                dead[role] = node.poll()
+                status_file.notify_peer_lost(
+                    node.status_dir, role,
+                    f'{role} process ended ({describe_exit(dead[role])}), seen by the runner')
+                if peer_loss_policy == 'abort' and abort_deadline is None:
+                    abort_deadline = time.monotonic() + NOTICE_GRACE_S
+            if abort_deadline is not None and time.monotonic() > abort_deadline:
+                break
+            if on_progress is not None:
+                current = plant.status()
+                if current.get('sim_time_s') != last_progress:
+                    last_progress = current.get('sim_time_s')
+                    on_progress(current)
+            watch.wait(POLL_S)
+    finally:
+        watch.close()
     code = plant.poll()
     if dead:
         names = ', '.join(f'{role} node died ({describe_exit(code_)}: '
@@ -237,11 +276,13 @@ def _write(path: str, text: str) -> None:
 
 def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto',
                  guidance_replay: str | None = None, recorder_params=(), report: bool = True,
-                 on_start=None, on_progress=None, on_summary=None, log=None) -> RunOutcome:
+                 on_start=None, on_nodes=None, on_progress=None, on_summary=None,
+                 log=None) -> RunOutcome:
     """Fly ``scenario`` through the four-process graph into ``run_dir``.
 
     ``on_start(domain_id)`` runs once the graph is about to start,
-    ``on_progress(plant_status)`` while it steps, ``on_summary(summary)`` once
+    ``on_nodes({role: pid})`` once every node process is started (the soak
+    samples them), ``on_progress(plant_status)`` while it steps, ``on_summary(summary)`` once
     summary.json is written (before the report); ``log(line)`` receives the
     runner's own remarks (default: discarded). Raises ConfigurationError for
     a bad scenario or set-up (nothing started then); KeyboardInterrupt stops
@@ -278,8 +319,10 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                                           os.path.join(run_dir, 'logs', f'{role}.log'),
                                           status_dir, keep_fds=(domain_lock.fileno(),),
                                           niceness=nice)
+        if on_nodes is not None:
+            on_nodes({role: node.process.pid for role, node in processes.items()})
         failure = supervise(processes, plant_values.get('peer_loss_policy', 'abort'),
-                            float(plant_values.get('peer_timeout_s', 10.0)), on_progress)
+                            on_progress)
     except KeyboardInterrupt:
         interrupted = True
         failure = 'interrupted by Ctrl-C (or SIGTERM)'
