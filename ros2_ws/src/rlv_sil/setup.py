@@ -27,6 +27,8 @@ setup(
             'replay = rlv_sil.replay_node:main',
             'reproduce = rlv_sil.reproduce_cli:main',
             'bench = rlv_sil.bench:main',
+            'soak = rlv_sil.soak:main',
+            'repeat = rlv_sil.repeat:main',
         ],
     },
 )

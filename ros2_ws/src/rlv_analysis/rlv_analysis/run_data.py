@@ -92,6 +92,28 @@ def read_topics(path: str, topics, recover: bool = False) -> dict[str, list]:
     return messages
 
 
+def published_and_recorded(path: str, recover: bool = False) -> dict[str, tuple[int, int]]:
+    """Per topic: (messages published, messages the recording holds).
+
+    Published counts come from the plant's final status: its own outputs, and for
+    the torque command the commands the plant received (each step waits for it).
+    The guidance command and the controller's diagnostics have no published count
+    there (the plant may end before it has counted the last guidance command), so
+    they are not listed.
+    """
+    statuses = read_topics(path, [contract.PLANT_STATUS], recover)[contract.PLANT_STATUS.name]
+    if not statuses:
+        raise RunDataError(f'{path}: the recording holds no plant status')
+    values = {item.key: item.value for item in statuses[-1].values}
+    published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
+                 if key.startswith('published:')}
+    published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
+    recorded = dict.fromkeys(published, 0)
+    for topic, _ in iter_raw_messages(path, list(published), recover):
+        recorded[topic] += 1
+    return {topic: (count, recorded[topic]) for topic, count in published.items()}
+
+
 def _by_stamp(msgs, extract) -> dict[int, np.ndarray]:
     return {contract.ns_from_stamp(msg.header.stamp): extract(msg) for msg in msgs}
 

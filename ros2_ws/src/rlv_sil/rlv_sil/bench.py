@@ -108,7 +108,7 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
 
 # --------------------------------------------------------- (b, d, f) the graph
 def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), env=None) -> dict:
-    from rlv_analysis.run_data import iter_raw_messages, read_topics
+    from rlv_analysis.run_data import iter_raw_messages, published_and_recorded, read_topics
     from rlv_common import contract, status_file
     command = [sys.executable, '-m', 'rlv_sil.sil_runner', '--rate', str(rate_hz), '--duration',
                str(duration_s), '--out', out_dir, '--no-report', *extra_args]
@@ -124,13 +124,8 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         summary = json.load(handle)
     final = read_topics(out_dir, [contract.PLANT_STATUS])[contract.PLANT_STATUS.name][-1]
     values = {item.key: item.value for item in final.values}
-    published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
-                 if key.startswith('published:')}
-    published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
-    recorded = {}
-    for topic, _ in iter_raw_messages(out_dir, list(published)):
-        recorded[topic] = recorded.get(topic, 0) + 1
-    lost = sum(max(0, count - recorded.get(topic, 0)) for topic, count in published.items())
+    counts = published_and_recorded(out_dir)
+    lost = sum(max(0, published - recorded) for published, recorded in counts.values())
     cpu_ms_per_step = {}
     for role in ('plant', 'guidance', 'controller', 'recorder'):
         node = status_file.read(os.path.join(out_dir, 'status'), role) or {}
@@ -143,7 +138,8 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         'steps': int(values['steps']),
         'rtf': summary['timing']['rtf_stepping'],
         'startup_s': (clock_log_ns[0] - started) * 1e-9,
-        'recorded': sum(recorded.values()), 'published': sum(published.values()),
+        'recorded': sum(recorded for _, recorded in counts.values()),
+        'published': sum(published for published, _ in counts.values()),
         'lost': lost,
         'mcap_bytes': os.path.getsize(os.path.join(out_dir, 'run.mcap')),
         'cpu_ms_per_step': cpu_ms_per_step,
