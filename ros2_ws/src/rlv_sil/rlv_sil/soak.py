@@ -116,7 +116,7 @@ def evaluate(samples: list[dict], counts: dict[str, tuple[int, int]], period_s: 
         rss = [(t, v) for t, v in rss if v is not None]
         if len(rss) >= 3:
             x, y = zip(*rss)
-            growth[role] = fitted_change(np.array(x), np.array(y))
+            growth[role] = float(fitted_change(np.array(x), np.array(y)))
             figures[f'rss_{role}_kib_start_end'] = (y[0], y[-1])
             figures[f'rss_{role}_slope_kib_per_min'] = linear_fit(x, y)[0] * 60
     figures['rss_growth_after_warmup'] = growth
@@ -124,20 +124,20 @@ def evaluate(samples: list[dict], counts: dict[str, tuple[int, int]], period_s: 
                                                          for g in growth.values())
     mid, step_ms = step_times_ms(sim, [s['stepping_wall_s'] for s in samples], period_s)
     step_late = mid >= warmup
-    change = fitted_change(mid[step_late], step_ms[step_late])
+    change = float(fitted_change(mid[step_late], step_ms[step_late]))
     figures['step_wall_ms_mean'] = float(np.mean(step_ms[step_late]))
     figures['step_wall_ms_slope_per_min'] = linear_fit(mid[step_late], step_ms[step_late])[0] * 60
     figures['step_wall_change'] = change
-    targets['step_time_flat'] = abs(change) < STEP_TIME_CHANGE_MAX
+    targets['step_time_flat'] = bool(abs(change) < STEP_TIME_CHANGE_MAX)
     lags = [s['recorder_lag_steps'] for s in samples if s['recorder_lag_steps'] is not None]
-    figures['recorder_queue_steps_max'] = max(lags) if lags else None
+    figures['recorder_queue_steps_max'] = int(max(lags)) if lags else None
     figures['recorder_queue_steps_mean'] = float(np.mean(lags)) if lags else None
     lost = {topic: published - recorded for topic, (published, recorded) in counts.items()
             if published != recorded}
     figures['published'] = sum(published for published, _ in counts.values())
     figures['recorded'] = sum(recorded for _, recorded in counts.values())
     figures['topics_with_loss'] = lost
-    targets['zero_loss'] = (bool(counts) and not lost and peers_lost == 0
+    targets['zero_loss'] = bool(bool(counts) and not lost and peers_lost == 0
                             and bool(lags) and max(lags) <= window_steps)
     sized = [(t, s['mcap_bytes']) for t, s in zip(sim, samples)
              if t >= warmup and s['mcap_bytes'] is not None]
@@ -148,9 +148,9 @@ def evaluate(samples: list[dict], counts: dict[str, tuple[int, int]], period_s: 
         first, second = linear_fit(x[:half], y[:half])[0], linear_fit(x[half:], y[half:])[0]
         figures['mcap_bytes_per_sim_s'] = slope
         figures['mcap_r2'] = r2
-        figures['mcap_rate_change'] = second / first - 1 if first else float('inf')
-        targets['mcap_size_linear'] = (r2 >= SIZE_R2_MIN and
-                                       abs(figures['mcap_rate_change']) <= SIZE_RATE_CHANGE_MAX)
+        figures['mcap_rate_change'] = float(second / first - 1) if first else float('inf')
+        targets['mcap_size_linear'] = bool(r2 >= SIZE_R2_MIN and
+                                           abs(figures['mcap_rate_change']) <= SIZE_RATE_CHANGE_MAX)
     else:
         targets['mcap_size_linear'] = False
     return {'figures': figures, 'targets': targets}
@@ -206,8 +206,9 @@ def soak(minutes: float, rate_hz: float, run_dir: str, scenario_name: str = 'cas
     result['run'] = {'dir': run_dir, 'failure': outcome.failure, 'wall_s': outcome.wall_s,
                      'minutes_simulated': minutes, 'rate_hz': rate_hz}
     result['targets']['run_completed'] = outcome.failure is None
+    text = json.dumps({**result, 'samples': sampler.samples}, indent=1, allow_nan=True)
     with open(os.path.join(run_dir, 'soak.json'), 'w', encoding='utf-8') as handle:
-        json.dump({**result, 'samples': sampler.samples}, handle, indent=1, allow_nan=True)
+        handle.write(text)
     return result
 
 

@@ -1,0 +1,93 @@
+"""The soak's checks (on synthetic series, so each can fail) and a short real soak."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+
+import pytest
+
+from conftest import REPO_ROOT
+from rlv_sil.soak import evaluate, fitted_change, linear_fit, step_times_ms
+
+PERIOD_S = 0.01
+COUNTS = {'/clock': (1000, 1000), '/rlv/torque_command': (1000, 1000)}
+
+
+def synthetic(minutes=10, rss=lambda t: 50_000, step_ms=lambda t: 0.5,
+              size=lambda t: 20_000 * t, lag=lambda t: 50):
+    """One sample per simulated second, as the plant's progress reports give them."""
+    samples, wall = [], 0.0
+    for t in range(minutes * 60 + 1):
+        if t:
+            wall += step_ms(t) * 1e-3 / PERIOD_S
+        samples.append({'sim_s': float(t), 'stepping_wall_s': wall,
+                        'recorder_lag_steps': lag(t), 'mcap_bytes': size(t),
+                        'rss_kib': {role: rss(t) for role in ('plant', 'recorder')}})
+    return samples
+
+
+def judge(samples, counts=COUNTS, peers_lost=0):
+    return evaluate(samples, counts, PERIOD_S, 100, peers_lost)['targets']
+
+
+def test_a_flat_lossless_soak_meets_every_target():
+    targets = judge(synthetic())
+    assert targets == {'rss_growth_lt_5pct': True, 'step_time_flat': True, 'zero_loss': True,
+                       'mcap_size_linear': True}
+
+
+def test_a_memory_leak_after_the_warm_up_fails_rss_but_warm_up_growth_does_not():
+    assert not judge(synthetic(rss=lambda t: 50_000 + 10 * t))['rss_growth_lt_5pct']  # +11 %
+    warm_up_only = synthetic(rss=lambda t: 30_000 + 300 * min(t, 60))
+    assert judge(warm_up_only)['rss_growth_lt_5pct']
+
+
+def test_a_growing_step_time_fails_flatness():
+    assert not judge(synthetic(step_ms=lambda t: 0.5 + 0.0005 * t))['step_time_flat']
+
+
+def test_loss_a_lost_peer_or_a_queue_beyond_the_window_fail_zero_loss():
+    assert not judge(synthetic(), counts={'/clock': (1000, 999)})['zero_loss']
+    assert not judge(synthetic(), peers_lost=1)['zero_loss']
+    assert not judge(synthetic(lag=lambda t: 101))['zero_loss']
+
+
+def test_a_file_growing_faster_later_is_not_linear():
+    quadratic = synthetic(size=lambda t: 20_000 * t + 20 * t * t)
+    assert not judge(quadratic)['mcap_size_linear']
+
+
+def test_the_fit_helpers():
+    slope, intercept, r2 = linear_fit([0, 1, 2, 3], [1, 3, 5, 7])
+    assert (slope, intercept, r2) == (pytest.approx(2.0), pytest.approx(1.0), pytest.approx(1.0))
+    assert fitted_change([0.0, 10.0], [100.0, 110.0]) == pytest.approx(0.1)
+    mid, ms = step_times_ms([0.0, 1.0, 1.0, 2.0], [0.0, 0.5, 0.5, 1.5], PERIOD_S)
+    assert list(mid) == [0.5, 1.5] and list(ms) == [pytest.approx(5.0), pytest.approx(10.0)]
+    with pytest.raises(ValueError, match='too few'):
+        evaluate(synthetic()[:3], COUNTS, PERIOD_S, 100, 0)
+
+
+def test_a_short_real_soak_reports_zero_loss(tmp_path):
+    out = tmp_path / 'soak'
+    result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'soak.sh'), '--minutes', '0.5',
+                             '--warmup', '10', '--out', str(out)], capture_output=True,
+                            text=True, timeout=300, stdin=subprocess.DEVNULL)
+    soak = json.loads((out / 'soak.json').read_text())
+    assert soak['run']['failure'] is None, result.stdout + result.stderr
+    assert soak['targets']['zero_loss'] and soak['targets']['run_completed']
+    assert soak['figures']['recorded'] == soak['figures']['published'] > 0
+    assert len(soak['samples']) >= 25
+    assert set(soak['samples'][-1]['rss_kib']) == {'plant', 'guidance', 'controller', 'recorder'}
+    assert 'targets: rss_growth_lt_5pct' in result.stdout
+
+
+def test_consecutive_runs_are_each_recorded_in_full(tmp_path):
+    result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'repeat.sh'), '--runs', '2',
+                             '--duration', '1', '--out', str(tmp_path)], capture_output=True,
+                            text=True, timeout=300, stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = json.loads((tmp_path / 'repeat.json').read_text())
+    assert summary['passed'] == 2 and len(summary['distinct_state_digests']) == 1
+    assert 'repeat: 2/2 runs of 1 s with recorded = published' in result.stdout
