@@ -92,8 +92,9 @@ PARAMETERS = (
                   'roles that must be ready before step 0 (guidance, controller, recorder)'),
     ParameterSpec('startup_timeout_s', 30.0, 'wall time to wait for peers before failing',
                   0.1, 3600.0),
-    ParameterSpec('peer_timeout_s', 10.0, 'lockstep: wall time without the awaited message '
-                  'before the run is aborted', 0.05, 3600.0),
+    ParameterSpec('peer_timeout_s', 10.0, 'wall time without the awaited message before the '
+                  'peer is lost (a process the runner sees end is acted on at once)',
+                  0.05, 3600.0),
     ParameterSpec('peer_loss_policy', 'abort', 'what a lost peer (no answer within '
                   'peer_timeout_s) does to the run: abort it, or keep flying holding the last '
                   'torque (hold) or with zero torque (zero_torque), counting the steps',

@@ -11,7 +11,6 @@ A run's directory is deleted once it passed unless ``--keep``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import os
 import shutil
@@ -76,14 +75,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.runs < 1 or not args.duration > 0:
         parser.error('--runs and --duration must be positive')
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-    out_dir = args.out or os.path.join('runs', f'repeat-{stamp}')
-    from rlv_common.params import ConfigurationError
-    try:
-        summary = repeat(args.runs, args.duration, out_dir, args.scenario, args.keep)
-    except ConfigurationError as error:
-        print(f'repeat: error: {error}', file=sys.stderr)
-        return 2
+    from rlv_sil.runner import default_run_dir, or_usage_error
+    out_dir = args.out or default_run_dir('repeat')
+    summary = or_usage_error('repeat', lambda: repeat(args.runs, args.duration, out_dir,
+                                                      args.scenario, args.keep))
     digests = summary['distinct_state_digests']
     print(f'repeat: {summary["passed"]}/{summary["runs"]} runs of {args.duration:g} s with '
           f'recorded = published on every counted topic; {len(digests)} distinct state '

@@ -11,11 +11,13 @@ after grace periods), then summarises the recording. ``scripts/sil.sh`` (the
 
 from __future__ import annotations
 
+import datetime
 import json
 import os
 import selectors
 import signal
 import subprocess
+import sys
 import time
 from dataclasses import dataclass
 
@@ -267,6 +269,21 @@ def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
         'state_digest_sha256': state_stream_digest(run_dir),
         'mcap': find_mcap(run_dir),
     }
+
+
+def default_run_dir(name: str) -> str:
+    """``runs/<name>-<UTC timestamp>``: where a run goes without ``--out``."""
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+    return os.path.join('runs', f'{name}-{stamp}')
+
+
+def or_usage_error(prog: str, call):
+    """``call()``; a ConfigurationError exits with ``prog: error: ...`` and EXIT_USAGE."""
+    try:
+        return call()
+    except ConfigurationError as error:
+        print(f'{prog}: error: {error}', file=sys.stderr)
+        raise SystemExit(EXIT_USAGE) from None
 
 
 def _write(path: str, text: str) -> None:

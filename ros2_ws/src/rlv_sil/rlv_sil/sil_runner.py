@@ -11,7 +11,6 @@ one line); 2 bad usage, scenario or parameters; 130 interrupted by Ctrl-C.
 from __future__ import annotations
 
 import argparse
-import datetime
 import math
 import os
 import signal
@@ -21,7 +20,7 @@ import threading
 from rlv_common.params import ConfigurationError
 from rlv_guidance.command_profile import ProfileError, load_profile, resolve_profile_path
 from rlv_sil import scenario as scenarios
-from rlv_sil.runner import EXIT_OK, EXIT_USAGE, run_scenario
+from rlv_sil.runner import EXIT_OK, EXIT_USAGE, default_run_dir, run_scenario
 
 
 def parse_args(argv):
@@ -162,8 +161,7 @@ def run(args) -> int:
     if profile.duration_s < scenario.duration_s:
         print(f'sil: note: guidance profile ends at {profile.duration_s:g} s; the last command '
               f'is held until {scenario.duration_s:g} s', flush=True)
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-    run_dir = args.out or os.path.join('runs', f'{scenario.name}-{stamp}')
+    run_dir = args.out or default_run_dir(scenario.name)
     progress = Progress()
     outcome = run_scenario(
         scenario, run_dir, domain_id=args.domain_id, guidance_replay=args.guidance_replay,

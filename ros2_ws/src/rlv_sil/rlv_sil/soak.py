@@ -23,7 +23,6 @@ Exit code 0 when every target is met, 1 otherwise, 2 on bad options.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import os
 import sys
@@ -226,14 +225,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if not args.minutes > 0 or not args.rate > 0:
         parser.error('--minutes and --rate must be positive')
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-    run_dir = args.out or os.path.join('runs', f'soak-{stamp}')
-    from rlv_common.params import ConfigurationError
-    try:
-        result = soak(args.minutes, args.rate, run_dir, args.scenario, args.warmup)
-    except ConfigurationError as error:
-        print(f'soak: error: {error}', file=sys.stderr)
-        return 2
+    from rlv_sil.runner import default_run_dir, or_usage_error
+    run_dir = args.out or default_run_dir('soak')
+    result = or_usage_error('soak', lambda: soak(args.minutes, args.rate, run_dir,
+                                                 args.scenario, args.warmup))
     print(f'soak: {args.minutes:g} simulated min at {args.rate:g} Hz in '
           f'{result["run"]["wall_s"]:.0f} s wall -> {run_dir}')
     if result['run']['failure']:
