@@ -29,6 +29,8 @@ setup(
             'bench = rlv_sil.bench:main',
             'composed = rlv_sil.inprocess:composed_main',
             'campaign = rlv_sil.campaign:main',
+            'soak = rlv_sil.soak:main',
+            'repeat = rlv_sil.repeat:main',
         ],
     },
 )

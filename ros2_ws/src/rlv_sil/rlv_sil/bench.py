@@ -130,10 +130,10 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         summary = json.load(handle)
     final = read_topics(out_dir, [contract.PLANT_STATUS])[contract.PLANT_STATUS.name][-1]
     values = {item.key: item.value for item in final.values}
-    published, recorded = published_and_recorded(out_dir)
-    lost = sum(max(0, count - recorded.get(topic, 0)) for topic, count in published.items())
+    counts = published_and_recorded(out_dir)
+    lost = sum(max(0, published - recorded) for published, recorded in counts.values())
     steps = int(values['steps'])
-    messages_per_step = {topic: count / steps for topic, count in published.items()}
+    messages_per_step = {topic: published / steps for topic, (published, _) in counts.items()}
     cpu_ms_per_step = {}
     for role in ('plant', 'guidance', 'controller', 'recorder'):
         node = status_file.read(os.path.join(out_dir, 'status'), role) or {}
@@ -146,7 +146,8 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         'steps': int(values['steps']),
         'rtf': summary['timing']['rtf_stepping'],
         'startup_s': (clock_sent_ns[0] - started) * 1e-9,
-        'recorded': sum(recorded.values()), 'published': sum(published.values()),
+        'recorded': sum(recorded for _, recorded in counts.values()),
+        'published': sum(published for published, _ in counts.values()),
         'lost': lost,
         'mcap_bytes': os.path.getsize(find_mcap(out_dir)),
         'cpu_ms_per_step': cpu_ms_per_step,

@@ -111,22 +111,24 @@ def run_task(task: dict) -> dict:
 def _result_fields(task: dict, run_dir: str, outcome) -> dict:
     from rlv_analysis import criteria as run_criteria
     from rlv_analysis.campaign_report import metric_columns
-    from rlv_analysis.run_data import find_mcap, load_series, published_and_recorded
+    from rlv_analysis.run_data import bag_directory, load_series, published_and_recorded
     summary = outcome.summary
     series = (load_series(run_dir)[0] if run_criteria.needs_series(task['criteria'])
               else None)
     verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], series)
-    published, recorded = published_and_recorded(run_dir)
+    counts = published_and_recorded(run_dir)
     status = 'ok' if outcome.failure is None else 'aborted'
     passed = status == 'ok' and all(verdicts.values())
     if task['keep_recordings'] == 'failed' and passed:
-        os.remove(find_mcap(run_dir))
+        shutil.rmtree(bag_directory(run_dir))     # the whole bag: metadata.yaml too
     return {'status': status, 'failure': outcome.failure, 'passed': passed,
             **{f'pass.{name}': value for name, value in verdicts.items()},
             **metric_columns(summary['metrics']),
             'state_digest': summary['state_digest_sha256'],
-            'recorded': sum(recorded.values()), 'published': sum(published.values()),
-            'recorded_equals_published': recorded == published}
+            'recorded': sum(recorded for _, recorded in counts.values()),
+            'published': sum(published for published, _ in counts.values()),
+            'recorded_equals_published': all(published == recorded
+                                             for published, recorded in counts.values())}
 
 
 # ------------------------------------------------------------ on the client
