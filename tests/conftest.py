@@ -13,6 +13,24 @@ from rlv_common.domain import acquire_domain_id  # noqa: E402
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+def pytest_addoption(parser):
+    parser.addoption('--run-slow', action='store_true',
+                     help='also run the tests marked slow (long closed-loop runs)')
+
+
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'slow: long run, skipped unless --run-slow')
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption('--run-slow'):
+        return
+    skip = pytest.mark.skip(reason='slow: run with --run-slow')
+    for item in items:
+        if 'slow' in item.keywords:
+            item.add_marker(skip)
+
+
 @pytest.fixture
 def domain_id():
     """A ROS_DOMAIN_ID locked for this test only."""

@@ -118,7 +118,7 @@ def test_every_node_process_keeps_discovery_local(tmp_path):
 
 
 WRAPPERS = ['sil.sh', 'test.sh', 'run_node.sh', 'replay.sh', 'report.sh', 'compare.sh',
-            'reproduce.sh', 'bench.sh']
+            'reproduce.sh', 'bench.sh', 'law_study.sh']
 
 
 @pytest.mark.parametrize('script', WRAPPERS)

@@ -140,7 +140,8 @@ class AttitudeLoop:
 
     def integrate(self, frozen):
         p = self.p
-        step = -T * self.R_inv @ ((p['k1'] + self.rho1) * np.sign(self.s1))
+        layer = np.clip(self.s1 / p['switching_boundary_s1'], -1.0, 1.0)   # sat(s1 / phi1)
+        step = -T * self.R_inv @ ((p['k1'] + self.rho1) * layer)
         self.omega_n = self.omega_n + np.where(self.clipped | frozen, 0.0, step)
         self.rho1 = adapted(self.rho1, self.s1, p['delta1'], p['gamma1'], np.any(frozen))
 
@@ -157,7 +158,7 @@ def truth_abftsmc(p, samples):
         terminal = p['lambda21'] * e2 + p['lambda22'] * sig(e2, p['q2'] / p['p2'])
         s2 = e2_differentiator.period(e2) + terminal
         torque = np.cross(rate, J0 @ rate) + J0 @ (x2 - terminal) + u_n
-        u_n = u_n - T * J0 @ ((p['k2'] + rho2) * np.sign(s2))
+        u_n = u_n - T * J0 @ ((p['k2'] + rho2) * np.clip(s2 / p['switching_boundary_s2'], -1.0, 1.0))
         rho2 = adapted(rho2, s2, p['delta2'], p['gamma2'])
         outer.integrate(np.zeros(3, dtype=bool))
         yield torque, dict(s1=outer.s1, s2=s2, rate_error=e2, theta=np.ones(3),
@@ -177,7 +178,10 @@ def truth_cabftsmc(p, samples):
         theta = np.minimum(1.0, p['torque_limit_Nm'] / np.abs(torque))
         frozen = theta < 1.0
         rho3 = adapted(rho3, e2, p['delta3'], p['gamma3'], np.any(frozen))
-        beta = min(adapted(beta, e2, p['delta4'], p['gamma4']), p['inv_theta_max'])
+        if np.any(frozen):       # saturated: beta_hat rises; else it leaks back to 1
+            beta = adapted(beta, e2, p['delta4'], p['gamma4'])
+        else:
+            beta = 1.0 + (beta - 1.0) * math.exp(-p['inv_theta_leakage_per_s'] * T)
         outer.integrate(frozen)
         yield torque, dict(s1=outer.s1, s2=e2, rate_error=e2, theta=theta,
                            estimates=[outer.rho1, rho3, beta]), outer, x1
@@ -233,7 +237,10 @@ def check_against_truth(name, case):
     if name != 'bosmc':          # the switches the truth above assumes (the shipped ones)
         assert p['conditional_integration'] == (name == 'cabftsmc') == p['rate_command_limit_enabled']
     if name == 'cabftsmc':
-        assert p['inv_theta_bound_enabled'] and not p['inv_theta_freeze_when_saturated']
+        assert not p['inv_theta_bound_enabled'] and p['inv_theta_leakage_per_s'] > 0.0
+    if name != 'bosmc':          # the truth divides by the boundary layers
+        assert p['switching_boundary_s1'] > 0.0
+        assert name == 'cabftsmc' or p['switching_boundary_s2'] > 0.0
     samples = [(np.radians(attitude), np.array(rate), np.radians(command))
                for attitude, rate, command in SAMPLES[case]]
     for k, (truth, inputs) in enumerate(zip(TRUTH[name](p, samples), samples)):
@@ -268,12 +275,14 @@ def test_step_matches_the_written_equations(name, case):
 @pytest.mark.parametrize('name', ['abftsmc', 'cabftsmc'])
 def test_the_cases_leave_the_dead_zones_and_saturate(name):
     """'tracking': every estimate grows (outside its dead zone, nothing frozen);
-    'large_rate_error': CABFTSMC's command exceeds the limit and rho1, rho3 freeze."""
+    'large_rate_error': CABFTSMC's command exceeds the limit and rho1, rho3 freeze;
+    CABFTSMC's beta_hat leaks towards 1 while nothing saturates and rises while saturated."""
     p, expected = check_against_truth(name, 'tracking')
     inner = 'rho2_initial' if name == 'abftsmc' else 'rho3_initial'
     rho1, rho_inner, beta = expected['estimates']
     assert rho1 > p['rho1_initial'] + 1e-6 and rho_inner > p[inner] + 1e-6
     if name == 'cabftsmc':
-        assert beta > p['inv_theta_initial'] and np.all(expected['theta'] == 1.0)
+        assert 1.0 < beta < p['inv_theta_initial'] and np.all(expected['theta'] == 1.0)
         p, expected = check_against_truth(name, 'large_rate_error')
         assert np.any(expected['theta'] < 1.0) and p['torque_limit_Nm'] == TORQUE_LIMIT_NM
+        assert expected['estimates'][2] > p['inv_theta_initial']

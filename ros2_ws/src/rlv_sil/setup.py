@@ -27,6 +27,7 @@ setup(
             'replay = rlv_sil.replay_node:main',
             'reproduce = rlv_sil.reproduce_cli:main',
             'bench = rlv_sil.bench:main',
+            'law_study = rlv_sil.law_study:main',
         ],
     },
 )

@@ -58,6 +58,9 @@ METRIC_ROWS = (
         lambda m, a=axis: fmt(m['torque'][a]['time_in_saturation_s'], '.2f')) for axis in AXES]
     + [(f'chattering index {axis} [N m/s]',
         lambda m, a=axis: fmt(m['torque'][a]['total_variation_per_s_Nm'], '.4g')) for axis in AXES]
+    + [(f'steady-state torque oscillation {axis} [% of limit]',
+        lambda m, a=axis: fmt(m['torque'][a]['steady_oscillation_percent_of_limit'], '.2f'))
+       for axis in AXES]
     + [('control energy [N² m² s]', lambda m: fmt(m['control_energy_N2m2s'], '.4g')),
        ('simulated duration [s]', lambda m: fmt(m['duration_s'], '.2f')),
        ('tracking after 8 s', lambda m: yes_no(m['tracking']['ok_everywhere'])),

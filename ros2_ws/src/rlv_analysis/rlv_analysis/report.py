@@ -69,19 +69,29 @@ def metrics_tables(run_metrics: dict) -> list[str]:
                      f"| {fmt(steady.get('max_deg'), '.4f')} |")
     lines += ['', '### Torque axes', '',
               '| axis | peak command [N m] | peak applied [N m] | time in saturation [s] | '
-              'last saturated [s] | chattering index [N m/s] |',
-              '|---|---:|---:|---:|---:|---:|']
+              'last saturated [s] | chattering index [N m/s] | steady-state oscillation [N m] | '
+              '[% of limit] | at [Hz] |',
+              '|---|---:|---:|---:|---:|---:|---:|---:|---:|']
     for symbol, axis in zip(TORQUE_SYMBOLS, AXES):
         t = run_metrics['torque'][axis]
         lines.append(f"| {axis} ({symbol}) | {fmt(t['peak_command_Nm'], '.4g')} "
                      f"| {fmt(t['peak_applied_Nm'], '.4g')} "
                      f"| {fmt(t['time_in_saturation_s'], '.2f')} "
                      f"| {fmt(t['last_saturated_s'], '.2f')} "
-                     f"| {fmt(t['total_variation_per_s_Nm'], '.4g')} |")
+                     f"| {fmt(t['total_variation_per_s_Nm'], '.4g')} "
+                     f"| {fmt(t['steady_oscillation_pp_Nm'], '.4g')} "
+                     f"| {fmt(t['steady_oscillation_percent_of_limit'], '.2f')} "
+                     f"| {fmt(t['steady_oscillation_frequency_Hz'], '.1f')} |")
     energy = fmt(run_metrics['control_energy_N2m2s'], '.4g')
     lines += ['', f"Control energy ∫‖u‖² dt = {energy} "
                   'N² m² s (applied torque). Chattering index = total variation of the '
-                  'commanded torque per second.']
+                  'commanded torque per second. Steady-state oscillation = peak-to-peak of the '
+                  'commanded torque less its content below '
+                  f"{run_metrics['steady_oscillation']['cutoff_Hz']:g} Hz, from settling + 1 s to "
+                  'the first maneuver and between maneuvers (2 s after each left out): '
+                  + (', '.join(f'{a:.1f}–{b:.1f} s' for a, b in
+                               run_metrics['steady_oscillation']['windows_s']) or 'no window')
+                  + '.']
     return lines
 
 

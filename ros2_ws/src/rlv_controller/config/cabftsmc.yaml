@@ -13,6 +13,7 @@ controller:
     q1: 5  # numerator of the attitude terminal exponent q1/p1 (odd)
     p1: 7  # denominator of the attitude terminal exponent q1/p1 (odd)
     k1: [0.005, 0.005, 0.005]  # fixed switching gain of omega_n per channel (rad/s^2)
+    switching_boundary_s1: 0.002  # boundary layer phi1 of the omega_n switching term, sat(s1/phi1); 0 = sign (rad/s)
     gamma1: 0.05  # adaptation rate of rho1_hat (1/s^2)
     rho1_initial: 0.0  # initial rho1_hat (rad/s^2)
     delta1: 0.005  # dead zone of the rho1_hat law on |s1| (rad/s)
@@ -38,6 +39,6 @@ controller:
     gamma4: 1.0  # adaptation rate of beta_hat = 1/theta_min estimate (s/rad)
     inv_theta_initial: 1.0  # initial beta_hat (-)
     delta4: 0.01  # dead zone of the beta_hat law on |e2| (rad/s)
-    inv_theta_bound_enabled: true  # OUR addition: keep beta_hat <= inv_theta_max
+    inv_theta_bound_enabled: false  # OUR addition: keep beta_hat <= inv_theta_max
     inv_theta_max: 2.0  # upper bound of beta_hat (-)
-    inv_theta_freeze_when_saturated: false  # OUR addition: freeze beta_hat while the command exceeds torque_limit_Nm
+    inv_theta_leakage_per_s: 1.0  # rate sigma4 at which beta_hat returns to 1 while nothing saturates (1/s)

@@ -123,10 +123,14 @@ def format_summary(summary: dict) -> str:
                          f"{channel['max_abs_error_after_8s_deg'] or 0.0:11.3f} "
                          f"{channel['max_abs_error_after_8s_outside_maneuvers_deg'] or 0.0:10.3f}")
         lines.append(f"{'axis':8s} {'peak cmd [N m]':>15s} {'peak applied':>13s} "
-                     f"{'saturated [s]':>14s}")
+                     f"{'saturated [s]':>14s} {'steady osc. [N m]':>18s}")
         for axis, torque in metrics['torque'].items():
+            oscillation, share = (torque.get('steady_oscillation_pp_Nm'),
+                                  torque.get('steady_oscillation_percent_of_limit'))
             lines.append(f"{axis:8s} {torque['peak_command_Nm']:15.4g} "
-                         f"{torque['peak_applied_Nm']:13.4g} {torque['time_in_saturation_s']:14.2f}")
+                         f"{torque['peak_applied_Nm']:13.4g} {torque['time_in_saturation_s']:14.2f} "
+                         + (f"{'—':>18s}" if oscillation is None else f"{oscillation:18.4g}")
+                         + ('' if share is None else f" ({share:.2f} % of limit)"))
         tracking = metrics['tracking']
         if metrics['duration_s'] < tracking['from_s']:
             verdict = f"n/a (the run ends before {tracking['from_s']:g} s)"

@@ -32,6 +32,7 @@ STEADY_FROM_S = 4.0               # chattering in the steady state: t >= this (a
 TRANSIENT_END_S = 5.0             # "saturates only in the transient": last saturation before
 RATE_BAND_DEGPS = 0.5             # rate tracking: last exit from a +-0.5 deg/s band
 LIMIT_TOLERANCE = 1e-9            # relative: the applied torque never exceeds the limit
+SMOOTH_OSCILLATION_MAX_PERCENT = 1.0   # 4d: steady-state torque oscillation <= 1 % of the limit
 
 
 # --------------------------------------------------------------------------- text
@@ -161,6 +162,24 @@ def last_above(run: RunResult, level_Nm: float) -> float | None:
     series = run.record.series
     above = np.any(np.abs(series.torque_command_Nm) > level_Nm, axis=1)
     return float(series.time_s[np.flatnonzero(above)[-1]]) if above.any() else None
+
+
+def oscillation_percent(run: RunResult) -> list:
+    """The metrics' steady-state torque oscillation per axis, % of the limit (N m if the
+    run has no limit: then None)."""
+    return [run.metrics['torque'][axis]['steady_oscillation_percent_of_limit'] for axis in AXES]
+
+
+def beta_hat_trajectory(run: RunResult) -> dict | None:
+    """CABFTSMC's saturation-degree estimate beta_hat (adaptive_estimates[2]) from the
+    recording: its peak, when, and its last value; None without the diagnostic."""
+    estimates = run.record.extras.get('adaptive_estimates')
+    if estimates is None or not np.isfinite(estimates[:, 2]).any():
+        return None
+    beta = np.where(np.isfinite(estimates[:, 2]), estimates[:, 2], 1.0)
+    peak = int(np.argmax(beta))
+    return {'max': float(beta[peak]), 'at_s': float(run.record.series.time_s[peak]),
+            'end': float(beta[-1])}
 
 
 def aborted(run: RunResult) -> bool:
@@ -385,6 +404,32 @@ def claim_4c(c1: RunResult, c2: RunResult) -> dict:
                  'not slower on every channel')
 
 
+def claim_4d(c2: RunResult) -> dict:
+    percent = oscillation_percent(c2)
+    torque = c2.metrics['torque']
+    pp = [torque[a]['steady_oscillation_pp_Nm'] for a in AXES]
+    hz = [torque[a]['steady_oscillation_frequency_Hz'] for a in AXES]
+    windows = c2.metrics['steady_oscillation']['windows_s']
+    known = bool(windows) and all(v is not None for v in percent)
+    smooth = known and max(percent) <= SMOOTH_OSCILLATION_MAX_PERCENT
+    cutoff = c2.metrics['steady_oscillation']['cutoff_Hz']
+    return claim('4d', 'Case 2: the control inputs are smooth in the steady state',
+                 '"the behaviors of three control inputs are smooth" (Fig. 4(e))',
+                 'peak-to-peak of u less its content below '
+                 f'{cutoff:g} Hz: ' + ' / '.join(sci(v) for v in pp) + ' N m = '
+                 + triple(percent, '.2f', '—') + ' % of the limit (roll/pitch/yaw; dominant '
+                 + triple(hz, '.1f', '—') + ' Hz) over '
+                 + ', '.join(f'{a:.1f}–{b:.1f} s' for a, b in windows),
+                 'yes' if smooth else 'no',
+                 f'every axis within {SMOOTH_OSCILLATION_MAX_PERCENT:g} % of the limit: the '
+                 'integrated switching term of ω_n has a boundary layer (controller README, '
+                 '"Steady-state oscillation"); what remains is the guidance and disturbance '
+                 'content just above the cutoff' if smooth else
+                 'no steady-state window (not settled)' if not known else
+                 f'an axis oscillates by more than {SMOOTH_OSCILLATION_MAX_PERCENT:g} % of '
+                 'the limit')
+
+
 def claim_5(long: RunResult) -> dict:
     ok = not aborted(long) and long.metrics['tracking']['ok_outside_maneuvers']
     return claim('5', '(bench extension) Case 2 keeps tracking through several bank reversals',
@@ -404,6 +449,7 @@ def evaluate_claims(runs: dict[str, RunResult], gain_runs: list[RunResult]) -> l
         (('case1', 'case1_bosmc'), claim_2a), (('case1', 'case1_bosmc'), claim_2b),
         (('case1c',), lambda c1c: claim_3(c1c, gain_runs)),
         (('case2',), claim_4a), (('case2',), claim_4b), (('case1', 'case2'), claim_4c),
+        (('case2',), claim_4d),
         (('case2_long',), claim_5),
     )
     return [check(*(runs[key] for key in keys)) for keys, check in checks

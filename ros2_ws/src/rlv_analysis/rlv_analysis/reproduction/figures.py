@@ -10,11 +10,13 @@ from rlv_analysis import compare as compare_mod
 from rlv_analysis import report_figures as figures_mod
 from rlv_analysis.reproduction.claims import end_time, sci
 from rlv_analysis.reproduction.execute import RunResult
-from rlv_analysis.reproduction.plan import LIMIT_TEXT, REFERENCE_INERTIA_ERROR, limit_text
+from rlv_analysis.reproduction.plan import (LIMIT_TEXT, REFERENCE_INERTIA_ERROR,
+                                            SATURATION_VARIANTS, limit_text)
 
 FIGURE_DPI = 100
 CHATTER_ZOOM_S = 1.0              # width of the steady-state zoom of Fig. 2
 CHATTER_ZOOM_FROM_S = 5.0         # the zoom starts here (earlier in a shorter run)
+SATURATION_FIGURE_S = 6.0         # Fig. 4e: the saturated transient and the return of β̂
 
 
 def chattering_rows():
@@ -132,6 +134,43 @@ def case2_figures(out: FigureWriter, c2: RunResult, c1: RunResult | None) -> Non
                     ['Case 1 ABFTSMC, no limit', f'Case 2 CABFTSMC, {LIMIT_TEXT} N m'])
 
 
+def plot_saturation_degree(plt, runs: list[RunResult], labels: list[str]):
+    """beta_hat (the estimate of 1/theta_min) of each run, above the saturation degree
+    1/theta_min = max_i |u_i| / u_max of the first run's command (1 while unsaturated)."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for index, (run, label) in enumerate(zip(runs, labels)):
+        estimates = run.record.extras.get('adaptive_estimates')
+        if estimates is not None:
+            axes[0].plot(run.record.series.time_s, estimates[:, 2], color=f'C{index}',
+                         label=label)
+    first = runs[0].record
+    theta = first.extras.get('saturation_degree')
+    if theta is not None:
+        axes[1].plot(first.series.time_s, 1.0 / np.nanmin(theta, axis=1), color='k',
+                     label=f'1/ϑ_min of {labels[0]}')
+    axes[0].set_ylabel('β̂ (estimate of 1/ϑ_min)')
+    axes[1].set_ylabel('1/ϑ_min = max |u_i| / u_max')
+    axes[1].set_yscale('log')
+    axes[1].set_xlabel('t [s]')
+    axes[1].set_xlim(0.0, SATURATION_FIGURE_S)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle('Saturation-degree estimate β̂ of CABFTSMC, Case 2: rises while the '
+                 'actuator saturates, returns to 1 after')
+    fig.tight_layout()
+    return fig
+
+
+def saturation_figures(out: FigureWriter, c2: RunResult, variants: list[RunResult]) -> None:
+    members = variants or [c2]
+    labels = [SATURATION_VARIANTS[r.spec.value][0] if r.spec.group == 'saturation'
+              else 'shipped CABFTSMC' for r in members]
+    out.add('case2', 'fig4e_saturation_degree.png', 'Fig. 4e  Case 2: the '
+            'saturation-degree estimate β̂ and the saturation degree of the command',
+            plot_saturation_degree, members, labels)
+
+
 def long_figures(out: FigureWriter, lg: RunResult) -> None:
     out.add('long', 'fig5a_long_attitude.png', 'Fig. 5a  Case 2 on the long profile: attitude '
             'vs command', figures_mod.plot_attitude, lg.record)
@@ -175,6 +214,7 @@ def write_figures(runs: dict[str, RunResult], sweeps: dict[str, list[RunResult]]
         case1c_figures(out, c1c, sweeps.get('gains') or [])
     if c2:
         case2_figures(out, c2, c1)
+        saturation_figures(out, c2, sweeps.get('saturation') or [])
     if lg:
         long_figures(out, lg)
     sweep_figures(out, sweeps)

@@ -39,7 +39,7 @@ class RunSpec:
     plant: dict = field(default_factory=dict)              # overrides of the scenario's plant
     controller_gains: dict = field(default_factory=dict)   # overrides of its gains
     law_torque_limit_Nm: float | None = None   # None: the law designs for the plant's limit
-    group: str = 'case'           # case | limit | inertia | gains
+    group: str = 'case'           # case | limit | inertia | gains | saturation
     value: object = None          # the swept value (group != case)
     same_as: str | None = None    # sweep point identical to an earlier run: reuse it
 
@@ -53,6 +53,32 @@ class RunSpec:
         return {'base': self.base, 'run_dir': run_dir, 'duration_s': float(self.duration_s),
                 'plant': dict(self.plant), 'controller_gains': dict(self.controller_gains),
                 'law_torque_limit_Nm': self.law_torque_limit_Nm, 'log_path': log_path}
+
+
+# Case 2 with the bench's additions to CABFTSMC switched off one at a time and together
+# (controller README, "Saturation mechanism"): key -> (label, gain overrides).
+ADDITIONS_OFF = {'rate_command_limit_enabled': False, 'conditional_integration': False}
+SATURATION_VARIANTS = {
+    'shipped': ('shipped CABFTSMC', {}),
+    'no_rate_limit': ('rate-command limit off', {'rate_command_limit_enabled': False}),
+    'no_conditional_integration': ('conditional integration off',
+                                   {'conditional_integration': False}),
+    'paper_alone': ('all additions off: the paper\'s compensation alone', dict(ADDITIONS_OFF)),
+    'no_compensation': ('all additions off, β̂ fixed at 1 (γ4 = 0)',
+                        {**ADDITIONS_OFF, 'gamma4': 0.0}),
+}
+
+
+def saturation_specs(case_s: float) -> list[RunSpec]:
+    specs = []
+    for key, (label, gains) in SATURATION_VARIANTS.items():
+        if not gains:
+            specs.append(RunSpec('case2', 'Case 2', 'case2', case_s, group='saturation',
+                                 value=key, same_as='case2'))
+            continue
+        specs.append(RunSpec(f'saturation_{key}', f'Case 2, {label}', 'case2', case_s,
+                             controller_gains=dict(gains), group='saturation', value=key))
+    return specs
 
 
 def inertia_key(value: float) -> str:
@@ -149,5 +175,5 @@ def plan_runs(quick: bool, skip_sweep: bool) -> list[RunSpec]:
     specs += limit_specs(limits, sweep_s, case_s)
     specs += inertia_specs(inertias, sweep_s, case_s)
     if not quick:
-        specs += gain_specs(case_s)
+        specs += gain_specs(case_s) + saturation_specs(case_s)
     return specs

@@ -20,11 +20,13 @@ from rlv_analysis import report as report_mod
 from rlv_analysis.metrics import AXES
 from rlv_analysis.report_figures import RATE_SYMBOLS
 from rlv_analysis.reproduction.claims import (
-    DIVERGED_ERROR_DEG, LOSS_CHECK_FROM_S, STEADY_FROM_S, aborted, cell, channel_settling,
-    chattering, claims_table, end_time, f2, last_saturated, max_error_from, peak_applied,
-    peak_command, quiet_error, rate_tracking, sci, triple, worst)
+    DIVERGED_ERROR_DEG, LOSS_CHECK_FROM_S, STEADY_FROM_S, aborted, beta_hat_trajectory, cell,
+    channel_settling, chattering, claims_table, end_time, f2, last_saturated, max_error_from,
+    oscillation_percent, peak_applied, peak_command, quiet_error, rate_tracking, sci, triple,
+    worst)
 from rlv_analysis.reproduction.execute import RunResult
-from rlv_analysis.reproduction.plan import LIMIT_TEXT, REFERENCE_INERTIA_ERROR, limit_text
+from rlv_analysis.reproduction.plan import (LIMIT_TEXT, REFERENCE_INERTIA_ERROR,
+                                            SATURATION_VARIANTS, limit_text)
 
 DESIGN_REFERENCE = 'docs/design.md §5 (Reference scenario)'
 CASE_SECTIONS = (('case1', 'Case 1: ABFTSMC without torque limit', 'case1'),
@@ -108,6 +110,8 @@ def sweep_row(run: RunResult) -> dict:
         'last_saturated_s': worst(last_saturated(run)),
         'tracking_outside_maneuvers': m['tracking']['ok_outside_maneuvers'],
         'aborted': aborted(run),
+        'steady_oscillation_percent_of_limit': oscillation_percent(run),
+        'beta_hat': beta_hat_trajectory(run),
         'result': ('plant stopped: ' + (run.failure or run.final_status)) if aborted(run)
         else 'completed'}
 
@@ -131,6 +135,22 @@ def sweep_table(rows: list[dict], title: str, label) -> list[str]:
             f"{sci(row['peak_applied_Nm'])} | {sci(row['peak_command_Nm'])} | "
             f"{row['time_in_saturation_s']:.2f} | {f2(row['last_saturated_s'], '.2f', 'never')} | "
             f"{verdict} | `{row['run']}` |")
+    return lines
+
+
+def saturation_table(rows: list[dict]) -> list[str]:
+    lines = ['| variant | tracking | settling α / β / σ [s] | time saturated (worst axis) [s] | '
+             'last saturated [s] | β̂ max (at [s]) | β̂ at the end | steady oscillation '
+             'roll / pitch / yaw [% of limit] | run |', '|---|---|---|---:|---:|---|---:|---|---|']
+    for row in rows:
+        verdict = ('stopped' if row['aborted'] else
+                   'PASS' if row['tracking_outside_maneuvers'] else 'FAIL')
+        beta = row['beta_hat'] or {}
+        lines.append(
+            f"| {SATURATION_VARIANTS[row['value']][0]} | {verdict} | {triple(row['settling_s'])} | "
+            f"{row['time_in_saturation_s']:.2f} | {f2(row['last_saturated_s'], '.2f', 'never')} | "
+            f"{f2(beta.get('max'))} ({f2(beta.get('at_s'))}) | {f2(beta.get('end'), '.3f')} | "
+            f"{triple(row['steady_oscillation_percent_of_limit'], '.2f', '—')} | `{row['run']}` |")
     return lines
 
 
@@ -295,6 +315,16 @@ def sensitivity_section(report: Report) -> list[str]:
         lines += sweep_table(rows['inertia'], 'inertia error',
                              lambda row: f"{row['value']:+.0%}") + ['']
     lines += figure_lines(report.figures.get('sweep', []))
+    if rows.get('saturation'):
+        lines += ['### The saturation mechanism: the bench\'s additions switched off', '',
+                  'Case 2 with the additions of CABFTSMC (the rate-command limit, conditional '
+                  'integration) off one at a time and together, so that the paper\'s adaptive '
+                  'compensation of the saturation degree (β̂, the estimate of 1/ϑ_min) works '
+                  'alone; the last row also fixes β̂ = 1 (no compensation). β̂ rises while an '
+                  'axis saturates and leaks back to 1 once none does (controller README, '
+                  '"Saturation mechanism").', '']
+        lines += saturation_table(rows['saturation']) + ['', 'Fig. 4e (Case 2 section) plots '
+                                                           'β̂ of these runs.', '']
     if rows.get('gains'):
         lines += ['### Case 1c and the outer-loop gains', '',
                   'Whether plain clipping makes ABFTSMC diverge depends on the attitude-loop '

@@ -11,15 +11,23 @@ Outer (attitude) loop, e1 = Omega - Omega_c:
     s1 = e1' + lambda11 e1 + lambda12 sig(e1)^(q1/p1)
     omega_c = omega_eq + omega_n,
     omega_eq = R^-1 (Omega_c' - lambda11 e1 - lambda12 sig(e1)^(q1/p1))
-    omega_n' = -R^-1 (k1 + rho1_hat) sign(s1)        (integral of a switching term)
+    omega_n' = -R^-1 (k1 + rho1_hat) sat(s1 / phi1)  (integral of a switching term)
     rho1_hat' = gamma1 |s1|  if |s1| > delta1 else 0 (dead-zone law, seed eq. 56)
 A second-order filter (seed eq. 26) on omega_c gives x1 ~ omega_c, x2 ~ omega_c'.
 
 Inner (rate) loop, e2 = omega - x1:
     s2 = e2' + lambda21 e2 + lambda22 sig(e2)^(q2/p2)
     u  = u_eq + u_n,  u_eq = omega x J0 omega + J0 (x2 - lambda21 e2 - lambda22 sig(e2)^(q2/p2))
-    u_n' = -J0 (k2 + rho2_hat) sign(s2)
+    u_n' = -J0 (k2 + rho2_hat) sat(s2 / phi2)
     rho2_hat' = gamma2 |s2|  if |s2| > delta2 else 0
+
+sat(s / phi) = sign(s) outside the boundary layer |s| <= phi and s / phi inside
+(``switching_boundary_s1`` phi1, ``switching_boundary_s2`` phi2; 0 gives the
+paper's sign). With sign() the integrated relay and the lag of the loop
+(filter on omega_c, differentiators, rate loop) sustain a ~4 Hz limit cycle
+of 10-20 % of the torque limit (controller README, "Steady-state
+oscillation"); with the layer, s1 and s2 reach the layer in finite time as
+before and stay in it (practical finite-time convergence), the torque smooth.
 
 e1' and e2' come from Levant robust differentiators with a saturated sign
 (seed eq. 53-54, ``filters.LevantDifferentiator``), not from the model. The
@@ -61,8 +69,9 @@ from typing import Any
 import numpy as np
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
-from rlv_controller.laws.base import (ControlLaw, ControlOutput, ParameterSpec, check_odd_ratio,
-                                      dead_zone_adaptation, kinematics_matrix_inverse, sig)
+from rlv_controller.laws.base import (ControlLaw, ControlOutput, ParameterSpec, boundary_sign,
+                                      check_odd_ratio, dead_zone_adaptation,
+                                      kinematics_matrix_inverse, sig)
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter
 
 F3 = 'float3'
@@ -89,6 +98,9 @@ def fast_terminal_manifold(loop: int, name: str, unit: str, per: str, linear, te
 OUTER_PARAMETERS: dict[str, ParameterSpec] = {
     **fast_terminal_manifold(1, 'attitude', 'rad', 'per channel', [1.1, 0.5, 1.1], [0.55, 0.2, 0.55],
                              100.0, [0.005, 0.005, 0.005], 'rad/s^2'),
+    'switching_boundary_s1': ParameterSpec(
+        0.002, 0.0, 10.0, 'boundary layer phi1 of the omega_n switching term, sat(s1/phi1); '
+        '0 = sign (rad/s)'),
     'gamma1': ParameterSpec(0.05, 0.0, 1e4, 'adaptation rate of rho1_hat (1/s^2)'),
     'rho1_initial': ParameterSpec(0.0, 0.0, 100.0, 'initial rho1_hat (rad/s^2)'),
     'delta1': ParameterSpec(0.005, 0.0, 10.0, 'dead zone of the rho1_hat law on |s1| (rad/s)'),
@@ -118,6 +130,9 @@ OUTER_PARAMETERS: dict[str, ParameterSpec] = {
 INNER_FTSMC_PARAMETERS: dict[str, ParameterSpec] = {
     **fast_terminal_manifold(2, 'rate', '(rad/s)', 'per axis', [15.0, 15.0, 15.0], [2.0, 2.0, 2.0],
                              1000.0, [0.2, 0.2, 0.2], 'rad/s^3', normalised=', J0-normalised'),
+    'switching_boundary_s2': ParameterSpec(
+        0.02, 0.0, 100.0, 'boundary layer phi2 of the u_n switching term, sat(s2/phi2); '
+        '0 = sign (rad/s^2)'),
     'gamma2': ParameterSpec(1.0, 0.0, 1e4, 'adaptation rate of rho2_hat (1/s^2)'),
     'rho2_initial': ParameterSpec(0.0, 0.0, 1000.0, 'initial rho2_hat (rad/s^3)'),
     'delta2': ParameterSpec(0.02, 0.0, 100.0, 'dead zone of the rho2_hat law on |s2| (rad/s^2)'),
@@ -196,7 +211,8 @@ class FtsmcAttitudeLoop:
         """Euler update of omega_n and rho1_hat over the period."""
         p = self.p
         hold = self.clipped | saturated_axes
-        increment = -self.dt * (self.R_inv @ ((p['k1'] + self.rho1) * np.sign(self.s1)))
+        switching = boundary_sign(self.s1, p['switching_boundary_s1'])
+        increment = -self.dt * (self.R_inv @ ((p['k1'] + self.rho1) * switching))
         self.omega_n = self.omega_n + np.where(hold, 0.0, increment)
         self.rho1 = dead_zone_adaptation(self.rho1, self.s1, p['delta1'], p['gamma1'], self.dt,
                                          frozen=bool(np.any(saturated_axes)))
@@ -275,7 +291,8 @@ class ABFTSMC(FtsmcLaw):
         saturated = np.zeros(3, dtype=bool)
         if p['conditional_integration']:
             saturated = np.abs(torque) > p['torque_limit_Nm']
-        increment = -self.dt * (self.J0 @ ((p['k2'] + self.rho2) * np.sign(s2)))
+        switching = boundary_sign(s2, p['switching_boundary_s2'])
+        increment = -self.dt * (self.J0 @ ((p['k2'] + self.rho2) * switching))
         self.u_n = self.u_n + np.where(saturated, 0.0, increment)
         self.rho2 = dead_zone_adaptation(self.rho2, s2, p['delta2'], p['gamma2'], self.dt,
                                          frozen=bool(np.any(saturated)))

@@ -159,6 +159,19 @@ def sig(x: np.ndarray, exponent: float) -> np.ndarray:
     return np.abs(x) ** exponent * np.sign(x)
 
 
+def boundary_sign(s: np.ndarray, width: float) -> np.ndarray:
+    """sign(s) outside the boundary layer |s| <= width, s / width inside it (width 0: sign).
+
+    Used in the integrated switching terms: a relay inside a loop with lag (the
+    filter on omega_c, the differentiators, the rate loop) sustains a limit cycle
+    (controller README, "Steady-state oscillation"); inside the layer the
+    switching becomes a finite-gain integral action.
+    """
+    if width <= 0.0:
+        return np.sign(s)
+    return np.clip(s / width, -1.0, 1.0)
+
+
 def dead_zone_adaptation(estimate: float, sliding: np.ndarray, dead_zone: float, rate: float,
                          period_s: float, frozen: bool = False) -> float:
     """One Euler step of the dead-zone adaptive law (seed eq. 56).

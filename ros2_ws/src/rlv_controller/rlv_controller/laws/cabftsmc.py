@@ -18,22 +18,31 @@ differentiates e2, eq. 45), with the boundary-layer switching term of Remark 9:
          - beta_hat J0 (lambda21 e2 + lambda22 sig(e2)^(q2/p2)
                         + (k3 + rho3_hat) e2 / (|e2| + epsilon))    (elementwise layer)
     rho3_hat' = gamma3 |e2|  if |e2| > delta3 else 0                (seed eq. 47, 56)
-    beta_hat' = gamma4 |e2|  if |e2| > delta4 else 0
     theta_i = min(1, torque_limit_Nm / |u_i|)
+    beta_hat' = gamma4 |e2|          while some theta_i < 1 and |e2| > delta4
+    beta_hat' = -sigma4 (beta_hat - 1)  while every theta_i = 1 (no saturation)
 
 (|e2| in the adaptive laws is the Euclidean norm, elementwise in the boundary
 layer; the sample's torque uses rho3_hat and beta_hat before their update,
-which is explicit Euler over the period like the other integrals.)
+which is explicit Euler over the period like the other integrals, except the
+leakage: beta_hat <- 1 + (beta_hat - 1) exp(-sigma4 T), its exact solution.)
 
 rho3_hat estimates the bound of the lumped uncertainty (inertia error,
 disturbance, filter error); beta_hat estimates 1/theta_min; both use the
 revised dead-zone laws (seed eq. 56) so they stop growing once the error is
-small. The ``s2`` diagnostic is e2 (the sliding variable of this inner loop);
+small. beta_hat is the saturation-degree estimate: it rises while the actuator
+saturates (the rate error it cannot remove drives it) and leaks back to 1 at
+the rate ``inv_theta_leakage_per_s`` (sigma4) once no axis saturates, so the
+loop gain returns to its nominal value after a saturated transient (our reading
+of "adaptive compensation of the saturation degree": the seed's law, only
+rising, left beta_hat at its peak for the rest of the run). The ``s2`` diagnostic is e2 (the sliding variable of this inner loop);
 ``saturation_degree`` is theta_i computed from the law's own command and its
 knowledge ``torque_limit_Nm`` of the actuator; ``adaptive_estimates`` is
 [rho1_hat (rad/s^2), rho3_hat (rad/s^2), beta_hat = estimate of 1/theta_min (-)].
 
-OUR additions to the paper (each switchable, default ON here):
+OUR additions to the paper (switchable; the first two default ON here, kept
+because Case 2 saturates twice as long without them, controller README,
+"Saturation mechanism"):
 - ``rate_command_limit_enabled``: elementwise limit on the corrective part of
   omega_c (``rate_command_limit_radps``, the guidance feedforward passes), sized
   so that the limited torque can still stop the vehicle; omega_n is held on a
@@ -41,13 +50,14 @@ OUR additions to the paper (each switchable, default ON here):
 - ``conditional_integration``: while theta_i < 1 (command beyond the limit),
   omega_n is held on that axis and rho1_hat, rho3_hat are frozen - the outer
   loop otherwise winds up because the rate cannot follow omega_c.
-- ``inv_theta_bound_enabled``: beta_hat is kept in [1, inv_theta_max]; without
-  the bound it grows during every saturated transient and multiplies the
-  loop gain afterwards. ``inv_theta_freeze_when_saturated`` (default off)
-  additionally freezes beta_hat while saturated.
+- ``inv_theta_bound_enabled`` (default OFF): beta_hat is kept <= inv_theta_max.
+  No longer needed with the leakage (beta_hat peaks at 1.03 on Case 2 and
+  returns to 1); left as a guard for long saturated stretches.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -85,11 +95,10 @@ class CABFTSMC(FtsmcLaw):
         'inv_theta_initial': ParameterSpec(1.0, 1.0, 1000.0, 'initial beta_hat (-)'),
         'delta4': ParameterSpec(0.01, 0.0, 10.0, 'dead zone of the beta_hat law on |e2| (rad/s)'),
         'inv_theta_bound_enabled': ParameterSpec(
-            True, None, None, 'OUR addition: keep beta_hat <= inv_theta_max', 'bool'),
+            False, None, None, 'OUR addition: keep beta_hat <= inv_theta_max', 'bool'),
         'inv_theta_max': ParameterSpec(2.0, 1.0, 1000.0, 'upper bound of beta_hat (-)'),
-        'inv_theta_freeze_when_saturated': ParameterSpec(
-            False, None, None, 'OUR addition: freeze beta_hat while the command exceeds '
-            'torque_limit_Nm', 'bool'),
+        'inv_theta_leakage_per_s': ParameterSpec(
+            1.0, 0.0, 1e3, 'rate sigma4 at which beta_hat returns to 1 while nothing saturates (1/s)'),
     }
 
     @classmethod
@@ -118,9 +127,11 @@ class CABFTSMC(FtsmcLaw):
 
         self.rho3 = dead_zone_adaptation(self.rho3, e2, p['delta3'], p['gamma3'], self.dt,
                                          frozen=bool(np.any(frozen)))
-        self.beta = dead_zone_adaptation(
-            self.beta, e2, p['delta4'], p['gamma4'], self.dt,
-            frozen=bool(p['inv_theta_freeze_when_saturated'] and np.any(saturated)))
+        if np.any(saturated):
+            self.beta = dead_zone_adaptation(self.beta, e2, p['delta4'], p['gamma4'], self.dt)
+        else:
+            # The leakage solved exactly over the period: never below 1 for any sigma4.
+            self.beta = 1.0 + (self.beta - 1.0) * math.exp(-p['inv_theta_leakage_per_s'] * self.dt)
         if p['inv_theta_bound_enabled']:
             self.beta = min(self.beta, p['inv_theta_max'])
         return torque, e2, frozen, (self.rho3, self.beta), theta
