@@ -41,8 +41,8 @@ knowledge ``torque_limit_Nm`` of the actuator; ``adaptive_estimates`` is
 [rho1_hat (rad/s^2), rho3_hat (rad/s^2), beta_hat = estimate of 1/theta_min (-)].
 
 OUR additions to the paper (switchable; the first two default ON here, kept
-because Case 2 saturates twice as long without them, controller README,
-"Saturation mechanism"):
+because without them Case 2 saturates twice as long or oscillates by up to 6 %
+of the limit, controller README, "Saturation mechanism"):
 - ``rate_command_limit_enabled``: elementwise limit on the corrective part of
   omega_c (``rate_command_limit_radps``, the guidance feedforward passes), sized
   so that the limited torque can still stop the vehicle; omega_n is held on a
