@@ -31,6 +31,7 @@ setup(
             'campaign = rlv_sil.campaign:main',
             'soak = rlv_sil.soak:main',
             'repeat = rlv_sil.repeat:main',
+            'law_study = rlv_sil.law_study:main',
         ],
     },
 )
