@@ -5,7 +5,6 @@ Where a run keeps its bag: ``rlv_analysis.run_layout`` (``find_mcap``, re-export
 
 from __future__ import annotations
 
-import os
 import struct
 from collections import defaultdict
 
