@@ -133,7 +133,7 @@ def test_local_campaign_end_to_end_and_rerun_digest(tmp_path):
     assert 'Wilson interval' in report and 'runs per hour' in report
     assert (out / 'figures' / 'histograms.png').exists()
     for run in range(4):   # only failed runs keep their recording
-        kept = any(n.endswith('.mcap') for n in os.listdir(out / 'runs' / f'{run:04d}'))
+        kept = (out / 'runs' / f'{run:04d}' / 'bag').is_dir()
         assert kept == (not table['passed'][run])
     rerun = tmp_path / 'rerun'
     result = subprocess.run([sys.executable, '-m', 'rlv_sil.sil_runner', '--scenario',

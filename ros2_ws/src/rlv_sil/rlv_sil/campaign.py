@@ -21,6 +21,7 @@ import json
 import logging
 import os
 import shutil
+import signal
 import socket
 import sys
 import time
@@ -315,8 +316,13 @@ class Campaign:
                                   pure=False)] = index
         threads = max(1, sum(client.nthreads().values()))
         interrupted, stop_deadline, new_done = False, None, 0
-        while futures:
-            try:
+        # Ctrl-C / SIGTERM only set a flag: a KeyboardInterrupt raised inside a Dask
+        # callback would be swallowed there, and the campaign would run on.
+        signals = []
+        previous = {sig: signal.signal(sig, lambda signum, _frame: signals.append(signum))
+                    for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            while futures:
                 for future in [f for f in futures if f.done()]:
                     index = futures.pop(future)
                     try:
@@ -331,20 +337,20 @@ class Campaign:
                         new_done += 1
                 done, passed, failed = self.counts()
                 progress.update(done, passed, failed, min(len(futures), threads), new_done)
+                if signals and not interrupted:
+                    interrupted = True
+                    print('\ncampaign: stopping: running graphs are stopped, results so far '
+                          'kept (--resume goes on)', file=sys.stderr, flush=True)
+                    Event(self.stop_event, client=client).set()
+                    stop_deadline = time.monotonic() + STOP_WAIT_S
+                    client.cancel([f for f in futures if f.status == 'pending'])
                 if stop_deadline is not None and time.monotonic() > stop_deadline:
                     client.cancel(list(futures))
                     break
                 time.sleep(POLL_S)
-            except KeyboardInterrupt:
-                if interrupted:
-                    continue
-                interrupted = True
-                print('\ncampaign: stopping: running graphs are stopped, results so far kept '
-                      '(--resume goes on)', file=sys.stderr, flush=True)
-                Event(self.stop_event, client=client).set()
-                stop_deadline = time.monotonic() + STOP_WAIT_S
-                queued = [f for f in futures if f.status == 'pending']
-                client.cancel(queued)
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
         done, passed, failed = self.counts()
         progress.update(done, passed, failed, 0, new_done, final=True)
         return interrupted
