@@ -116,9 +116,11 @@ def run_composed(nodes_to_run, args=None) -> int:
         raise
     finally:
         try:
-            for node in reversed(list(nodes.values())):
+            for label, node in reversed(list(nodes.items())):
                 try:
                     node.close()
+                    # close() can still fail a run (a recorder that cannot finalise its file).
+                    exit_codes[label] = exit_codes[label] or node.exit_code
                 finally:
                     node.destroy_node()
         finally:

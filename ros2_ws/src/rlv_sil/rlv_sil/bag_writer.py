@@ -28,6 +28,10 @@ LIBRARY = 'rlv_sil bag_writer (python mcap)'
 Describe = Callable[[str, str], tuple[list, str]]
 
 
+class BagWriteError(OSError):
+    """The disk refused the bag (full, a file-size limit): one line naming the file."""
+
+
 @dataclass
 class TopicRecord:
     name: str
@@ -60,6 +64,7 @@ class BagWriter:
         self.path = os.path.join(bag_dir, self.file_name)
         self.describe = describe
         self.ros_distro = ros_distro
+        self.failure: str | None = None     # set when the disk refused a write
         self._stream = open(self.path, 'wb')
         # No attachment index: rosbag2's libmcap omits empty summary groups.
         self._writer = Writer(self._stream, chunk_size=chunk_size,
@@ -93,10 +98,13 @@ class BagWriter:
 
     def write(self, topic: TopicRecord, data: bytes, log_time_ns: int,
               publish_time_ns: int) -> None:
-        if topic.channel_id is None:
-            self._register(topic)
-        self._writer.add_message(channel_id=topic.channel_id, log_time=log_time_ns, data=data,
-                                 publish_time=publish_time_ns, sequence=0)
+        try:
+            if topic.channel_id is None:
+                self._register(topic)
+            self._writer.add_message(channel_id=topic.channel_id, log_time=log_time_ns,
+                                     data=data, publish_time=publish_time_ns, sequence=0)
+        except OSError as error:
+            self._fail(error)
         topic.count += 1
         if self.first_log_time_ns is None or log_time_ns < self.first_log_time_ns:
             self.first_log_time_ns = log_time_ns
@@ -131,9 +139,25 @@ class BagWriter:
             if topic.channel_id is None:        # no message: described for metadata.yaml only
                 topic.offered_qos_profiles, topic.type_description_hash = self.describe(
                     topic.name, topic.type_name)
-        self._writer.flush()        # closes the open chunk, as libmcap's write(Metadata)
-        self._add_rosbag2_record(custom_data)
-        with open(os.path.join(self.bag_dir, 'metadata.yaml'), 'w', encoding='utf-8') as handle:
-            handle.write(bag_format.metadata_yaml(self.information(custom_data)))
-        self._writer.finish()
-        self._stream.close()
+        if self.failure is not None:
+            return                  # what reached the disk stays readable with --recover
+        try:
+            self._writer.flush()    # closes the open chunk, as libmcap's write(Metadata)
+            self._add_rosbag2_record(custom_data)
+            with open(os.path.join(self.bag_dir, 'metadata.yaml'), 'w',
+                      encoding='utf-8') as handle:
+                handle.write(bag_format.metadata_yaml(self.information(custom_data)))
+            self._writer.finish()
+            self._stream.close()
+        except OSError as error:
+            self._fail(error)
+
+    def _fail(self, error: OSError) -> None:
+        """Stop writing for good: the chunks already on disk are the recording."""
+        self.closed = True
+        self.failure = f'cannot write {self.path}: {error.strerror or error}'
+        try:
+            self._stream.close()
+        except OSError:
+            pass                    # the unwritten tail is lost with the disk, not the rest
+        raise BagWriteError(error.errno, self.failure) from None

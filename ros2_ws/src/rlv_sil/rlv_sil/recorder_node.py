@@ -20,6 +20,8 @@ from __future__ import annotations
 import datetime
 import fnmatch
 import os
+import signal
+import threading
 import time
 
 from rclpy.clock import Clock as RosClock
@@ -28,14 +30,14 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from rlv_common import cdr, contract
+from rlv_common import cdr, contract, status_file
 from rlv_common.messages import message_class
 from rlv_common.node_runtime import EXIT_OK, EXIT_RUN_FAILED, main_for
 from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
                                reject_undeclared)
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
 from rlv_sil import bag_format
-from rlv_sil.bag_writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE_BYTES, BagWriter
+from rlv_sil.bag_writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE_BYTES, BagWriteError, BagWriter
 from rlv_sil.message_definitions import type_description_hash
 
 PARAMETERS = PEER_PARAMETERS + (
@@ -82,6 +84,10 @@ class RecorderNode(LockstepPeer, Node):
 
     def __init__(self, **node_kwargs):
         super().__init__('recorder', **node_kwargs)
+        if threading.current_thread() is threading.main_thread():
+            # A file-size limit (ulimit -f) then fails the write (EFBIG) instead of
+            # killing the process: the recorder can say why and keep what it wrote.
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         values = declare_and_read(self, PARAMETERS)
         reject_undeclared(self)
         self.values = values
@@ -169,7 +175,11 @@ class RecorderNode(LockstepPeer, Node):
                 if self.first_clock_ns is None:
                     self.first_clock_ns = stamp_ns
                 self.sim_now_ns = max(self.sim_now_ns, stamp_ns)
-            self.bag.write(record, data, self.sim_now_ns, info['source_timestamp'])
+            try:
+                self.bag.write(record, data, self.sim_now_ns, info['source_timestamp'])
+            except BagWriteError as error:
+                self.disk_failed(error)
+                return
             self.last_write_wall_s = time.monotonic()
             if plant_driven:
                 self.note_plant_alive()
@@ -249,8 +259,23 @@ class RecorderNode(LockstepPeer, Node):
     def work_done(self) -> int:
         return self.total()
 
+    def disk_failed(self, error: BagWriteError) -> None:
+        """Full disk or file-size limit: end with the reason; the plant applies its policy."""
+        reason = f'recorder: {error.strerror}'
+        if self.finished:           # at close: the run had ended, its file did not
+            self.exit_code = EXIT_RUN_FAILED
+            self.get_logger().error(reason)
+            status_file.update(contract.RECORDER, message=reason, failed=True)
+        else:
+            self.end_peer(EXIT_RUN_FAILED, reason)
+
     def close(self) -> None:
-        self.bag.close(self.custom_data())
+        try:
+            self.bag.close(self.custom_data())
+        except BagWriteError as error:
+            self.disk_failed(error)
+            super().close()
+            return
         counts = ' '.join(f'{record.name}={record.count}' for record in self.bag.topics.values()
                           if record.count)
         self.get_logger().info(f'finalised {self.bag.bag_dir}: {counts}')
