@@ -309,9 +309,13 @@ def or_usage_error(prog: str, call):
         raise SystemExit(EXIT_USAGE) from None
 
 
-def _write(path: str, text: str) -> None:
-    with open(path, 'w', encoding='utf-8') as handle:
-        handle.write(text)
+def _write(path: str, text: str, log) -> None:
+    """Write a run's own file; a full disk costs that file, not the verdict."""
+    try:
+        with open(path, 'w', encoding='utf-8') as handle:
+            handle.write(text)
+    except OSError as error:
+        log(f'warning: cannot write {path}: {error.strerror or error}')
 
 
 def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto',
@@ -388,7 +392,7 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     if summary is not None:
         summary['result'] = 'ok' if failure is None else f'failed: {failure}'
         _write(os.path.join(run_dir, 'summary.json'),
-               json.dumps(summary, indent=2, allow_nan=True))
+               json.dumps(summary, indent=2, allow_nan=True), log)
         if on_summary is not None:
             on_summary(summary)
         if report:
@@ -400,7 +404,7 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                 log(f'warning: no report: {error}')
     if failure is not None:
         # A failed run never looks like a success: the reason sits beside the data.
-        _write(os.path.join(run_dir, 'FAILED'), failure + '\n')
+        _write(os.path.join(run_dir, 'FAILED'), failure + '\n', log)
     exit_code = (EXIT_OK if failure is None else EXIT_INTERRUPTED if interrupted
                  else EXIT_FAILED)
     return RunOutcome(exit_code, failure, run_dir, wall_s, summary)
