@@ -65,10 +65,11 @@ def wait_for_stepping(out_dir, timeout_s=60.0, sim_time_s=2.0):
     wait_for_sim_time(out_dir / 'status', sim_time_s, timeout_s)
 
 
-def kill_node_mid_run(tmp_path, node_executable, scenario=None, kill_at_s=2.0, **plant):
+def kill_node_mid_run(tmp_path, node_executable, scenario=None, kill_at_s=2.0, sil_args=(),
+                      **plant):
     out = tmp_path / 'run'
     scenario = write_scenario(tmp_path, scenario=scenario, **plant)
-    sil = start_sil('--scenario', scenario, '--out', str(out), '--no-report')
+    sil = start_sil('--scenario', scenario, '--out', str(out), '--no-report', *sil_args)
     try:
         wait_for_stepping(out, sim_time_s=kill_at_s)
         pid = child_pid(sil.pid, node_executable)
@@ -170,7 +171,10 @@ def test_killed_guidance_is_told_apart_from_the_controller(tmp_path):
 
 
 def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
-    code, stdout, stderr, out = kill_node_mid_run(tmp_path, 'rlv_sil/recorder', **NOTICE_ONLY)
+    # 64 KiB chunks: at most the open chunk (a fraction of the 2 s flown) is lost.
+    code, stdout, stderr, out = kill_node_mid_run(
+        tmp_path, 'rlv_sil/recorder', sil_args=('--recorder-param', 'chunk_size_bytes:=65536'),
+        **NOTICE_ONLY)
     assert code == 1
     assert 'recorder node died' in stderr
     assert 'plant: peer lost: recorder process ended (killed by SIGKILL)' in stderr

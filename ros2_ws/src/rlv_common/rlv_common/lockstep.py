@@ -71,10 +71,6 @@ class ReadyRoster:
     def missing(self) -> list[str]:
         return sorted(self.expected - self.ready)
 
-    def absent(self, node_names) -> list[str]:
-        """The missing roles with no node of that name in the graph: they never appeared."""
-        return [role for role in self.missing() if role not in set(node_names)]
-
 
 def step_time_ns(step: int, period_ns: int) -> int:
     return step * period_ns

@@ -27,6 +27,9 @@ from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
 from rlv_plant.stepper import OK, LockstepStepper, format_value
 
 
+OPTIONAL_RECORDER_WAIT_S = 10.0
+
+
 class PlantNode(Node):
     """Implements ``rlv_plant.stepper.PlantOutput`` on ROS publishers and timers."""
 
@@ -76,7 +79,8 @@ class PlantNode(Node):
         self.gate = StartupGate(contract.PLANT, active_roles, self.publishers_by_topic,
                                 subscriptions)
         self.wall_clock = RosClock(clock_type=ClockType.STEADY_TIME)
-        self.stepper = LockstepStepper(self.model, self, values, period_ns, time.monotonic())
+        self.created_wall_s = time.monotonic()
+        self.stepper = LockstepStepper(self.model, self, values, period_ns, self.created_wall_s)
         self.stepper.wait_for_peers(time.monotonic())
         self.notices = status_file.PeerLossNotices(status_file.status_directory())
         self.watchdog = self.create_timer(0.05, self.on_watchdog, clock=self.wall_clock)
@@ -99,9 +103,22 @@ class PlantNode(Node):
 
     def on_watchdog(self) -> None:
         self.check_peer_notices()
-        self.stepper.watchdog(time.monotonic(), lambda: (
-            self.roster.missing(), self.gate.unmatched(),
-            self.roster.absent(self.get_node_names())))
+        self.stepper.watchdog(time.monotonic(), self.pending_peers)
+
+    def pending_peers(self) -> tuple[list, list, list]:
+        """(peers not ready, unmatched endpoints, not-ready peers absent from the graph).
+
+        An optional recorder already in the graph (started first, as one starts
+        ``ros2 bag record`` first) is waited for too, for OPTIONAL_RECORDER_WAIT_S at
+        most, so it joins the window and records the run from step 0.
+        """
+        names = self.get_node_names()
+        missing = self.roster.missing()
+        if (contract.RECORDER in names and contract.RECORDER not in self.roster.ready
+                and contract.RECORDER not in missing
+                and time.monotonic() - self.created_wall_s < OPTIONAL_RECORDER_WAIT_S):
+            missing.append(contract.RECORDER)
+        return missing, self.gate.unmatched(), [role for role in missing if role not in names]
 
     def on_timer(self) -> None:
         self.check_peer_notices()

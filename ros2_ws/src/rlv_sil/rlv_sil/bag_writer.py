@@ -77,6 +77,9 @@ class BagWriter:
         self.last_log_time_ns: int | None = None
         self.closed = False
         self._add_rosbag2_record({})
+        # Header and the open-time record on disk now: a recorder killed inside its first
+        # chunk leaves an MCAP that --recover opens (empty), not a file that is none.
+        self._stream.flush()
 
     def add_topic(self, name: str, type_name: str) -> TopicRecord:
         ros2msg_schema(type_name)       # fail now, not at the first message
