@@ -17,8 +17,8 @@ from conftest import REPO_ROOT
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
 
-def fly(out, prefix: str = '', timeout: int = 240) -> subprocess.CompletedProcess:
-    command = f'{prefix}exec "{SIL}" --duration 20 --out "{out}" --no-report'
+def fly(out, prefix: str = '', extra: str = '', timeout: int = 240) -> subprocess.CompletedProcess:
+    command = f'{prefix}exec "{SIL}" --duration 20 --out "{out}" --no-report{extra}'
     return subprocess.run(['bash', '-c', command], capture_output=True, text=True,
                           timeout=timeout, stdin=subprocess.DEVNULL)
 
@@ -47,16 +47,18 @@ def test_a_file_size_limit_ends_the_run_with_a_reason_and_keeps_the_chunks(tmp_p
 
 
 def test_a_full_disk_ends_the_run_with_a_reason_and_keeps_the_chunks(tmp_path):
+    """The recorder's bag on a small volume of its own (a tmpfs) that fills up."""
     if os.geteuid() != 0 or shutil.which('mount') is None:
         pytest.skip('mounting a small tmpfs needs root and mount(8)')
-    out = tmp_path / 'full'
-    out.mkdir()
-    mounted = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=1600k', 'tmpfs', str(out)],
+    volume = tmp_path / 'volume'
+    volume.mkdir()
+    mounted = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=1600k', 'tmpfs', str(volume)],
                              capture_output=True, text=True)
     if mounted.returncode != 0:
         pytest.skip(f'cannot mount a tmpfs here: {mounted.stderr.strip()}')
+    bag = volume / 'bag'
     try:
-        result = fly(out)
-        assert_failed_on_the_disk(result, out, 'No space left on device')
+        result = fly(tmp_path / 'run', extra=f' --recorder-param output_dir:={bag}')
+        assert_failed_on_the_disk(result, bag, 'No space left on device')
     finally:
-        subprocess.run(['umount', '-l', str(out)], capture_output=True)
+        subprocess.run(['umount', '-l', str(volume)], capture_output=True)

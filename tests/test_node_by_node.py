@@ -78,6 +78,12 @@ def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
     work = tmp_path / 'work'
     work.mkdir()
     processes = {'rlv_sil': start(commands['rlv_sil'], work, domain_id, tmp_path)}
+    # Started first, as one starts `ros2 bag record` first: its bag directory exists
+    # once the node is up (then discovery takes a moment).
+    deadline = time.monotonic() + 60
+    while not any(work.iterdir()):
+        assert time.monotonic() < deadline and processes['rlv_sil'].poll() is None
+        time.sleep(0.05)
     time.sleep(1.0)
     for package in ('rlv_controller', 'rlv_plant', 'rlv_guidance'):
         processes[package] = start(commands[package], REPO_ROOT, domain_id, tmp_path)

@@ -27,6 +27,7 @@ from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
 from rlv_plant.stepper import OK, LockstepStepper, format_value
 
 
+DISCOVERY_SETTLE_S = 2.0
 OPTIONAL_RECORDER_WAIT_S = 10.0
 
 
@@ -106,19 +107,25 @@ class PlantNode(Node):
         self.stepper.watchdog(time.monotonic(), self.pending_peers)
 
     def pending_peers(self) -> tuple[list, list, list]:
-        """(peers not ready, unmatched endpoints, not-ready peers absent from the graph).
+        """(peers to wait for, unmatched endpoints, required peers absent from the graph).
 
-        An optional recorder already in the graph (started first, as one starts
-        ``ros2 bag record`` first) is waited for too, for OPTIONAL_RECORDER_WAIT_S at
-        most, so it joins the window and records the run from step 0.
+        An optional recorder (started first, as one starts ``ros2 bag record`` first) is
+        waited for too: for DISCOVERY_SETTLE_S, the time discovery needs to show it, and
+        while it is in the graph but not ready, OPTIONAL_RECORDER_WAIT_S at most; so it
+        joins the window and records from step 0. It is never named as missing.
         """
         names = self.get_node_names()
-        missing = self.roster.missing()
-        if (contract.RECORDER in names and contract.RECORDER not in self.roster.ready
-                and contract.RECORDER not in missing
-                and time.monotonic() - self.created_wall_s < OPTIONAL_RECORDER_WAIT_S):
-            missing.append(contract.RECORDER)
-        return missing, self.gate.unmatched(), [role for role in missing if role not in names]
+        recorder_seen = (contract.RECORDER in names or self.publishers_by_topic[
+            contract.APPLIED_TORQUE].get_subscription_count() > 0)   # only the recorder reads it
+        required = self.roster.missing()
+        age_s = time.monotonic() - self.created_wall_s
+        waiting = list(required)
+        if (contract.RECORDER not in self.roster.expected
+                and contract.RECORDER not in self.roster.ready
+                and (age_s < DISCOVERY_SETTLE_S
+                     or (recorder_seen and age_s < OPTIONAL_RECORDER_WAIT_S))):
+            waiting.append(contract.RECORDER)
+        return waiting, self.gate.unmatched(), [role for role in required if role not in names]
 
     def on_timer(self) -> None:
         self.check_peer_notices()

@@ -17,6 +17,7 @@ import datetime
 import json
 import os
 import selectors
+import shutil
 import signal
 import subprocess
 import sys
@@ -41,6 +42,7 @@ EXECUTABLES = {
 START_ORDER = ('recorder', 'controller', 'guidance', 'plant')
 STOP_ORDER = ('plant', 'guidance', 'controller', 'recorder')   # the plant's final status first
 STOP_GRACE_S = 5.0
+FULL_DISK_BYTES = 64 * 1024     # less free than this: a status file may not have fit
 POLL_S = 0.05
 NOTICE_GRACE_S = 5.0    # policy abort: the plant's time to act on a peer-lost notice
 RECORDER_NICENESS = 5   # the recorder is flow-controlled: let the control loop go first
@@ -97,8 +99,16 @@ class NodeProcess:
         return status_file.read(self.status_dir, self.role) or {}
 
     def reason(self) -> str:
-        """The node's own last word on why it stopped."""
-        return self.status().get('message') or 'no message'
+        """The node's own last word on why it stopped (a full disk can swallow it)."""
+        message = self.status().get('message')
+        if message:
+            return message
+        try:
+            if shutil.disk_usage(self.status_dir).free < FULL_DISK_BYTES:
+                return f'no message: the disk of {self.status_dir} is full'
+        except OSError:
+            pass
+        return 'no message'
 
     def stop(self) -> None:
         """SIGINT, then SIGTERM, then SIGKILL, each after a grace period."""
