@@ -78,6 +78,7 @@ def test_a_step_disturbance_is_cut_at_its_time():
 
 def test_compiled_and_pure_python_paths_give_identical_states(monkeypatch):
     pytest.importorskip('numba')
+    monkeypatch.setenv(kernel.KERNEL_ENV, 'compiled')
     compiled = fly(1, 5.0)
     monkeypatch.setenv(kernel.KERNEL_ENV, 'python')
     assert np.array_equal(compiled, fly(1, 5.0))
@@ -85,6 +86,7 @@ def test_compiled_and_pure_python_paths_give_identical_states(monkeypatch):
 
 def test_the_compiled_path_serves_the_reference_plant_and_hands_edge_cases_back(monkeypatch):
     pytest.importorskip('numba')
+    monkeypatch.setenv(kernel.KERNEL_ENV, 'compiled')
     values = {spec.name: spec.default for spec in PARAMETERS}
     model = build_plant_model(values)
     assert model.compiled is not None

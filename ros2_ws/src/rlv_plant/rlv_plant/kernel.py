@@ -13,7 +13,9 @@ the caller then repeats it on the pure-Python path, which reports, raises and
 clamps exactly as before. A given segment therefore yields the same state on
 both paths (``tests/test_plant_kernel.py``).
 
-``RLV_PLANT_KERNEL=python`` selects the pure-Python path; numba's cache lives
+``RLV_PLANT_KERNEL=compiled`` selects this path (the default is pure Python: with one
+sub-step per period the plant step is ~0.2 ms, less than numba's import and cache load at
+every process start cost a 20 s run); numba's cache lives
 in ``NUMBA_CACHE_DIR`` (default: the user cache directory, outside the source
 tree), so only the first run on a machine compiles.
 """
@@ -38,8 +40,8 @@ _DEFAULT_CACHE_DIR = os.path.join(
 
 
 def requested() -> str:
-    """The path ``RLV_PLANT_KERNEL`` asks for (default compiled)."""
-    choice = os.environ.get(KERNEL_ENV, 'compiled') or 'compiled'
+    """The path ``RLV_PLANT_KERNEL`` asks for (default python)."""
+    choice = os.environ.get(KERNEL_ENV, 'python') or 'python'
     if choice not in KERNEL_CHOICES:
         raise ValueError(f'{KERNEL_ENV}={choice!r}: expected one of {", ".join(KERNEL_CHOICES)}')
     return choice

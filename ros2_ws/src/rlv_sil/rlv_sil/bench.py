@@ -226,7 +226,7 @@ def in_process_costs(repeats: int) -> dict:
 LEVERS = {
     'baseline (events executor, all topics)': ({}, []),
     'lever 1 before: 10 RK4 sub-steps (1 ms)': ({}, ['--set-plant', 'integration_substeps=10']),
-    'lever 2 before: pure-Python plant': ({'RLV_PLANT_KERNEL': 'python'}, []),
+    'lever 2: compiled plant (numba)': ({'RLV_PLANT_KERNEL': 'compiled'}, []),
     'lever 5: composed (one process)': ({}, ['--composed']),
     'SingleThreadedExecutor': ({'RLV_EXECUTOR': 'single'}, []),
     'no controller diagnostics': ({}, ['--set-controller', 'publish_diagnostics=false']),
