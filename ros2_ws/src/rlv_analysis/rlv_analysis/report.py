@@ -1,7 +1,7 @@
 """Report of one recorded run: summary.json, report.md and figures (no ROS graph).
 
 ``python -m rlv_analysis.report RUN_DIR`` (or ``scripts/report.sh RUN_DIR``) reads
-RUN_DIR/run.mcap through :mod:`rlv_analysis.run_data`, computes the metrics with
+RUN_DIR/bag/ through :mod:`rlv_analysis.run_data`, computes the metrics with
 :func:`rlv_analysis.metrics.compute_metrics` (their only definition), updates
 ``metrics`` in RUN_DIR/summary.json (every other key the runner wrote is
 kept), and writes RUN_DIR/report.md and PNG figures in RUN_DIR/figures/
