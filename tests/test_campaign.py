@@ -219,3 +219,76 @@ def test_external_scheduler_two_workers_and_a_killed_worker(tmp_path):
                     child.wait(timeout=10)
                 except subprocess.TimeoutExpired:
                     child.kill()
+
+
+class InlineClient:
+    """The two calls Campaign.run makes of a Dask client, run inline (no cluster)."""
+
+    class Done:
+        def __init__(self, value):
+            self.value, self.status = value, 'finished'
+
+        def done(self):
+            return True
+
+        def result(self):
+            return self.value
+
+    def __init__(self):
+        self.keys = []
+
+    def submit(self, function, task, key, pure):
+        self.keys.append(key)
+        return self.Done(function(task))
+
+    def nthreads(self):
+        return {'inline': 1}
+
+
+def test_an_infrastructure_failure_runs_again_and_is_kept_apart(tmp_path, monkeypatch):
+    from rlv_sil import campaign as campaign_module
+    calls = []
+
+    def fake_run_task(task):
+        index = int(os.path.basename(task['run_dir']))
+        calls.append(index)
+        if index == 1 and calls.count(1) == 1:       # the bench fails run 1 once
+            return {'status': 'infrastructure', 'failure': 'recorder exited with exit code 1',
+                    'worker': 'w'}
+        if index == 2:                               # the bench always fails run 2
+            return {'status': 'infrastructure', 'failure': 'start-up timed out', 'worker': 'w'}
+        return {'status': 'aborted' if index == 3 else 'ok', 'passed': index == 0,
+                'failure': 'plant state invalid' if index == 3 else None, 'worker': 'w'}
+    monkeypatch.setattr(campaign_module, 'run_task', fake_run_task)
+    spec = campaign_spec.load_spec(write_spec(tmp_path), None)
+    out = str(tmp_path / 'out')
+    runs = campaign_module.Campaign(spec, out, 'all', campaign_module.prepare(spec, out, False))
+    client = InlineClient()
+    assert runs.run(client, campaign_module.Progress(spec.runs, stream=open(os.devnull, 'w'))) \
+        is False
+    assert sorted(calls) == [0, 1, 1, 2, 2, 3]      # one more attempt each, no more
+    assert len(set(client.keys)) == len(client.keys)
+    rows = rows_of(out)
+    assert [rows[i]['status'] for i in range(4)] == ['ok', 'ok', 'infrastructure', 'aborted']
+    assert [rows[i]['attempts'] for i in range(4)] == [1, 2, 2, 1]
+    assert runs.counts() == (3, 1, 2)               # run 2 has no result; run 3 is a failure
+
+
+def test_run_task_keeps_a_bench_failure_out_of_the_results(tmp_path, monkeypatch):
+    from rlv_sil import campaign as campaign_module
+    from rlv_sil import runner
+
+    def fake_run_scenario(scenario, run_dir, **kwargs):
+        return runner.RunOutcome(runner.EXIT_FAILED, 'recorder exited with exit code 1: '
+                                 'messages lost', run_dir, 1.0, {'metrics': {}},
+                                 runner.FAILURE_INFRASTRUCTURE)
+    monkeypatch.setattr(runner, 'run_scenario', fake_run_scenario)
+    monkeypatch.setattr(campaign_module, '_stop_requested', lambda event_name: None)
+    scenario_yaml = campaign_module.Campaign(
+        campaign_spec.load_spec(write_spec(tmp_path), None), str(tmp_path / 'c'), 'all',
+        {}).scenario_yaml(0)
+    fields = campaign_module.run_task({'run_dir': str(tmp_path / 'run'), 'criteria': {},
+                                       'scenario_yaml': scenario_yaml,
+                                       'keep_recordings': 'all', 'stop_event': 'unused'})
+    assert fields['status'] == 'infrastructure' and 'passed' not in fields
+    assert fields['failure'].startswith('recorder exited')

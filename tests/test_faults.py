@@ -332,3 +332,58 @@ def test_bad_scenario_files_fail_in_one_line(tmp_path, content, message):
     assert result.returncode == 2
     assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
     assert not (tmp_path / 'run').exists(), 'nothing started, nothing left behind'
+
+
+def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
+    """The plant's final status and last samples live only in its DDS writers: the plant
+    must not exit before the recorder confirmed the whole run, however slow it is."""
+    import threading
+    from rlv_analysis.run_data import published_and_recorded
+    from rlv_common import status_file
+    from rlv_sil import runner, scenario as scenarios
+    scenario = scenarios.load_scenario(write_scenario(
+        tmp_path, scenario={'duration_s': 2.0}, recorder_window_steps=400,
+        progress_period_s=0.1))
+    status_dir = str(tmp_path / 'run' / 'status')
+    pids, paused = {}, threading.Event()
+
+    def pause_the_recorder_over_the_end():
+        deadline = time.monotonic() + 60
+        while 'recorder' not in pids or (status_file.read(status_dir, 'plant') or {}).get(
+                'sim_time_s', -1.0) < 0.5:
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.01)
+        os.kill(pids['recorder'], signal.SIGSTOP)
+        paused.set()
+        try:        # the plant flies to the end (the window is wider than the rest)
+            while (status_file.read(status_dir, 'plant') or {}).get('state') != 'finished':
+                if time.monotonic() > deadline:
+                    return
+                time.sleep(0.05)
+            time.sleep(2.0)     # longer than the plant's 1 s exit flush
+        finally:
+            os.kill(pids['recorder'], signal.SIGCONT)
+    pauser = threading.Thread(target=pause_the_recorder_over_the_end, daemon=True)
+    pauser.start()
+    outcome = runner.run_scenario(scenario, str(tmp_path / 'run'), report=False,
+                                  on_nodes=pids.update)
+    pauser.join(timeout=60)
+    assert paused.is_set()
+    assert outcome.failure is None, outcome.failure
+    counts = published_and_recorded(str(tmp_path / 'run'))
+    assert counts['/clock'] == (201, 201)
+    assert all(published == recorded for published, recorded in counts.values())
+
+
+def test_whose_failure_a_plant_end_is():
+    from rlv_sil.runner import FAILURE_INFRASTRUCTURE, FAILURE_RUN, plant_failure_kind
+    assert plant_failure_kind(1, {'message': 'plant state invalid at t=3.2 s: sideslip'}) \
+        == FAILURE_RUN
+    assert plant_failure_kind(1, {'message': 'peer lost: no torque command',
+                                  'lost_peer': 'controller'}) == FAILURE_RUN
+    assert plant_failure_kind(1, {'message': 'peer lost: recorder process ended',
+                                  'lost_peer': 'recorder'}) == FAILURE_INFRASTRUCTURE
+    assert plant_failure_kind(1, {'message': 'start-up timed out after 30 s'}) \
+        == FAILURE_INFRASTRUCTURE
+    assert plant_failure_kind(-9, {'message': 'running'}) == FAILURE_INFRASTRUCTURE

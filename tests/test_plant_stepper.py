@@ -322,6 +322,39 @@ def test_the_final_step_finishes_the_run():
     assert stepper.end_reason == 'finished' and len(output.statuses) == 2    # running, finished
 
 
+def test_the_process_stays_until_the_recorder_confirms_the_whole_run():
+    """The final status lives only in the plant's writers: exiting before the recorder
+    acknowledged past the last step lost it on a loaded machine."""
+    peers = ['guidance', 'controller', 'recorder']
+    stepper, _ = started(duration_s=0.02, lockstep_peers=peers)
+    assert not stepper.released(102.0)
+    for _ in range(3):
+        answer(stepper, now_s=102.5)
+    assert stepper.finished and stepper.counters['steps'] == 3
+    stepper.on_recorder_ack(2 * PERIOD_NS, 102.6)             # the last step: not yet all
+    assert not stepper.released(102.6)
+    assert stepper.released(102.6, lambda: False)             # it left the graph
+    timeout_s = stepper.values['peer_timeout_s']
+    assert stepper.released(102.5 + timeout_s + 0.01)          # or the fallback passed
+    stepper.on_recorder_ack(3 * PERIOD_NS, 102.7)             # steps x period: complete
+    assert stepper.released(102.7)
+
+    stepper, _ = started(duration_s=0.02, lockstep_peers=peers)
+    for _ in range(3):
+        answer(stepper, now_s=102.5)
+    stepper.peer_died('recorder', 'recorder process ended (exit code 1)', 102.6)
+    assert stepper.released(102.6)                             # reported dead: no wait
+
+    stepper, _ = started(duration_s=0.02, lockstep_peers=peers)
+    stepper.peer_lost('recorder', 'no acknowledgement', 101.0)    # policy abort
+    assert stepper.finished and stepper.released(101.0)
+
+    stepper, _ = started(duration_s=0.02)                      # no recorder in the window
+    for _ in range(3):
+        answer(stepper, now_s=102.5)
+    assert stepper.released(102.5)
+
+
 def test_an_invalid_state_aborts_and_publishes_no_state_after_it():
     stepper, output = started(initial_body_rate_degps=[0.0, 0.0, 1000.0],
                               translational_dynamics=False)

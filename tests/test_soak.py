@@ -16,15 +16,20 @@ COUNTS = {'/clock': (1000, 1000), '/rlv/torque_command': (1000, 1000)}
 
 
 def synthetic(minutes=10, rss=lambda t: 50_000, step_ms=lambda t: 0.5,
-              size=lambda t: 20_000 * t, lag=lambda t: 50):
-    """One sample per simulated second, as the plant's progress reports give them."""
-    samples, wall = [], 0.0
+              size=lambda t: 20_000 * t, lag=lambda t: 50, cpu_ms=None):
+    """One sample per simulated second, as the plant's progress reports give them;
+    ``cpu_ms(t)``: the CPU one step costs the graph (default: 1.5 x the wall time)."""
+    cpu_ms = cpu_ms or (lambda t: 1.5 * step_ms(t))
+    samples, wall, cpu = [], 0.0, 0.0
     for t in range(minutes * 60 + 1):
         if t:
             wall += step_ms(t) * 1e-3 / PERIOD_S
+            cpu += cpu_ms(t) * 1e-3 / PERIOD_S
         samples.append({'sim_s': float(t), 'stepping_wall_s': wall,
                         'recorder_lag_steps': lag(t), 'mcap_bytes': size(t),
-                        'rss_kib': {role: rss(t) for role in ('plant', 'recorder')}})
+                        'rss_kib': {role: rss(t) for role in ('plant', 'recorder')},
+                        'cpu_s': {'plant': 0.6 * cpu, 'recorder': 0.4 * cpu},
+                        'probe_ms': 0.8})
     return samples
 
 
@@ -46,6 +51,18 @@ def test_a_memory_leak_after_the_warm_up_fails_rss_but_warm_up_growth_does_not()
 
 def test_a_growing_step_time_fails_flatness():
     assert not judge(synthetic(step_ms=lambda t: 0.5 + 0.0005 * t))['step_time_flat']
+
+
+def test_flatness_is_the_work_per_step_not_the_neighbours_load():
+    """Wall time that comes and goes with the machine's load, the same CPU per step: flat;
+    the same wall time with growing CPU per step (a leak of work): not flat."""
+    loaded = synthetic(step_ms=lambda t: 0.5 * (2.0 if 200 < t < 400 else 1.0),
+                       cpu_ms=lambda t: 0.75)
+    result = evaluate(loaded, COUNTS, PERIOD_S, 100, 0)
+    assert result['targets']['step_time_flat']
+    assert result['figures']['step_cpu_ms_mean'] == pytest.approx(0.75)
+    assert abs(result['figures']['step_wall_change']) > 0.0
+    assert not judge(synthetic(cpu_ms=lambda t: 0.75 + 0.001 * t))['step_time_flat']
 
 
 def test_loss_a_lost_peer_or_a_queue_beyond_the_window_fail_zero_loss():

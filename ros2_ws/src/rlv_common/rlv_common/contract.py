@@ -148,7 +148,7 @@ TOPOLOGY: dict[Topic, tuple[str, tuple[str, ...]]] = {
     AIR_DATA: (PLANT, (RECORDER,)),
     GUIDANCE_COMMAND: (GUIDANCE, (CONTROLLER, RECORDER, PLANT)),
     TORQUE_COMMAND: (CONTROLLER, (PLANT, RECORDER)),
-    RECORDER_ACK: (RECORDER, (PLANT,)),
+    RECORDER_ACK: (RECORDER, (PLANT, GUIDANCE, CONTROLLER)),   # peers: to end after it
     **{topic: (CONTROLLER, (RECORDER,)) for topic in CONTROLLER_DIAGNOSTICS.values()},
 }
 

@@ -2,7 +2,9 @@
 
 - announces its role on the latched ready topic once its endpoints are matched;
 - fails with a clear error if that does not happen within ``startup_timeout_s``;
-- ends when the plant reports the run finished or aborted;
+- ends when the plant reports the run finished or aborted, and, when a recorder is in
+  the flow-control window, once it acknowledged holding the whole run (what this node
+  published lives only in its DDS writers until then);
 - ends with an error if the plant falls silent for ``plant_timeout_s`` (wall
   time) after the run started.
 """
@@ -78,6 +80,15 @@ class LockstepPeer:
                                  self.on_plant_status, contract.PLANT_STATUS.qos)
         self.peer_timer = self.create_timer(
             0.05, self.on_peer_timer, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self.recorder_ack_ns = -1
+        self.end_ack_ns = None          # set at the run's end while a recorder finishes
+        if role != contract.RECORDER:
+            self.create_subscription(contract.RECORDER_ACK.msg_type, contract.RECORDER_ACK.name,
+                                     self.on_recorder_ack, contract.RECORDER_ACK.qos, raw=True)
+
+    def on_recorder_ack(self, data: bytes) -> None:
+        self.recorder_ack_ns = max(self.recorder_ack_ns, contract.RECORDER_ACK.codec.decode(data))
+        self.check_recorder_done()
 
     def note_plant_alive(self) -> None:
         """Call from callbacks of plant-driven topics."""
@@ -85,6 +96,9 @@ class LockstepPeer:
 
     def on_peer_timer(self) -> None:
         if self.finished:
+            return
+        if self.end_ack_ns is not None:
+            self.check_recorder_done()
             return
         now = time.monotonic()
         if not self.announced:
@@ -113,8 +127,29 @@ class LockstepPeer:
             self.on_run_end(msg)
 
     def on_run_end(self, status: DiagnosticStatus) -> None:
-        """Default: stop when the plant stops. The recorder overrides this."""
-        self.end_peer(EXIT_OK, f'plant reported: {status.message}')
+        """Default: stop when the plant stops, after the recorder in the window acknowledged
+        the stamp past the last step (or left, or ``plant_timeout_s`` passed). The recorder
+        overrides this."""
+        values = {item.key: item.value for item in status.values}
+        self.end_message = f'plant reported: {status.message}'
+        if values.get('recorder_in_window') != '1':
+            self.end_peer(EXIT_OK, self.end_message)
+            return
+        self.end_ack_ns = int(values.get('steps', 0)) * int(values.get('period_ns', 0))
+        self.end_wait_deadline_s = time.monotonic() + self.peer_values['plant_timeout_s']
+        self.check_recorder_done()
+
+    def check_recorder_done(self) -> None:
+        if self.finished or self.end_ack_ns is None:
+            return
+        if self.recorder_ack_ns >= self.end_ack_ns:
+            self.end_peer(EXIT_OK, self.end_message)
+        elif self.count_publishers(contract.RECORDER_ACK.name) == 0:
+            self.end_peer(EXIT_OK, f'{self.end_message} (the recorder left before it '
+                                   f'confirmed the whole run)')
+        elif time.monotonic() > self.end_wait_deadline_s:
+            self.end_peer(EXIT_OK, f'{self.end_message} (no confirmation from the recorder '
+                                   f'within {self.peer_values["plant_timeout_s"]} s)')
 
     def end_peer(self, exit_code: int, reason: str) -> None:
         if self.finished:

@@ -34,7 +34,8 @@ OPTIONAL_RECORDER_WAIT_S = 10.0
 class PlantNode(Node):
     """Implements ``rlv_plant.stepper.PlantOutput`` on ROS publishers and timers."""
 
-    finished = property(lambda self: self.stepper.finished)
+    finished = property(lambda self: self.stepper.released(time.monotonic(),
+                                                           self.recorder_connected))
     exit_code = property(lambda self: self.stepper.exit_code)
     end_reason = property(lambda self: self.stepper.end_reason)
     counters = property(lambda self: self.stepper.counters)
@@ -102,6 +103,10 @@ class PlantNode(Node):
                                         lambda data: callback(data, time.monotonic()),
                                         topic.qos, raw=True)
 
+    def recorder_connected(self) -> bool:
+        # Only a recorder reads the applied torque (docs/design.md, topic contract).
+        return self.publishers_by_topic[contract.APPLIED_TORQUE].get_subscription_count() > 0
+
     def on_watchdog(self) -> None:
         self.check_peer_notices()
         self.stepper.watchdog(time.monotonic(), self.pending_peers)
@@ -115,8 +120,7 @@ class PlantNode(Node):
         joins the window and records from step 0. It is never named as missing.
         """
         names = self.get_node_names()
-        recorder_seen = (contract.RECORDER in names or self.publishers_by_topic[
-            contract.APPLIED_TORQUE].get_subscription_count() > 0)   # only the recorder reads it
+        recorder_seen = contract.RECORDER in names or self.recorder_connected()
         required = self.roster.missing()
         age_s = time.monotonic() - self.created_wall_s
         waiting = list(required)

@@ -66,7 +66,8 @@ class LockstepStepper:
     ``values`` are the plant's validated parameters (``plant_parameters.PARAMETERS``).
     Entry points, each with the wall time ``now_s``: ``wait_for_peers``,
     ``watchdog``, ``on_torque_command``, ``on_guidance_command``,
-    ``on_recorder_ack``, ``on_timer``, ``peer_died``, ``interrupt``.
+    ``on_recorder_ack``, ``on_timer``, ``peer_died``, ``interrupt``; ``released``
+    says when the process may exit after the end.
 
     ``steps_before_loss_acted``: the steps flown without an answer from the
     guidance / controller side when its loss was acted on (realtime: the
@@ -85,6 +86,7 @@ class LockstepStepper:
         self.step = 0
         self.started = self.finished = False
         self.end_reason: str | None = None
+        self.ended_wall_s: float | None = None
         self.exit_code = EXIT_OK
         self.awaiting_torque = False
         self.waiting_for_recorder = False
@@ -164,6 +166,9 @@ class LockstepStepper:
 
     def peer_died(self, role: str, reason: str, now_s: float) -> None:
         """The runner saw ``role``'s process end: act now, not after ``peer_timeout_s``."""
+        if role == RECORDER and self.finished:
+            self.recorder_in_loop = False       # nobody left to confirm the recording
+            return
         if self.finished or role not in self.peers or role in self.lost_roles:
             return
         if not self.started:
@@ -184,6 +189,8 @@ class LockstepStepper:
         if role in CONTROL_ROLES and not self.control_lost:
             self.counters['steps_before_loss_acted'] = self.consecutive_misses
         if policy == 'abort':
+            if role == RECORDER:
+                self.recorder_in_loop = False   # nobody to wait for at the end
             self.end_run(ERROR, f'peer lost: {reason}', now_s, lost=role)
             return
         self.lost_roles.add(role)
@@ -340,6 +347,19 @@ class LockstepStepper:
         self.output.publish_step_torques(time_ns, applied, disturbance)
 
     # ----------------------------------------------------------------- the end
+    def released(self, now_s: float, recorder_connected: Callable[[], bool] = lambda: True
+                 ) -> bool:
+        """After the end, may the process exit? Not before the recorder in the window
+        confirmed it holds the whole run (an acknowledgement past the last step), left
+        the graph, or ``peer_timeout_s`` passed: the final status and the last samples
+        live only in this process's DDS writers until they are acknowledged."""
+        if not self.finished:
+            return False
+        return (not self.recorder_in_loop
+                or self.last_recorder_ack_step >= self.counters['steps']
+                or now_s - self.ended_wall_s > self.values['peer_timeout_s']
+                or not recorder_connected())
+
     def status_values(self, now_s: float) -> dict:
         values = dict(self.counters)
         values['final_step'] = self.final_step
@@ -367,6 +387,7 @@ class LockstepStepper:
             return
         self.finished = True
         self.end_reason = reason
+        self.ended_wall_s = now_s
         self.exit_code = EXIT_OK if level == OK else EXIT_RUN_FAILED
         if state is None:
             state = RUN_FINISHED if level == OK else RUN_ABORTED

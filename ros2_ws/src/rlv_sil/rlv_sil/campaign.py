@@ -30,10 +30,11 @@ import yaml
 
 from rlv_common.params import ConfigurationError
 from rlv_sil import campaign_spec
-from rlv_sil.runner import EXIT_INTERRUPTED
+from rlv_sil.runner import EXIT_INTERRUPTED, FAILURE_INFRASTRUCTURE
 
 EXIT_OK, EXIT_INFRASTRUCTURE, EXIT_FAIL_UNDER = 0, 1, 3
 RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
+INFRASTRUCTURE_RETRIES = 1             # a run the bench failed (not the controller) runs again
 STOP_WAIT_S = 30.0                      # Ctrl-C: time for running graphs to stop and report
 POLL_S = 0.25
 PLAIN_PROGRESS_EVERY_S = 10.0
@@ -99,7 +100,7 @@ def run_task(task: dict) -> dict:
     fields['wall_s'] = outcome.wall_s
     if outcome.exit_code == EXIT_INTERRUPTED:
         return {**fields, 'status': 'interrupted', 'failure': outcome.failure}
-    if outcome.summary is None:
+    if outcome.summary is None or outcome.failure_kind == FAILURE_INFRASTRUCTURE:
         fields['failure'] = outcome.failure or 'nothing recorded'
         return fields
     try:
@@ -307,13 +308,18 @@ class Campaign:
         from distributed.client import FutureCancelledError
         todo = [i for i in range(self.spec.runs)
                 if self.rows.get(i, {}).get('status') not in RESULT_STATUSES]
-        futures = {}
-        for index in todo:
+        futures, attempts = {}, {}
+
+        def submit(index: int) -> None:
+            attempts[index] = attempts.get(index, 0) + 1
             task = {'run_dir': os.path.abspath(self.run_dir(index)),
                     'scenario_yaml': self.scenario_yaml(index), 'criteria': self.spec.criteria,
                     'keep_recordings': self.keep, 'stop_event': self.stop_event}
-            futures[client.submit(run_task, task, key=f'{self.stop_event}-run-{index:04d}',
-                                  pure=False)] = index
+            futures[client.submit(run_task, task, pure=False,
+                                  key=f'{self.stop_event}-run-{index:04d}-{attempts[index]}')
+                    ] = index
+        for index in todo:
+            submit(index)
         threads = max(1, sum(client.nthreads().values()))
         interrupted, stop_deadline, new_done = False, None, 0
         # Ctrl-C / SIGTERM only set a flag: a KeyboardInterrupt raised inside a Dask
@@ -332,9 +338,17 @@ class Campaign:
                     except Exception as error:  # noqa: BLE001 - e.g. KilledWorker
                         fields = {'status': 'infrastructure', 'passed': False,
                                   'failure': f'{type(error).__name__}: {error}'.splitlines()[0]}
-                    if fields['status'] != 'interrupted':
-                        self.record(index, fields)
-                        new_done += 1
+                    if fields['status'] == 'interrupted':
+                        continue
+                    fields['attempts'] = attempts[index]
+                    self.record(index, fields)
+                    if (fields['status'] == 'infrastructure' and not signals
+                            and attempts[index] <= INFRASTRUCTURE_RETRIES):
+                        print(f'\ncampaign: run {index}: no result ({fields["failure"]}); '
+                              f'running it again', file=sys.stderr, flush=True)
+                        submit(index)
+                        continue
+                    new_done += 1
                 done, passed, failed = self.counts()
                 progress.update(done, passed, failed, min(len(futures), threads), new_done)
                 if signals and not interrupted:

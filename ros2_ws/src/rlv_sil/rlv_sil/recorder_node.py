@@ -202,9 +202,8 @@ class RecorderNode(LockstepPeer, Node):
         self.expected_counts = expected
         self.in_window = values.get('recorder_in_window', '1') == '1'
         self.end_deadline_wall_s = time.monotonic() + self.values['finish_timeout_s']
-        # Unblock a plant that might be waiting on the window while it ends.
-        if self.step_end.count:
-            self.acknowledge(steps * int(values.get('period_ns', 0)))
+        # Past the last step: "I hold the whole run", which lets the plant exit.
+        self.complete_ack_ns = steps * int(values.get('period_ns', 0))
         # Wall-clock timer: simulated time stops with the plant.
         self.create_timer(0.02, self.check_complete,
                           clock=RosClock(clock_type=ClockType.STEADY_TIME))
@@ -223,6 +222,8 @@ class RecorderNode(LockstepPeer, Node):
         missing = self.missing_counts()
         now = time.monotonic()
         if not missing:
+            if self.in_window:
+                self.acknowledge(self.complete_ack_ns)
             self.end_peer(EXIT_OK, f'run recorded completely ({self.total()} messages)')
         elif not self.in_window and now - self.last_write_wall_s > LATE_JOINER_QUIET_S:
             self.end_peer(EXIT_OK, f'recorded from where it joined ({self.total()} messages; '

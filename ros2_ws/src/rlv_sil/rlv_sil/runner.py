@@ -48,6 +48,12 @@ NOTICE_GRACE_S = 5.0    # policy abort: the plant's time to act on a peer-lost n
 RECORDER_NICENESS = 5   # the recorder is flow-controlled: let the control loop go first
 
 
+# Whose failure it is: the run's (the plant ended it - a diverging state, a bad torque, a
+# crashed law: a result about the controller) or the bench's (recorder, start-up, a node
+# killed from outside: the run says nothing about the controller, a retry may give one).
+FAILURE_RUN, FAILURE_INFRASTRUCTURE = 'run', 'infrastructure'
+
+
 @dataclass
 class RunOutcome:
     exit_code: int                 # EXIT_OK, EXIT_FAILED or EXIT_INTERRUPTED
@@ -55,6 +61,7 @@ class RunOutcome:
     run_dir: str
     wall_s: float
     summary: dict | None           # what summary.json holds (None: nothing recorded)
+    failure_kind: str | None = None    # FAILURE_RUN or FAILURE_INFRASTRUCTURE when failed
 
 
 def _die_with_parent(niceness: int = 0) -> None:
@@ -164,8 +171,9 @@ class ExitWatch:
 
 
 def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort',
-              on_progress=None) -> str | None:
-    """Wait for the run to end; return None on success, else a one-line reason.
+              on_progress=None) -> tuple[str | None, str | None]:
+    """Wait for the run to end; return (None, None) on success, else a one-line reason
+    and its kind (FAILURE_RUN or FAILURE_INFRASTRUCTURE).
 
     A peer that dies is named, and the plant is told at once through
     ``peer_lost.json`` in the status directory (``status_file.notify_peer_lost``):
@@ -207,17 +215,30 @@ def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort'
         plant_note = (f'plant: {plant.reason()}' if code not in (None, 0)
                       else f'plant flew on with policy {peer_loss_policy}' if code == 0
                       else 'plant stopped')
-        return f'{names}; {plant_note}'
+        outside = 'recorder' in dead or any(code_ < 0 for code_ in dead.values())
+        return (f'{names}; {plant_note}',
+                FAILURE_INFRASTRUCTURE if outside else FAILURE_RUN)
     if code != 0:
-        return f'plant exited with {describe_exit(code)}: {plant.reason()}'
+        return (f'plant exited with {describe_exit(code)}: {plant.reason()}',
+                plant_failure_kind(code, plant.status()))
     recorder = processes['recorder']
     try:
         recorder.process.wait(timeout=30.0)
     except subprocess.TimeoutExpired:
-        return 'recorder did not finish within 30 s after the plant'
+        return 'recorder did not finish within 30 s after the plant', FAILURE_INFRASTRUCTURE
     if recorder.poll() != 0:
-        return f'recorder exited with {describe_exit(recorder.poll())}: {recorder.reason()}'
-    return None
+        return (f'recorder exited with {describe_exit(recorder.poll())}: {recorder.reason()}',
+                FAILURE_INFRASTRUCTURE)
+    return None, None
+
+
+def plant_failure_kind(exit_code: int, status: dict) -> str:
+    """A plant that ended the run itself gave a result, unless the recorder was the peer
+    it lost, the graph never started, or something outside killed it."""
+    if exit_code < 0 or status.get('lost_peer') == 'recorder' or str(
+            status.get('message', '')).startswith(('start-up', 'configuration error')):
+        return FAILURE_INFRASTRUCTURE
+    return FAILURE_RUN
 
 
 def node_commands(param_files: dict, guidance_replay: str | None,
@@ -381,11 +402,11 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                                           niceness=nice)
         if on_nodes is not None:
             on_nodes({role: node.process.pid for role, node in processes.items()})
-        failure = supervise(processes, plant_values.get('peer_loss_policy', 'abort'),
-                            on_progress)
+        failure, kind = supervise(processes, plant_values.get('peer_loss_policy', 'abort'),
+                                  on_progress)
     except KeyboardInterrupt:
         interrupted = True
-        failure = 'interrupted by Ctrl-C (or SIGTERM)'
+        failure, kind = 'interrupted by Ctrl-C (or SIGTERM)', None
     finally:
         for role in STOP_ORDER:
             if role in processes:
@@ -398,9 +419,14 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
             summary = build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
                                     launch_time_ns)
         except Exception as error:  # noqa: BLE001 - the run's verdict must still be given
-            failure = failure or f'cannot summarise the recording: {error}'
+            if failure is None:
+                failure = f'cannot summarise the recording: {error}'
+                kind = FAILURE_INFRASTRUCTURE
+    elif failure is None:
+        failure, kind = 'nothing recorded', FAILURE_INFRASTRUCTURE
     if summary is not None:
         summary['result'] = 'ok' if failure is None else f'failed: {failure}'
+        summary['failure_kind'] = kind
         _write(os.path.join(run_dir, 'summary.json'),
                json.dumps(summary, indent=2, allow_nan=True), log)
         if on_summary is not None:
@@ -417,4 +443,4 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
         _write(os.path.join(run_dir, 'FAILED'), failure + '\n', log)
     exit_code = (EXIT_OK if failure is None else EXIT_INTERRUPTED if interrupted
                  else EXIT_FAILED)
-    return RunOutcome(exit_code, failure, run_dir, wall_s, summary)
+    return RunOutcome(exit_code, failure, run_dir, wall_s, summary, kind)

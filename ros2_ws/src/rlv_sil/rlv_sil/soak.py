@@ -11,7 +11,12 @@ over the samples after the warm-up (the first minute, at most half the run)
 and each target is judged:
 
 - RSS growth of every node after the warm-up < 5 % (of the fitted line);
-- per-step wall time flat: the fitted line changes by < 25 % of its mean;
+- step time flat: the CPU time one step costs the four processes (``/proc/PID/stat``)
+  changes by < 25 % along the fitted line: the work per step, what a leak or a growing
+  structure would raise. The per-step wall time is reported beside it with a machine
+  probe (a fixed pure-Python workload timed at each sample): on a shared machine the
+  wall time follows the neighbours' load (a 30 min soak here saw 1.4-3.3 ms per step
+  come and go), the CPU time much less;
 - zero loss: recorded = published on every counted topic, no peer lost,
   queue depth never above the window;
 - MCAP size linear in simulated time: R^2 >= 0.99 and the growth rate of the
@@ -26,6 +31,7 @@ import argparse
 import json
 import os
 import sys
+import time
 
 import numpy as np
 
@@ -35,6 +41,25 @@ SIZE_R2_MIN = 0.99
 SIZE_RATE_CHANGE_MAX = 0.10
 WARMUP_S = 60.0
 ROLES = ('plant', 'guidance', 'controller', 'recorder')
+
+
+def cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of a live process (``/proc/PID/stat``), None once it ended."""
+    try:
+        with open(f'/proc/{pid}/stat', encoding='ascii') as handle:
+            fields = handle.read().rsplit(')', 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def probe_ms() -> float:
+    """Wall time of a fixed pure-Python workload: how fast the machine runs us now."""
+    started = time.perf_counter()
+    total = 0
+    for value in range(20_000):
+        total += value * value
+    return (time.perf_counter() - started) * 1e3
 
 
 def rss_kib(pid: int) -> int | None:
@@ -74,6 +99,8 @@ class Sampler:
             'recorder_lag_steps': plant_status.get('recorder_lag_steps'),
             'mcap_bytes': mcap_bytes,
             'rss_kib': {role: rss_kib(pid) for role, pid in self.pids.items()},
+            'cpu_s': {role: cpu_s(pid) for role, pid in self.pids.items()},
+            'probe_ms': probe_ms(),
         })
 
 
@@ -123,11 +150,27 @@ def evaluate(samples: list[dict], counts: dict[str, tuple[int, int]], period_s: 
                                                          for g in growth.values())
     mid, step_ms = step_times_ms(sim, [s['stepping_wall_s'] for s in samples], period_s)
     step_late = mid >= warmup
-    change = float(fitted_change(mid[step_late], step_ms[step_late]))
     figures['step_wall_ms_mean'] = float(np.mean(step_ms[step_late]))
     figures['step_wall_ms_slope_per_min'] = linear_fit(mid[step_late], step_ms[step_late])[0] * 60
-    figures['step_wall_change'] = change
-    targets['step_time_flat'] = bool(abs(change) < STEP_TIME_CHANGE_MAX)
+    figures['step_wall_change'] = float(fitted_change(mid[step_late], step_ms[step_late]))
+    probe = np.array([s.get('probe_ms', np.nan) for s in samples], float)
+    if np.all(np.isfinite(probe)):
+        late = sim >= warmup
+        figures['probe_ms_mean'] = float(np.mean(probe[late]))
+        figures['probe_change'] = float(fitted_change(sim[late], probe[late]))
+    graph_cpu = [sum(s['cpu_s'].values()) if s.get('cpu_s') and None not in
+                 s['cpu_s'].values() else None for s in samples]
+    timed = [(t, c) for t, c in zip(sim, graph_cpu) if c is not None]
+    if len(timed) >= 6:
+        cpu_mid, cpu_ms = step_times_ms(*zip(*timed), period_s)
+        late = cpu_mid >= warmup
+        # CPU seconds tick in 1/CLK_TCK: a window of a few samples averages the ticks out.
+        figures['step_cpu_ms_mean'] = float(np.mean(cpu_ms[late]))
+        figures['step_cpu_ms_slope_per_min'] = linear_fit(cpu_mid[late], cpu_ms[late])[0] * 60
+        figures['step_cpu_change'] = float(fitted_change(cpu_mid[late], cpu_ms[late]))
+        targets['step_time_flat'] = bool(abs(figures['step_cpu_change']) < STEP_TIME_CHANGE_MAX)
+    else:
+        targets['step_time_flat'] = False
     lags = [s['recorder_lag_steps'] for s in samples if s['recorder_lag_steps'] is not None]
     figures['recorder_queue_steps_max'] = int(max(lags)) if lags else None
     figures['recorder_queue_steps_mean'] = float(np.mean(lags)) if lags else None
@@ -162,9 +205,16 @@ def format_result(result: dict) -> str:
         lines.append(f'RSS {role:10s} {start / 1024:7.1f} -> {end / 1024:7.1f} MiB, '
                      f'growth {growth * 100:+.2f} % after {figures["warmup_s"]:g} s, slope '
                      f'{figures[f"rss_{role}_slope_kib_per_min"]:+.1f} KiB/min')
+    if 'step_cpu_ms_mean' in figures:
+        lines.append(f'step CPU time (4 processes) {figures["step_cpu_ms_mean"]:.3f} ms mean, '
+                     f'slope {figures["step_cpu_ms_slope_per_min"] * 1e3:+.2f} us/min, change '
+                     f'over the run {figures["step_cpu_change"] * 100:+.1f} %')
     lines.append(f'step wall time {figures["step_wall_ms_mean"]:.3f} ms mean, slope '
                  f'{figures["step_wall_ms_slope_per_min"] * 1e3:+.2f} us/min, change over the '
-                 f'run {figures["step_wall_change"] * 100:+.1f} %')
+                 f'run {figures["step_wall_change"] * 100:+.1f} %'
+                 + (f' (machine probe {figures["probe_ms_mean"]:.3f} ms, change '
+                    f'{figures["probe_change"] * 100:+.1f} %)' if 'probe_ms_mean' in figures
+                    else ''))
     lines.append(f'recorder queue (steps ahead of its ack) max {figures["recorder_queue_steps_max"]}'
                  f', mean {figures["recorder_queue_steps_mean"]:.1f}')
     lines.append(f'recorded / published {figures["recorded"]} / {figures["published"]}'
