@@ -22,3 +22,13 @@ def test_bench_quick_emits_the_figures_as_json():
     assert figures['machine']['cores'] >= 1
     assert figures['steps_100hz'] == 201 and figures['steps_1khz'] == 501
     assert set(figures['targets']) >= {'rtf_ge_10_100hz', 'zero_recorder_loss_1khz'}
+    events = figures['message_events_per_step_100hz']
+    # The plant sends its eight outputs each step; it receives the torque and the guidance
+    # command each step, and an acknowledgement every ack_every_steps (10).
+    assert events['plant']['sent'] == 8.0
+    assert events['plant']['received'] == 2.0 + (201 // 10) / 201
+    assert events['controller']['received'] == 3.0 + (201 // 10) / 201
+    budget = figures['step_budget_100hz']
+    assert set(budget) == {'plant', 'guidance', 'controller', 'recorder'}
+    for part in budget.values():
+        assert part['cpu_ms'] > 0 and part['compute_ms'] > 0

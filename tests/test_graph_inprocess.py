@@ -51,6 +51,22 @@ def test_lockstep_runs_are_identical(domain_id):
         assert first.tobytes() == second.tobytes()
 
 
+def test_commands_sent_ahead_leave_the_run_unchanged(domain_id):
+    """Lever 3: an open-loop replay ahead of the state changes no recorded value; a wrong
+    guidance rate only sends useless stamps (the command of each clock still goes out)."""
+    runs = {}
+    for lead, rate_hz in ((0, 100.0), (3, 100.0), (2, 30.0)):
+        _, data = run_graph(domain_id, plant={'duration_s': 2.0}, guidance={
+            'command_lead_steps': lead, 'control_rate_hz': rate_hz})
+        runs[lead] = data
+    final_ns = 200 * 10_000_000
+    assert max(runs[0].command) == final_ns
+    assert max(runs[3].command) == final_ns + 3 * 10_000_000    # sent ahead of the last state
+    for lead in (3, 2):
+        for first, second in zip(runs[0].aligned(), runs[lead].aligned()):
+            assert first.shape[0] == 201 and first.tobytes() == second.tobytes()
+
+
 def test_startup_fails_clearly_without_peers(ros_context):
     from rclpy.executors import SingleThreadedExecutor
     from rlv_plant.plant_node import PlantNode

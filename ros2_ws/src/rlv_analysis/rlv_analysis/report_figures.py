@@ -7,6 +7,7 @@ Each signal over the whole run beside a zoom on the first seconds of the transie
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from typing import TYPE_CHECKING
 
@@ -192,18 +193,42 @@ FIGURES = (
 )
 
 
-def write_figures(run: RunRecord, directory: str) -> list[tuple[str, str]]:
-    """PNG files written, as (file name, caption)."""
-    plt = pyplot()
+def write_figures(run: RunRecord, directory: str, workers: int | None = None
+                  ) -> list[tuple[str, str]]:
+    """PNG files written, as (file name, caption), in FIGURES order.
+
+    Rendering is pure CPU in one thread, so the figures are shared among ``workers``
+    forked processes (default: one per core): each inherits the loaded run and
+    matplotlib, nothing is pickled but the file names. Without fork: one by one.
+    """
+    pyplot()
     os.makedirs(directory, exist_ok=True)
-    written = []
-    for name, caption, plot in FIGURES:
-        fig = plot(plt, run)
-        if fig is None:
-            continue
-        try:
-            fig.savefig(os.path.join(directory, name), dpi=FIGURE_DPI)
-        finally:
-            plt.close(fig)
-        written.append((name, caption))
-    return written
+    workers = min(len(FIGURES), workers or os.cpu_count() or 1)
+    global _RENDERING
+    _RENDERING = (run, directory)
+    try:
+        if workers > 1 and 'fork' in multiprocessing.get_all_start_methods():
+            with multiprocessing.get_context('fork').Pool(workers) as pool:
+                results = pool.map(_render, range(len(FIGURES)), chunksize=1)
+        else:
+            results = [_render(index) for index in range(len(FIGURES))]
+    finally:
+        _RENDERING = None
+    return [result for result in results if result is not None]
+
+
+_RENDERING = None    # (run, directory) while write_figures runs: what forked workers see
+
+
+def _render(index: int) -> tuple[str, str] | None:
+    run, directory = _RENDERING
+    name, caption, plot = FIGURES[index]
+    plt = pyplot()
+    fig = plot(plt, run)
+    if fig is None:
+        return None
+    try:
+        fig.savefig(os.path.join(directory, name), dpi=FIGURE_DPI)
+    finally:
+        plt.close(fig)
+    return name, caption

@@ -49,8 +49,10 @@ def iter_raw_messages(path: str, topics=None, recover: bool = False):
     if summary is not None:
         try:
             with open(mcap_path, 'rb') as stream:
+                # File order: what the recorder wrote, in non-decreasing log time; asking
+                # the reader to merge chunks by log time cost more than decoding.
                 for _, channel, message in make_reader(stream).iter_messages(
-                        topics=None if wanted is None else list(wanted)):
+                        topics=None if wanted is None else list(wanted), log_time_order=False):
                     yield channel.topic, message
             return
         except (McapError, OSError, ValueError, EOFError, struct.error) as error:
@@ -103,22 +105,50 @@ def published_and_recorded(path: str, recover: bool = False) -> dict[str, tuple[
     return {topic: (count, recorded[topic]) for topic, count in published.items()}
 
 
-def _by_stamp(msgs, extract) -> dict[int, np.ndarray]:
-    return {contract.ns_from_stamp(msg.header.stamp): extract(msg) for msg in msgs}
+# The encapsulation the contract's codecs read (XCDR1, little endian): every rmw on the
+# machines we target writes it; anything else is decoded by rclpy instead.
+CDR_LITTLE_ENDIAN = b'\x00\x01'
+
+
+def read_stamped(path: str, topics, recover: bool = False, others=()
+                 ) -> tuple[dict[str, dict[int, tuple]], dict[str, list]]:
+    """One pass over the file: per stamped contract topic, stamp (ns) -> (x, y, z) (the
+    vector, or a wrench's torque), decoded by the topic's codec without building message
+    objects (the reading cost of a report was mostly rclpy's); plus the decoded messages
+    of ``others`` (e.g. the plant status), in file order."""
+    stamped = {topic.name: topic for topic in topics}
+    decoded = {topic.name: topic for topic in others}
+    series: dict[str, dict[int, tuple]] = {name: {} for name in stamped}
+    messages: dict[str, list] = {name: [] for name in decoded}
+    for name, message in iter_raw_messages(path, [*stamped, *decoded], recover):
+        if name in decoded:
+            messages[name].append(deserialize_message(message.data, decoded[name].msg_type))
+            continue
+        topic, data = stamped[name], message.data
+        if data[:2] == CDR_LITTLE_ENDIAN:
+            stamp_ns, x, y, z = topic.codec.decode(data)
+        else:
+            msg = deserialize_message(data, topic.msg_type)
+            vector = msg.wrench.torque if hasattr(msg, 'wrench') else msg.vector
+            stamp_ns, x, y, z = contract.ns_from_stamp(msg.header.stamp), vector.x, vector.y, \
+                vector.z
+        series[name][stamp_ns] = (x, y, z)
+    return series, messages
+
+
+SERIES_TOPICS = (contract.ATTITUDE, contract.BODY_RATE, contract.GUIDANCE_COMMAND,
+                 contract.TORQUE_COMMAND, contract.APPLIED_TORQUE)
 
 
 def load_series(path: str, recover: bool = False) -> tuple[RunSeries, list]:
     """Series aligned on the steps that have every signal; plus the plant status list."""
-    topics = (contract.ATTITUDE, contract.BODY_RATE, contract.GUIDANCE_COMMAND,
-              contract.TORQUE_COMMAND, contract.APPLIED_TORQUE, contract.PLANT_STATUS)
-    messages = read_topics(path, topics, recover)
-    vec = lambda m: np.array((m.vector.x, m.vector.y, m.vector.z))  # noqa: E731
-    tq = lambda m: np.array((m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z))  # noqa
-    attitude = _by_stamp(messages[contract.ATTITUDE.name], vec)
-    rate = _by_stamp(messages[contract.BODY_RATE.name], vec)
-    command = _by_stamp(messages[contract.GUIDANCE_COMMAND.name], vec)
-    torque = _by_stamp(messages[contract.TORQUE_COMMAND.name], tq)
-    applied = _by_stamp(messages[contract.APPLIED_TORQUE.name], tq)
+    stamped, messages = read_stamped(path, SERIES_TOPICS, recover, [contract.PLANT_STATUS])
+    return series_from(stamped, path), messages[contract.PLANT_STATUS.name]
+
+
+def series_from(stamped: dict[str, dict[int, tuple]], path: str) -> RunSeries:
+    """The RunSeries of ``read_stamped``'s result (it must hold SERIES_TOPICS)."""
+    attitude, rate, command, torque, applied = (stamped[t.name] for t in SERIES_TOPICS)
     stamps = sorted(set(attitude) & set(rate) & set(command) & set(torque) & set(applied))
     if not stamps:
         raise RunDataError(f'{path}: the recording holds no complete control step')
@@ -129,14 +159,18 @@ def load_series(path: str, recover: bool = False) -> tuple[RunSeries, list]:
         torque_command_Nm=np.array([torque[s] for s in stamps]),
         applied_torque_Nm=np.array([applied[s] for s in stamps]),
         body_rate_radps=np.array([rate[s] for s in stamps]))
-    return series, messages[contract.PLANT_STATUS.name]
+    return series
 
 
 def state_stream_digest(path: str) -> str:
     """SHA-256 of the decoded attitude, body-rate, commanded and applied torque streams
     (stamps included): equal digests mean bit-identical runs."""
+    return series_digest(load_series(path)[0])
+
+
+def series_digest(series: RunSeries) -> str:
+    """``state_stream_digest`` of series already loaded."""
     import hashlib
-    series, _ = load_series(path)
     digest = hashlib.sha256()
     for array in (series.time_s, series.attitude_rad, series.body_rate_radps,
                   series.torque_command_Nm, series.applied_torque_Nm):

@@ -20,6 +20,16 @@ class RunDataError(RuntimeError):
 BAG_DIR_NAME = 'bag'
 
 
+# libyaml's safe loader where PyYAML was built with it: the same documents, ~10x faster
+# (a run's metadata.yaml is read at every look into its bag).
+SAFE_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
+def load_yaml(stream):
+    """``yaml.safe_load`` through SAFE_LOADER."""
+    return yaml.load(stream, Loader=SAFE_LOADER)
+
+
 def bag_directory(run_dir: str) -> str:
     """Where a run keeps its bag: ``RUN_DIR/bag``."""
     return os.path.join(run_dir, BAG_DIR_NAME)
@@ -46,7 +56,7 @@ def _first_listed_file(bag_dir: str) -> str | None:
     """The first file metadata.yaml lists, if it exists (rosbag2 reads the bag this way)."""
     try:
         with open(os.path.join(bag_dir, 'metadata.yaml'), encoding='utf-8') as handle:
-            info = yaml.safe_load(handle)['rosbag2_bagfile_information']
+            info = load_yaml(handle)['rosbag2_bagfile_information']
         path = os.path.join(bag_dir, info['relative_file_paths'][0])
     except (OSError, yaml.YAMLError, TypeError, KeyError, IndexError):
         return None

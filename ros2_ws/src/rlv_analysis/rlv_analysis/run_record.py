@@ -15,8 +15,9 @@ import numpy as np
 import yaml
 
 from rlv_analysis.metrics import RunSeries, compute_metrics
-from rlv_analysis.run_data import RunDataError, find_mcap, load_series, read_topics
-from rlv_analysis.run_layout import BAG_DIR_NAME, bag_directory
+from rlv_analysis.run_data import (SERIES_TOPICS, RunDataError, find_mcap, read_stamped,
+                                   series_from)
+from rlv_analysis.run_layout import BAG_DIR_NAME, bag_directory, load_yaml
 from rlv_common import contract
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 
@@ -83,7 +84,7 @@ def run_directory(path: str) -> str:
 def _read_yaml(path: str):
     try:
         with open(path, encoding='utf-8') as handle:
-            return yaml.safe_load(handle)
+            return load_yaml(handle)
     except FileNotFoundError:
         return None
     except (OSError, yaml.YAMLError) as error:
@@ -157,20 +158,11 @@ def read_settings(run_dir: str, summary: dict) -> RunSettings:
         params=params)
 
 
-def _aligned(messages: list, stamps_ns: np.ndarray, extract) -> np.ndarray | None:
-    if not messages:
+def _aligned(by_stamp: dict, stamps_ns: np.ndarray) -> np.ndarray | None:
+    if not by_stamp:
         return None
-    by_stamp = {contract.ns_from_stamp(m.header.stamp): extract(m) for m in messages}
-    missing = np.full(3, np.nan)
-    return np.array([by_stamp.get(int(s), missing) for s in stamps_ns])
-
-
-def _vector(msg) -> np.ndarray:
-    return np.array((msg.vector.x, msg.vector.y, msg.vector.z))
-
-
-def _torque(msg) -> np.ndarray:
-    return np.array((msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z))
+    missing = (np.nan, np.nan, np.nan)
+    return np.array([by_stamp.get(int(s), missing) for s in stamps_ns], dtype=float)
 
 
 def load_run(path: str, recover: bool = False) -> RunRecord:
@@ -180,15 +172,16 @@ def load_run(path: str, recover: bool = False) -> RunRecord:
     """
     run_dir = run_directory(path)
     mcap = find_mcap(run_dir)
-    series, statuses = load_series(run_dir, recover)
+    # One pass over the file for every topic the report shows.
+    stamped, messages = read_stamped(run_dir, SERIES_TOPICS + tuple(EXTRA_TOPICS.values()),
+                                     recover, [contract.PLANT_STATUS])
+    series = series_from(stamped, run_dir)
+    statuses = messages[contract.PLANT_STATUS.name]
     summary = read_summary(run_dir)
     settings = read_settings(run_dir, summary)
-    messages = read_topics(run_dir, EXTRA_TOPICS.values(), recover)
     stamps_ns = np.round(series.time_s * 1e9).astype(np.int64)
-    extras = {}
-    for key, topic in EXTRA_TOPICS.items():
-        extract = _torque if topic.msg_type.__name__ == 'WrenchStamped' else _vector
-        extras[key] = _aligned(messages.get(topic.name, []), stamps_ns, extract)
+    extras = {key: _aligned(stamped[topic.name], stamps_ns)
+              for key, topic in EXTRA_TOPICS.items()}
     run_metrics = compute_metrics(series, None if settings.torque_limit_upper_Nm is None
                                   else np.array(settings.torque_limit_upper_Nm))
     return RunRecord(run_dir=run_dir, mcap=mcap, series=series, statuses=statuses,

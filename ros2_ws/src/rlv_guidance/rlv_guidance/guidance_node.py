@@ -1,7 +1,12 @@
 """Guidance node: replays a command profile, one command per plant step.
 
 On every ``/clock`` tick t_k it publishes ``/rlv/guidance/command`` stamped
-t_k with the profile's [alpha_c, beta_c, sigma_c] at t_k (rad).
+t_k with the profile's [alpha_c, beta_c, sigma_c] at t_k (rad). The replay is
+open loop, so with ``command_lead_steps`` = L > 0 it publishes the commands up
+to t_k + L periods instead: the controller (which keeps commands by stamp) then
+holds the command of a step before its state arrives, and the guidance hop
+leaves the lockstep cycle's critical path. Each stamp goes out once; the
+command of t_k itself is always sent, whatever the period.
 """
 
 from __future__ import annotations
@@ -9,6 +14,7 @@ from __future__ import annotations
 from rclpy.node import Node
 
 from rlv_common import contract
+from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
                                reject_undeclared)
@@ -18,6 +24,11 @@ from rlv_guidance.command_profile import ProfileError, load_profile, resolve_pro
 PARAMETERS = PEER_PARAMETERS + (
     ParameterSpec('profile_file', 'reference', 'guidance CSV: a path, or the name of a profile '
                   'shipped in share/rlv_guidance/profiles (reference, long_reversals)'),
+    ParameterSpec('command_lead_steps', 0, 'publish the commands of this many later steps '
+                  'ahead of the state (open-loop replay; 0: answer each step)', 0,
+                  contract.CONTROL_LOOP_DEPTH // 4),
+    ParameterSpec('control_rate_hz', 100.0, 'control rate in Hz (the plant\'s): the stamps of '
+                  'the commands sent ahead', 1.0, 10000.0),
 )
 
 
@@ -30,6 +41,12 @@ class GuidanceNode(LockstepPeer, Node):
             self.profile = load_profile(resolve_profile_path(values['profile_file']))
         except ProfileError as error:
             raise ConfigurationError(str(error)) from None
+        try:
+            self.period_ns = period_ns_from_rate(values['control_rate_hz'])
+        except ValueError as error:
+            raise ConfigurationError(str(error)) from None
+        self.lead_steps = values['command_lead_steps']
+        self.sent_ahead_ns: set[int] = set()     # stamps later than the last clock, sent
         self.command_publisher = self.create_publisher(
             contract.GUIDANCE_COMMAND.msg_type, contract.GUIDANCE_COMMAND.name,
             contract.GUIDANCE_COMMAND.qos)
@@ -46,9 +63,19 @@ class GuidanceNode(LockstepPeer, Node):
     def on_clock(self, data: bytes) -> None:
         self.note_plant_alive()
         time_ns = contract.CLOCK.codec.decode(data)
-        command = self.profile.command_at(time_ns * 1e-9)
+        if time_ns not in self.sent_ahead_ns:
+            self.publish_command(time_ns)
+        self.sent_ahead_ns = {ns for ns in self.sent_ahead_ns if ns > time_ns}
+        for lead in range(1, self.lead_steps + 1):
+            stamp_ns = time_ns + lead * self.period_ns
+            if stamp_ns not in self.sent_ahead_ns:
+                self.publish_command(stamp_ns)
+                self.sent_ahead_ns.add(stamp_ns)
+
+    def publish_command(self, stamp_ns: int) -> None:
+        command = self.profile.command_at(stamp_ns * 1e-9)
         self.command_publisher.publish(
-            contract.GUIDANCE_COMMAND.codec.encode(time_ns, *command.tolist()))
+            contract.GUIDANCE_COMMAND.codec.encode(stamp_ns, *command.tolist()))
 
 
 main = main_for(GuidanceNode, 'guidance')

@@ -134,14 +134,24 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
     lost = sum(max(0, published - recorded) for published, recorded in counts.values())
     steps = int(values['steps'])
     messages_per_step = {topic: published / steps for topic, (published, _) in counts.items()}
-    cpu_ms_per_step = {}
+    recorded_per_topic = {}
+    for topic, _ in iter_raw_messages(out_dir, [t.name for t in contract.TOPOLOGY]):
+        recorded_per_topic[topic] = recorded_per_topic.get(topic, 0) + 1
+    # The recorder records no ack of its own: it sends one every ack_every_steps steps.
+    from rlv_sil.scenario import read_params_file
+    ack_every = read_params_file(os.path.join(out_dir, 'params', 'recorder.yaml'),
+                                 'recorder').get('ack_every_steps', 10)
+    recorded_per_topic[contract.RECORDER_ACK.name] = steps // int(ack_every)
+    events = message_events_per_step(recorded_per_topic, steps)
+    cpu_ms_per_step, cpu_s = {}, {}
     for role in ('plant', 'guidance', 'controller', 'recorder'):
         node = status_file.read(os.path.join(out_dir, 'status'), role) or {}
         if 'cpu_user_s' in node:
-            cpu_ms_per_step[role] = ((node['cpu_user_s'] + node['cpu_system_s']) * 1e3
-                                     / int(values['steps']))
+            cpu_s[role] = node['cpu_user_s'] + node['cpu_system_s']
+            cpu_ms_per_step[role] = cpu_s[role] * 1e3 / int(values['steps'])
     return {
         'cycle_median_ms': float(np.median(cycles_ms)),
+        'cycle_mean_ms': summary['timing']['stepping_s'] * 1e3 / int(values['steps']),
         'cycle_p99_ms': percentile(cycles_ms, 99),
         'steps': int(values['steps']),
         'rtf': summary['timing']['rtf_stepping'],
@@ -151,8 +161,23 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         'lost': lost,
         'mcap_bytes': os.path.getsize(find_mcap(out_dir)),
         'cpu_ms_per_step': cpu_ms_per_step,
+        'cpu_s': cpu_s,
         'messages_per_step': messages_per_step,
+        'message_events_per_step': events,
     }
+
+
+def message_events_per_step(messages_per_topic: dict[str, int], steps: int) -> dict:
+    """Per role: messages sent and received per step (each reader of a topic receives it;
+    the topology is the contract's)."""
+    from rlv_common import contract
+    events = {role: {'sent': 0.0, 'received': 0.0} for role in contract.ALL_ROLES}
+    for topic, (publisher, subscribers) in contract.TOPOLOGY.items():
+        per_step = messages_per_topic.get(topic.name, 0) / max(steps, 1)
+        events[publisher]['sent'] += per_step
+        for role in subscribers:
+            events[role]['received'] += per_step
+    return events
 
 
 def sil_end_to_end(out_dir: str) -> dict:
@@ -214,6 +239,8 @@ def in_process_costs(repeats: int) -> dict:
                                              'compiled'),
         'kernel_load_s': kernel_load_s(),
     }
+    result['guidance_command_ms'] = guidance_command_ms(repeats)
+    result['recorder_write_ms_per_message'] = recorder_write_ms(repeats * 10)
     for name in ('cabftsmc', 'abftsmc', 'bosmc'):
         law = make_law(name, {}, inertia, 0.01)
         started = time.perf_counter()
@@ -223,10 +250,64 @@ def in_process_costs(repeats: int) -> dict:
     return result
 
 
+def guidance_command_ms(repeats: int) -> float:
+    """One guidance command: the profile's value at a step, CDR-packed."""
+    from rlv_common import contract
+    from rlv_guidance.command_profile import load_profile, resolve_profile_path
+    profile = load_profile(resolve_profile_path('reference'))
+    started = time.perf_counter()
+    for step in range(repeats):
+        contract.GUIDANCE_COMMAND.codec.encode(step * 10_000_000,
+                                               *profile.command_at(step * 0.01).tolist())
+    return (time.perf_counter() - started) / repeats * 1e3
+
+
+def recorder_write_ms(repeats: int) -> float:
+    """One message into the bag (the recorder's own work per message, no ROS)."""
+    from rlv_common import contract
+    from rlv_sil.bag_writer import BagWriter
+    data = contract.ATTITUDE.codec.encode(0, 1.0, 2.0, 3.0)
+    with tempfile.TemporaryDirectory(prefix='rlv_bench_bag_') as work:
+        bag = BagWriter(os.path.join(work, 'bag'), lambda name, type_name: ([], ''), 'jazzy')
+        record = bag.add_topic(contract.ATTITUDE.name, contract.ATTITUDE.type_name)
+        started = time.perf_counter()
+        for step in range(repeats):
+            bag.write(record, data, step, step)
+        elapsed = time.perf_counter() - started
+        bag.close({})
+    return elapsed / repeats * 1e3
+
+
+def step_budget(full: dict, short: dict, costs: dict) -> dict:
+    """Per process, ms per step of stepping (start-up CPU removed with a 1-step run):
+    CPU, of which compute (the in-process costs) and messaging (executor, rmw, CDR: the
+    rest), and the wall time of a cycle it spends not running (waiting)."""
+    events = full['message_events_per_step']
+    compute_ms = {
+        'plant': costs['plant_step_ms_100hz_python'],
+        'guidance': costs['guidance_command_ms'],
+        'controller': costs['cabftsmc_step_ms_100hz'],
+        'recorder': costs['recorder_write_ms_per_message'] * events['recorder']['received'],
+    }
+    budget = {}
+    for role, compute in compute_ms.items():
+        if role not in full['cpu_s'] or role not in short['cpu_s']:
+            continue
+        cpu = ((full['cpu_s'][role] - short['cpu_s'][role]) * 1e3
+               / max(full['steps'] - short['steps'], 1))
+        budget[role] = {'cpu_ms': cpu, 'compute_ms': compute,
+                        'messaging_ms': max(cpu - compute, 0.0),
+                        'waiting_ms': max(full['cycle_mean_ms'] - cpu, 0.0),
+                        'events': events[role]['sent'] + events[role]['received']}
+    return budget
+
+
 LEVERS = {
     'baseline (events executor, all topics)': ({}, []),
     'lever 1 before: 10 RK4 sub-steps (1 ms)': ({}, ['--set-plant', 'integration_substeps=10']),
     'lever 2: compiled plant (numba)': ({'RLV_PLANT_KERNEL': 'compiled'}, []),
+    'lever 3: guidance 1 step ahead': ({}, ['--set-scenario', 'guidance_lead_steps=1']),
+    'lever 3: guidance 4 steps ahead': ({}, ['--set-scenario', 'guidance_lead_steps=4']),
     'lever 5: composed (one process)': ({}, ['--composed']),
     'SingleThreadedExecutor': ({'RLV_EXECUTOR': 'single'}, []),
     'no controller diagnostics': ({}, ['--set-controller', 'publish_diagnostics=false']),
@@ -250,6 +331,8 @@ def write_lever_scenario(directory: str, overrides: list[str]) -> list[str]:
         value = yaml.safe_load(value)
         if flag == '--set-plant':
             scenario['plant'][key] = value
+        elif flag == '--set-scenario':
+            scenario[key] = value
         elif flag == '--set-controller':
             scenario['controller_gains'][key] = value
         else:
@@ -284,9 +367,10 @@ def main(argv=None) -> int:
         lock.close()
         durations = {'100hz': (100.0, 2.0 if quick else 20.0),
                      '1khz': (1000.0, 0.5 if quick else 20.0)}
+        runs = {}
         for label, (rate, duration) in durations.items():
             log(f'bench: graph at {label} for {duration} s simulated ...')
-            run = run_graph(os.path.join(work, label), rate, duration)
+            run = runs[label] = run_graph(os.path.join(work, label), rate, duration)
             figures[f'cycle_median_ms_{label}'] = run['cycle_median_ms']
             figures[f'cycle_p99_ms_{label}'] = run['cycle_p99_ms']
             figures[f'ratio_{label}'] = run['cycle_median_ms'] / figures['floor_rtt_median_ms']
@@ -298,10 +382,14 @@ def main(argv=None) -> int:
             figures[f'mcap_bytes_per_sim_s_{label}'] = run['mcap_bytes'] / duration
             figures[f'cpu_ms_per_step_{label}'] = run['cpu_ms_per_step']
             figures[f'messages_per_step_{label}'] = run['messages_per_step']
+            figures[f'message_events_per_step_{label}'] = run['message_events_per_step']
             if label == '100hz':
                 figures['startup_s'] = run['startup_s']
         log('bench: in-process costs ...')
         figures.update(in_process_costs(50 if quick else 500))
+        log('bench: a 1-step run (the start-up CPU to subtract) ...')
+        figures['step_budget_100hz'] = step_budget(
+            runs['100hz'], run_graph(os.path.join(work, 'one_step'), 100.0, 0.01), figures)
         if args.levers:
             figures['levers_100hz'] = {}
             for name, (env_overrides, overrides) in LEVERS.items():
@@ -358,13 +446,23 @@ def format_table(figures: dict) -> str:
     rows.append(('start-up (command start to first step)', 's', f"{figures['startup_s']:.2f}"))
     rows.append(('messages per step (100 Hz, published by the plant, controller)', 'msgs',
                  f"{sum(figures.get('messages_per_step_100hz', {}).values()):.1f}"))
+    events = figures.get('message_events_per_step_100hz', {})
+    rows.append(('message events per step at 100 Hz, sent/received', 'msgs',
+                 ', '.join(f"{role} {count['sent']:.1f}/{count['received']:.1f}"
+                           for role, count in events.items())))
+    for role, part in figures.get('step_budget_100hz', {}).items():
+        rows.append((f'per step at 100 Hz, {role}: CPU = compute + messaging; waiting', 'ms',
+                     f"{part['cpu_ms']:.2f} = {part['compute_ms']:.2f} + "
+                     f"{part['messaging_ms']:.2f}; {part['waiting_ms']:.2f}"))
     for key, label in (('plant_step_ms_100hz_python_10_substeps',
                         'plant step, pure Python, 10 RK4 sub-steps (before)'),
                        ('plant_step_ms_100hz_python', 'plant step, pure Python, 1 sub-step'),
                        ('plant_step_ms_100hz', 'plant step, compiled, 1 sub-step'),
                        ('cabftsmc_step_ms_100hz', 'cabftsmc step'),
                        ('abftsmc_step_ms_100hz', 'abftsmc step'),
-                       ('bosmc_step_ms_100hz', 'bosmc step')):
+                       ('bosmc_step_ms_100hz', 'bosmc step'),
+                       ('guidance_command_ms', 'guidance command'),
+                       ('recorder_write_ms_per_message', 'recorder bag write, one message')):
         rows.append((f'in-process {label} (no ROS)', 'ms', f'{figures[key]:.3f}'))
     rows.append(('numba import + cached kernel load, fresh process', 's',
                  f"{figures['kernel_load_s']:.2f}"))

@@ -340,6 +340,8 @@ def scenario_document(scenario: scenarios.Scenario) -> dict:
                 'plant': scenario.plant, 'controller_gains': scenario.controller_gains}
     if scenario.law_torque_limit_Nm is not None:
         document['law_torque_limit_Nm'] = scenario.law_torque_limit_Nm
+    if scenario.guidance_lead_steps is not None:
+        document['guidance_lead_steps'] = scenario.guidance_lead_steps
     return document
 
 

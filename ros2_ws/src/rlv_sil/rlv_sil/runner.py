@@ -287,8 +287,7 @@ def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
                   launch_time_ns=None) -> dict:
     # Imported here: reading MCAP pulls in rclpy's serialisation, not needed before.
     from rlv_analysis.metrics import compute_metrics
-    from rlv_analysis.run_data import (find_mcap, iter_raw_messages, load_series,
-                                       state_stream_digest)
+    from rlv_analysis.run_data import find_mcap, iter_raw_messages, load_series, series_digest
     from rlv_common import contract
     series, statuses = load_series(run_dir)
     final = statuses[-1] if statuses else None
@@ -320,7 +319,7 @@ def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
                    'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
                    'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')},
         'metrics': metrics,
-        'state_digest_sha256': state_stream_digest(run_dir),
+        'state_digest_sha256': series_digest(series),
         'mcap': find_mcap(run_dir),
     }
 

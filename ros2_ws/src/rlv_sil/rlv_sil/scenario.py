@@ -20,13 +20,14 @@ import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
 from rlv_analysis.run_layout import bag_directory
-from rlv_common import reference_vehicle
+from rlv_common import protocol, reference_vehicle
 from rlv_common.params import ConfigurationError
 
 SCENARIO_KEYS = {'name', 'description', 'duration_s', 'control_rate_hz', 'mode', 'guidance',
                  'controller', 'plant', 'controller_gains', 'realtime_factor',
-                 'law_torque_limit_Nm'}
+                 'law_torque_limit_Nm', 'guidance_lead_steps'}
 MODES = ('lockstep', 'realtime')
+MAX_GUIDANCE_LEAD_STEPS = protocol.CONTROL_LOOP_DEPTH // 4    # the guidance node's own bound
 # The law's design bound when the plant applies no limit: the top of the law's
 # parameter range, i.e. the law never sees its command as saturated.
 UNLIMITED_LAW_BOUND_NM = 1.0e9
@@ -53,6 +54,7 @@ class Scenario:
     controller: str
     realtime_factor: float = 1.0
     law_torque_limit_Nm: float | None = None     # None: the law designs for the plant's limit
+    guidance_lead_steps: int | None = None      # None: the guidance node's command_lead_steps
     plant: dict = field(default_factory=dict)
     controller_gains: dict = field(default_factory=dict)
     source: str = ''
@@ -122,6 +124,11 @@ def validate(scenario: Scenario, where: str) -> None:
         number(key)
     if scenario.law_torque_limit_Nm is not None:
         number('law_torque_limit_Nm')
+    lead = scenario.guidance_lead_steps
+    if lead is not None and (isinstance(lead, bool) or not isinstance(lead, int)
+                             or not 0 <= lead <= MAX_GUIDANCE_LEAD_STEPS):
+        raise ConfigurationError(f'{where}: guidance_lead_steps must be an integer in '
+                                 f'[0, {MAX_GUIDANCE_LEAD_STEPS}], got {lead!r}')
     if 'torque_limit_Nm' in scenario.controller_gains:
         raise ConfigurationError(f"{where}: controller_gains.torque_limit_Nm: the law's design "
                                  f"bound follows the plant's limit; set law_torque_limit_Nm to "
@@ -236,7 +243,10 @@ def node_parameter_files(scenario: Scenario, run_dir: str, graph_roles) -> dict[
                   'lockstep_peers': [role for role in graph_roles if role != 'plant']})
     guidance = read_params_file(os.path.join(share_dir('rlv_guidance'), 'config',
                                              'guidance.yaml'), 'guidance')
-    guidance.update({'profile_file': scenario.guidance, 'graph_roles': list(graph_roles)})
+    guidance.update({'profile_file': scenario.guidance, 'graph_roles': list(graph_roles),
+                     'control_rate_hz': scenario.control_rate_hz})
+    if scenario.guidance_lead_steps is not None:
+        guidance['command_lead_steps'] = scenario.guidance_lead_steps
     gains_file = os.path.join(share_dir('rlv_controller'), 'config',
                               f'{scenario.controller}.yaml')
     controller = read_params_file(gains_file, 'controller') if os.path.isfile(gains_file) else {}
