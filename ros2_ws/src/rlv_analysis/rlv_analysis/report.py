@@ -195,11 +195,14 @@ def _write_atomic(path: str, text: str) -> None:
     os.replace(temporary, path)
 
 
-def write_report(run_dir: str, figures: bool = True, recover: bool = False) -> dict:
-    """Write summary.json, report.md and figures/ of a run directory; return the summary."""
+def write_report(run_dir: str, figures: bool = True, recover: bool = False,
+                 figure_workers: int | None = None) -> dict:
+    """Write summary.json, report.md and figures/ of a run directory; return the summary.
+    ``figure_workers``: processes rendering the figures (default one per core)."""
     run = load_run(run_dir, recover)
     directory = run.run_dir
-    written = write_figures(run, os.path.join(directory, FIGURE_DIR)) if figures else []
+    written = (write_figures(run, os.path.join(directory, FIGURE_DIR), figure_workers)
+               if figures else [])
     summary = updated_summary(run)
     summary['report'] = {'markdown': 'report.md',
                          'figures': [f'{FIGURE_DIR}/{name}' for name, _ in written]}
@@ -216,6 +219,9 @@ def parse_args(argv):
                     'recorded SIL run directory.')
     parser.add_argument('run_dir', metavar='RUN_DIR', help='run directory (or its .mcap file)')
     parser.add_argument('--no-figures', action='store_true', help='metrics and report.md only')
+    parser.add_argument('--figure-workers', type=int, metavar='N',
+                        help='processes rendering the figures (default: one per core; 1: in '
+                             'this process, one by one)')
     parser.add_argument('--recover', action='store_true',
                         help='report an unfinalized recording (the recorder was killed) from '
                              'its complete chunks')
@@ -224,8 +230,12 @@ def parse_args(argv):
 
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.figure_workers is not None and args.figure_workers < 1:
+        print('report: error: --figure-workers must be at least 1', file=sys.stderr)
+        return EXIT_USAGE
     try:
-        summary = write_report(args.run_dir, figures=not args.no_figures, recover=args.recover)
+        summary = write_report(args.run_dir, figures=not args.no_figures, recover=args.recover,
+                               figure_workers=args.figure_workers)
     except (RunDataError, OSError) as error:
         print(f'report: error: {error}', file=sys.stderr)
         return EXIT_FAILED

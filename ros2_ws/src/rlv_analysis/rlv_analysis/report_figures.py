@@ -201,9 +201,15 @@ def write_figures(run: RunRecord, directory: str, workers: int | None = None
     forked processes (default: one per core): each inherits the loaded run and
     matplotlib, nothing is pickled but the file names. Without fork: one by one.
     """
-    pyplot()
+    plt = pyplot()
     os.makedirs(directory, exist_ok=True)
     workers = min(len(FIGURES), workers or os.cpu_count() or 1)
+    if workers > 1:
+        # Load the fonts and the renderer once here, not once per forked worker.
+        warm_up = plt.figure(figsize=(1, 1))
+        warm_up.text(0.5, 0.5, 'α [°] 0.1')
+        warm_up.canvas.draw()
+        plt.close(warm_up)
     global _RENDERING
     _RENDERING = (run, directory)
     try:

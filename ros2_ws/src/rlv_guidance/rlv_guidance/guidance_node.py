@@ -5,8 +5,9 @@ t_k with the profile's [alpha_c, beta_c, sigma_c] at t_k (rad). The replay is
 open loop, so with ``command_lead_steps`` = L > 0 it publishes the commands up
 to t_k + L periods instead: the controller (which keeps commands by stamp) then
 holds the command of a step before its state arrives, and the guidance hop
-leaves the lockstep cycle's critical path. Each stamp goes out once; the
-command of t_k itself is always sent, whatever the period.
+leaves the lockstep cycle's critical path. Each stamp goes out once, none
+past the run's last step (``duration_s``); the command of t_k itself is
+always sent, whatever the period.
 """
 
 from __future__ import annotations
@@ -24,11 +25,13 @@ from rlv_guidance.command_profile import ProfileError, load_profile, resolve_pro
 PARAMETERS = PEER_PARAMETERS + (
     ParameterSpec('profile_file', 'reference', 'guidance CSV: a path, or the name of a profile '
                   'shipped in share/rlv_guidance/profiles (reference, long_reversals)'),
-    ParameterSpec('command_lead_steps', 0, 'publish the commands of this many later steps '
+    ParameterSpec('command_lead_steps', 2, 'publish the commands of this many later steps '
                   'ahead of the state (open-loop replay; 0: answer each step)', 0,
                   contract.CONTROL_LOOP_DEPTH // 4),
     ParameterSpec('control_rate_hz', 100.0, 'control rate in Hz (the plant\'s): the stamps of '
                   'the commands sent ahead', 1.0, 10000.0),
+    ParameterSpec('duration_s', 20.0, 'run length in s (the plant\'s): no command is sent '
+                  'ahead past the last step', 0.0, 1.0e5),
 )
 
 
@@ -46,6 +49,7 @@ class GuidanceNode(LockstepPeer, Node):
         except ValueError as error:
             raise ConfigurationError(str(error)) from None
         self.lead_steps = values['command_lead_steps']
+        self.last_step_ns = round(values['duration_s'] * 1e9 / self.period_ns) * self.period_ns
         self.sent_ahead_ns: set[int] = set()     # stamps later than the last clock, sent
         self.command_publisher = self.create_publisher(
             contract.GUIDANCE_COMMAND.msg_type, contract.GUIDANCE_COMMAND.name,
@@ -68,7 +72,7 @@ class GuidanceNode(LockstepPeer, Node):
         self.sent_ahead_ns = {ns for ns in self.sent_ahead_ns if ns > time_ns}
         for lead in range(1, self.lead_steps + 1):
             stamp_ns = time_ns + lead * self.period_ns
-            if stamp_ns not in self.sent_ahead_ns:
+            if stamp_ns <= self.last_step_ns and stamp_ns not in self.sent_ahead_ns:
                 self.publish_command(stamp_ns)
                 self.sent_ahead_ns.add(stamp_ns)
 

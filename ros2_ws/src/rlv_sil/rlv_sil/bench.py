@@ -182,19 +182,29 @@ def message_events_per_step(messages_per_topic: dict[str, int], steps: int) -> d
 
 def sil_end_to_end(out_dir: str) -> dict:
     """``scripts/sil.sh`` for the 20 s reference, launch to exit, and the report's share."""
+    # The script itself (bootstrap check and environment included) when the checkout is known.
+    script = os.path.join(os.environ.get('RLV_ROOT', ''), 'scripts', 'sil.sh')
+    command = ([script] if os.environ.get('RLV_ROOT') and os.path.isfile(script)
+               else [sys.executable, '-m', 'rlv_sil.sil_runner'])
     started = time.perf_counter()
-    subprocess.run([sys.executable, '-m', 'rlv_sil.sil_runner', '--out', out_dir],
-                   capture_output=True, text=True, check=True, stdin=subprocess.DEVNULL,
-                   timeout=3600)
+    subprocess.run([*command, '--out', out_dir], capture_output=True, text=True, check=True,
+                   stdin=subprocess.DEVNULL, timeout=3600)
     wall_s = time.perf_counter() - started
     with open(os.path.join(out_dir, 'summary.json'), encoding='utf-8') as handle:
         timing = json.load(handle)['timing']
-    from rlv_analysis.report import write_report
-    started = time.perf_counter()
-    write_report(out_dir)                       # again, alone: the report's own cost
+    # The report again, alone, as a process of its own (what scripts/report.sh costs),
+    # with the figures shared among the cores (the default) and one by one (lever 6 before).
+    report_s = {}
+    for label, extra in (('parallel', []), ('serial', ['--figure-workers', '1'])):
+        started = time.perf_counter()
+        subprocess.run([sys.executable, '-m', 'rlv_analysis.report', out_dir, *extra],
+                       capture_output=True, text=True, check=True, stdin=subprocess.DEVNULL,
+                       timeout=600)
+        report_s[label] = time.perf_counter() - started
     return {'sil_wall_s': wall_s, 'sil_graph_wall_s': timing['wall_s'],
             'sil_startup_s': timing['startup_s'], 'sil_stepping_s': timing['stepping_s'],
-            'sil_report_s': time.perf_counter() - started}
+            'sil_report_s': report_s['parallel'],
+            'sil_report_serial_figures_s': report_s['serial']}
 
 
 # ----------------------------------------------------------- (e) physics floor
@@ -306,7 +316,8 @@ LEVERS = {
     'baseline (events executor, all topics)': ({}, []),
     'lever 1 before: 10 RK4 sub-steps (1 ms)': ({}, ['--set-plant', 'integration_substeps=10']),
     'lever 2: compiled plant (numba)': ({'RLV_PLANT_KERNEL': 'compiled'}, []),
-    'lever 3: guidance 1 step ahead': ({}, ['--set-scenario', 'guidance_lead_steps=1']),
+    'lever 3 before: guidance answers each step (lead 0)': (
+        {}, ['--set-scenario', 'guidance_lead_steps=0']),
     'lever 3: guidance 4 steps ahead': ({}, ['--set-scenario', 'guidance_lead_steps=4']),
     'lever 5: composed (one process)': ({}, ['--composed']),
     'SingleThreadedExecutor': ({'RLV_EXECUTOR': 'single'}, []),
@@ -469,6 +480,8 @@ def format_table(figures: dict) -> str:
     if 'sil_wall_s' in figures:
         rows.append(('scripts/sil.sh end to end (launch to exit, report included)', 's',
                      f"{figures['sil_wall_s']:.2f}"))
+        rows.append(('report alone: figures on one process per core / one by one', 's',
+                     f"{figures['sil_report_s']:.2f} / {figures['sil_report_serial_figures_s']:.2f}"))
         rows.append(('  of which graph / start-up / stepping / report', 's',
                      f"{figures['sil_graph_wall_s']:.2f} / {figures['sil_startup_s']:.2f} / "
                      f"{figures['sil_stepping_s']:.2f} / {figures['sil_report_s']:.2f}"))

@@ -244,7 +244,8 @@ def node_parameter_files(scenario: Scenario, run_dir: str, graph_roles) -> dict[
     guidance = read_params_file(os.path.join(share_dir('rlv_guidance'), 'config',
                                              'guidance.yaml'), 'guidance')
     guidance.update({'profile_file': scenario.guidance, 'graph_roles': list(graph_roles),
-                     'control_rate_hz': scenario.control_rate_hz})
+                     'control_rate_hz': scenario.control_rate_hz,
+                     'duration_s': scenario.duration_s})
     if scenario.guidance_lead_steps is not None:
         guidance['command_lead_steps'] = scenario.guidance_lead_steps
     gains_file = os.path.join(share_dir('rlv_controller'), 'config',
