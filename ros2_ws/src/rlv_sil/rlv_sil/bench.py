@@ -12,10 +12,13 @@ Measured in one run on one machine:
     time (command start to first step); (e) in-process cost of one plant step
     and one controller step without ROS; (f) recorder recorded/published
     counts at 1 kHz; (g) messages per step; (h) ``scripts/sil.sh`` end to end
-    (report included) and the report's share. ``--levers`` adds variants at
-    100 Hz, each against the baseline of the same run (issue 12's levers: RK4
-    sub-steps, compiled plant, composed graph; earlier: executor, auxiliary
-    topics, diagnostics, compression, recorder priority).
+    (report included) and the report's share; (i) message events per step and
+    process, and the per-step budget per process (CPU = compute + messaging,
+    waiting). ``--levers`` adds variants at 100 Hz, each run in turn with the
+    baseline ``--pairs`` times, as the median pair-by-pair RTF ratio (issue 12's
+    levers: RK4 sub-steps, compiled plant, guidance ahead, composed graph;
+    earlier: executor, auxiliary topics, diagnostics, compression, recorder
+    priority).
 Timing targets live here, never in the tests.
 """
 
@@ -194,17 +197,19 @@ def sil_end_to_end(out_dir: str) -> dict:
         timing = json.load(handle)['timing']
     # The report again, alone, as a process of its own (what scripts/report.sh costs),
     # with the figures shared among the cores (the default) and one by one (lever 6 before).
-    report_s = {}
-    for label, extra in (('parallel', []), ('serial', ['--figure-workers', '1'])):
-        started = time.perf_counter()
-        subprocess.run([sys.executable, '-m', 'rlv_analysis.report', out_dir, *extra],
-                       capture_output=True, text=True, check=True, stdin=subprocess.DEVNULL,
-                       timeout=600)
-        report_s[label] = time.perf_counter() - started
+    # In turn, three times each: the median of each.
+    report_s = {'parallel': [], 'serial': []}
+    for _ in range(3):
+        for label, extra in (('parallel', []), ('serial', ['--figure-workers', '1'])):
+            started = time.perf_counter()
+            subprocess.run([sys.executable, '-m', 'rlv_analysis.report', out_dir, *extra],
+                           capture_output=True, text=True, check=True,
+                           stdin=subprocess.DEVNULL, timeout=600)
+            report_s[label].append(time.perf_counter() - started)
     return {'sil_wall_s': wall_s, 'sil_graph_wall_s': timing['wall_s'],
             'sil_startup_s': timing['startup_s'], 'sil_stepping_s': timing['stepping_s'],
-            'sil_report_s': report_s['parallel'],
-            'sil_report_serial_figures_s': report_s['serial']}
+            'sil_report_s': statistics.median(report_s['parallel']),
+            'sil_report_serial_figures_s': statistics.median(report_s['serial'])}
 
 
 # ----------------------------------------------------------- (e) physics floor
@@ -328,6 +333,41 @@ LEVERS = {
 }
 
 
+def measure_levers(work: str, pairs: int, quick: bool, log) -> dict:
+    """Each lever against the baseline, run in turn (baseline, lever, baseline, lever ...)
+    ``pairs`` times: the machine's drift between consecutive runs (15 % here) would
+    otherwise swamp the effect. Per lever: the median of the pair-by-pair RTF ratios
+    lever / baseline (> 1: the lever is faster), its spread, and the median figures."""
+    baseline_name = next(iter(LEVERS))
+    results = {}
+    for index, (name, (env_overrides, overrides)) in enumerate(LEVERS.items()):
+        if name == baseline_name:
+            continue
+        log(f'bench: lever {name} ({pairs} pairs) ...')
+        directory = os.path.join(work, f'lever{index}')
+        os.makedirs(directory)
+        extra = write_lever_scenario(directory, overrides) if overrides else []
+        runs = {'baseline': [], 'lever': []}
+        for pair in range(pairs):
+            for label, args, env in (('baseline', [], os.environ),
+                                     ('lever', extra, dict(os.environ, **env_overrides))):
+                runs[label].append(run_graph(os.path.join(directory, f'{label}{pair}'), 100.0,
+                                             2.0 if quick else 10.0, args, env=env))
+        ratios = [lever['rtf'] / base['rtf'] for base, lever in zip(runs['baseline'],
+                                                                     runs['lever'])]
+        results[name] = {
+            'rtf_ratio_median': float(np.median(ratios)),
+            'rtf_ratio_min': float(min(ratios)), 'rtf_ratio_max': float(max(ratios)),
+            'rtf': float(np.median([run['rtf'] for run in runs['lever']])),
+            'rtf_baseline': float(np.median([run['rtf'] for run in runs['baseline']])),
+            'cycle_median_ms': float(np.median([run['cycle_median_ms'] for run in runs['lever']])),
+            'startup_s': float(np.median([run['startup_s'] for run in runs['lever']])),
+            'startup_baseline_s': float(np.median([run['startup_s']
+                                                   for run in runs['baseline']])),
+            'pairs': pairs}
+    return results
+
+
 def write_lever_scenario(directory: str, overrides: list[str]) -> list[str]:
     """Turn --set-* pairs into a scenario file and its sil arguments."""
     import yaml
@@ -362,10 +402,14 @@ def main(argv=None) -> int:
     parser.add_argument('--quick', action='store_true', help='short runs (smoke test)')
     parser.add_argument('--json', action='store_true', help='print the figures as JSON only')
     parser.add_argument('--levers', action='store_true', help='also measure the levers at 100 Hz')
+    parser.add_argument('--pairs', type=int, default=3, metavar='N',
+                        help='--levers: baseline/lever pairs per lever (default 3)')
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.echo:
         return echo_main()
+    if args.pairs < 1:
+        parser.error('--pairs must be at least 1')
     from rlv_common.domain import acquire_domain_id
     quick = args.quick
     log = (lambda *a: None) if args.json else (lambda *a: print(*a, file=sys.stderr, flush=True))
@@ -402,18 +446,7 @@ def main(argv=None) -> int:
         figures['step_budget_100hz'] = step_budget(
             runs['100hz'], run_graph(os.path.join(work, 'one_step'), 100.0, 0.01), figures)
         if args.levers:
-            figures['levers_100hz'] = {}
-            for name, (env_overrides, overrides) in LEVERS.items():
-                log(f'bench: lever {name} ...')
-                directory = os.path.join(work, f'lever{len(figures["levers_100hz"])}')
-                os.makedirs(directory)
-                extra = write_lever_scenario(directory, overrides) if overrides else []
-                run = run_graph(os.path.join(directory, 'run'), 100.0, 2.0 if quick else 10.0,
-                                extra, env=dict(os.environ, **env_overrides))
-                figures['levers_100hz'][name] = {'cycle_median_ms': run['cycle_median_ms'],
-                                                 'cycle_p99_ms': run['cycle_p99_ms'],
-                                                 'rtf': run['rtf'], 'startup_s': run['startup_s'],
-                                                 'cpu_ms_per_step': run['cpu_ms_per_step']}
+            figures['levers_100hz'] = measure_levers(work, args.pairs, quick, log)
         if not quick:
             log('bench: scripts/sil.sh end to end ...')
             figures.update(sil_end_to_end(os.path.join(work, 'sil')))
@@ -486,9 +519,12 @@ def format_table(figures: dict) -> str:
                      f"{figures['sil_graph_wall_s']:.2f} / {figures['sil_startup_s']:.2f} / "
                      f"{figures['sil_stepping_s']:.2f} / {figures['sil_report_s']:.2f}"))
     for name, lever in figures.get('levers_100hz', {}).items():
-        rows.append((f'lever: {name}', 'ms', f"{lever['cycle_median_ms']:.3f} median, "
-                                             f"rtf {lever['rtf']:.2f}, "
-                                             f"start-up {lever['startup_s']:.2f} s"))
+        rows.append((f'lever: {name}', 'x', f"RTF {lever['rtf_ratio_median']:.2f} x baseline "
+                                            f"({lever['rtf_ratio_min']:.2f}-"
+                                            f"{lever['rtf_ratio_max']:.2f}; rtf "
+                                            f"{lever['rtf']:.2f} vs {lever['rtf_baseline']:.2f}, "
+                                            f"start-up {lever['startup_s']:.2f} vs "
+                                            f"{lever['startup_baseline_s']:.2f} s)"))
     width = max(len(row[0]) for row in rows)
     lines = [f"machine: {figures['machine']['cores']} cores, Python "
              f"{figures['machine']['python']}, load {figures['machine']['load_average_1min']:.2f}"]
