@@ -120,7 +120,9 @@ class PlantNode(Node):
         joins the window and records from step 0. It is never named as missing.
         """
         names = self.get_node_names()
-        recorder_seen = contract.RECORDER in names or self.recorder_connected()
+        # Its acknowledgement publisher is ours alone (any tool may read the applied torque).
+        recorder_seen = (contract.RECORDER in names
+                         or self.count_publishers(contract.RECORDER_ACK.name) > 0)
         required = self.roster.missing()
         age_s = time.monotonic() - self.created_wall_s
         waiting = list(required)
