@@ -355,3 +355,26 @@ def test_foxglove_layout_is_valid_and_uses_contract_topics():
                   contract.CONTROLLER_RATE_COMMAND, contract.TORQUE_COMMAND,
                   contract.APPLIED_TORQUE, contract.GEODETIC):
         assert topic.name in referenced, topic.name
+
+
+def test_figures_on_forked_workers_equal_one_by_one_and_print_nothing(reported_run, tmp_path,
+                                                                      capfd):
+    """Lever 6: the same files from 2 workers as from 1, and no traceback from a worker
+    that inherited a raising SIGTERM handler (sil.sh installs one) when the pool ends."""
+    import signal
+    from rlv_analysis.report_figures import write_figures
+    from rlv_analysis.run_record import load_run
+
+    def raising(signum, _frame):
+        raise KeyboardInterrupt(f'signal {signum}')
+    run = load_run(str(reported_run[0]))
+    previous = signal.signal(signal.SIGTERM, raising)
+    try:
+        parallel = write_figures(run, str(tmp_path / 'parallel'), workers=2)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    serial = write_figures(run, str(tmp_path / 'serial'), workers=1)
+    assert parallel == serial and len(serial) == 6
+    for name, _ in serial:
+        assert_png(tmp_path / 'parallel' / name)
+    assert 'Traceback' not in capfd.readouterr().err

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -214,7 +215,7 @@ def write_figures(run: RunRecord, directory: str, workers: int | None = None
     _RENDERING = (run, directory)
     try:
         if workers > 1 and 'fork' in multiprocessing.get_all_start_methods():
-            with multiprocessing.get_context('fork').Pool(workers) as pool:
+            with multiprocessing.get_context('fork').Pool(workers, _quiet_worker) as pool:
                 results = pool.map(_render, range(len(FIGURES)), chunksize=1)
         else:
             results = [_render(index) for index in range(len(FIGURES))]
@@ -224,6 +225,13 @@ def write_figures(run: RunRecord, directory: str, workers: int | None = None
 
 
 _RENDERING = None    # (run, directory) while write_figures runs: what forked workers see
+
+
+def _quiet_worker() -> None:
+    """A forked worker does not inherit its parent's signal handlers: Ctrl-C is the
+    parent's to handle, and the pool's SIGTERM at its end must not print a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _render(index: int) -> tuple[str, str] | None:
