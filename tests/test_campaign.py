@@ -283,7 +283,6 @@ def test_run_task_keeps_a_bench_failure_out_of_the_results(tmp_path, monkeypatch
                                  'messages lost', run_dir, 1.0, {'metrics': {}},
                                  runner.FAILURE_INFRASTRUCTURE)
     monkeypatch.setattr(runner, 'run_scenario', fake_run_scenario)
-    monkeypatch.setattr(campaign_module, '_stop_requested', lambda event_name: None)
     scenario_yaml = campaign_module.Campaign(
         campaign_spec.load_spec(write_spec(tmp_path), None), str(tmp_path / 'c'), 'all',
         {}).scenario_yaml(0)

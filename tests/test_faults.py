@@ -334,6 +334,19 @@ def test_bad_scenario_files_fail_in_one_line(tmp_path, content, message):
     assert not (tmp_path / 'run').exists(), 'nothing started, nothing left behind'
 
 
+def node_reached_sim_time(pids: dict, role: str, status_dir: str, sim_time_s: float,
+                          deadline: float) -> bool:
+    """Wait until ``role``'s process is started (``pids`` filled by on_nodes) and the plant's
+    status shows ``sim_time_s``; False at ``deadline``."""
+    from rlv_common import status_file
+    while role not in pids or (status_file.read(status_dir, 'plant') or {}).get(
+            'sim_time_s', -1.0) < sim_time_s:
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     """The plant's final status and last samples live only in its DDS writers: the plant
     must not exit before the recorder confirmed the whole run, however slow it is."""
@@ -349,11 +362,8 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
 
     def pause_the_recorder_over_the_end():
         deadline = time.monotonic() + 60
-        while 'recorder' not in pids or (status_file.read(status_dir, 'plant') or {}).get(
-                'sim_time_s', -1.0) < 0.5:
-            if time.monotonic() > deadline:
-                return
-            time.sleep(0.01)
+        if not node_reached_sim_time(pids, 'recorder', status_dir, 0.5, deadline):
+            return
         os.kill(pids['recorder'], signal.SIGSTOP)
         paused.set()
         try:        # the plant flies to the end (the window is wider than the rest)
@@ -374,6 +384,40 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     counts = published_and_recorded(str(tmp_path / 'run'))
     assert counts['/clock'] == (201, 201)
     assert all(published == recorded for published, recorded in counts.values())
+
+
+def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatch):
+    """A plant process that lives but no longer runs its timers (here: SIGSTOP) must not
+    hold the runner forever: its heartbeat stops, the others print their stacks, the plant
+    is killed, the run is the bench's failure, and what was recorded is kept."""
+    import threading
+    from rlv_analysis.run_data import load_series
+    from rlv_sil import runner, scenario as scenarios
+    monkeypatch.setattr(runner, 'PLANT_STALL_S', 3.0)
+    scenario = scenarios.load_scenario(write_scenario(
+        tmp_path, scenario={'duration_s': 20.0}, progress_period_s=0.1))
+    status_dir = str(tmp_path / 'run' / 'status')
+    pids, stopped = {}, threading.Event()
+
+    def stop_the_plant_after_half_a_second():
+        if node_reached_sim_time(pids, 'plant', status_dir, 0.5, time.monotonic() + 60):
+            os.kill(pids['plant'], signal.SIGSTOP)
+            stopped.set()
+    stopper = threading.Thread(target=stop_the_plant_after_half_a_second, daemon=True)
+    stopper.start()
+    started = time.monotonic()
+    outcome = runner.run_scenario(scenario, str(tmp_path / 'run'), report=False,
+                                  on_nodes=pids.update)
+    stopper.join(timeout=10)
+    assert stopped.is_set()
+    assert outcome.failure.startswith('plant stalled: no heartbeat for 3 s'), outcome.failure
+    assert outcome.failure_kind == runner.FAILURE_INFRASTRUCTURE
+    assert time.monotonic() - started < 40, 'the stall is acted on, not the 20 s run waited out'
+    for role in ('controller', 'guidance', 'recorder'):
+        log = (tmp_path / 'run' / 'logs' / f'{role}.log').read_text()
+        assert 'most recent call first' in log, f'no stack dump in the {role} log'
+    series, _ = load_series(str(tmp_path / 'run'))
+    assert 0.5 <= series.time_s[-1] < 20.0
 
 
 def test_whose_failure_a_plant_end_is():

@@ -4,11 +4,13 @@ A node class sets ``self.finished = True`` and ``self.exit_code`` when its run
 is over, and implements ``on_signal()`` (what an interrupted run means for it)
 and ``close()``. Configuration errors end the process with one line on stderr and exit
 code 2, never a traceback; SIGINT / SIGTERM shut the node down cleanly (its
-``close()`` runs, so a recorder finalises its file).
+``close()`` runs, so a recorder finalises its file). ``STACK_DUMP_SIGNAL`` prints every
+thread's Python stack to stderr (the node's log) and the node goes on.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import resource
 import signal
@@ -21,7 +23,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from rlv_common import status_file
 from rlv_common.params import ConfigurationError
-from rlv_common.protocol import EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED  # noqa: F401
+from rlv_common.protocol import (EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED,  # noqa: F401
+                                 STACK_DUMP_SIGNAL)
 
 
 def make_executor(context=None, kind: str | None = None):
@@ -77,6 +80,7 @@ def run_composed(nodes_to_run, args=None) -> int:
     """
     # Own signal handling: SIGINT / SIGTERM end the spin loop while the context is
     # still valid, so close() can publish a last status and finalise files.
+    faulthandler.register(getattr(signal, STACK_DUMP_SIGNAL), all_threads=True)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = {'signal': None}
 

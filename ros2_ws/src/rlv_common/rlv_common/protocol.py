@@ -18,6 +18,10 @@ EXIT_OK = 0
 EXIT_RUN_FAILED = 1
 EXIT_CONFIGURATION = 2
 
+# Every node process prints the Python stack of each thread to its log on this signal
+# (faulthandler): the runner sends it to a stuck graph before it stops it.
+STACK_DUMP_SIGNAL = 'SIGUSR1'
+
 # History depth of the control-loop topics: a lockstep peer can fall this many
 # steps behind without a drop; the recorder's flow-control window stays below it.
 CONTROL_LOOP_DEPTH = 1000

@@ -6,6 +6,10 @@ progress while it steps, every node its exit code and CPU seconds when its
 process ends. Files are replaced atomically, so a reader never sees half a
 file. Without the variable nothing is written (a node started by hand).
 
+The plant also keeps a ``heartbeat`` counter, bumped from its own timer (``Heartbeat``):
+a counter that stops moving while the process lives means its event loop is stuck,
+and the runner ends such a run instead of waiting for it (``rlv_sil.runner.supervise``).
+
 The runner writes one file the other way: ``peer_lost.json``, the roles whose
 process it saw end, so the plant applies its peer-loss policy at once instead
 of after its own ``peer_timeout_s`` (docs/reliability.md). A file rather than a
@@ -19,6 +23,7 @@ import json
 import os
 
 STATUS_DIR_ENV = 'RLV_STATUS_DIR'
+HEARTBEAT_PERIOD_S = 1.0
 PEER_LOST = 'peer_lost'     # <status dir>/peer_lost.json: {role: reason} from the runner
 
 _values: dict[tuple[str, str], dict] = {}   # what this process wrote, per (directory, role)
@@ -48,6 +53,22 @@ def _replace(directory: str, name: str, content: dict) -> None:
         os.replace(temporary, path)
     except OSError:
         pass    # status is advisory: a full disk must not stop a node's run
+
+
+class Heartbeat:
+    """``beat(now_s)`` from a node's timer: ``heartbeat`` in ``<role>.json`` goes up by one
+    at most every ``HEARTBEAT_PERIOD_S`` (a file write a second, not one per tick)."""
+
+    def __init__(self, role: str):
+        self.role = role
+        self.count = 0
+        self.next_beat_s = float('-inf')
+
+    def beat(self, now_s: float) -> None:
+        if now_s >= self.next_beat_s:
+            self.count += 1
+            self.next_beat_s = now_s + HEARTBEAT_PERIOD_S
+            update(self.role, heartbeat=self.count)
 
 
 def read(directory: str, role: str) -> dict | None:

@@ -85,6 +85,7 @@ class PlantNode(Node):
         self.stepper = LockstepStepper(self.model, self, values, period_ns, self.created_wall_s)
         self.stepper.wait_for_peers(time.monotonic())
         self.notices = status_file.PeerLossNotices(status_file.status_directory())
+        self.heartbeat = status_file.Heartbeat('plant')
         self.watchdog = self.create_timer(0.05, self.on_watchdog, clock=self.wall_clock)
         self.get_logger().info(
             f'plant ready to start: mode={values["mode"]}, rate={values["control_rate_hz"]} Hz, '
@@ -108,6 +109,7 @@ class PlantNode(Node):
         return self.publishers_by_topic[contract.APPLIED_TORQUE].get_subscription_count() > 0
 
     def on_watchdog(self) -> None:
+        self.heartbeat.beat(time.monotonic())
         self.check_peer_notices()
         self.stepper.watchdog(time.monotonic(), self.pending_peers)
 

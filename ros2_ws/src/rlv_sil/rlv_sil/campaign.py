@@ -24,6 +24,7 @@ import shutil
 import signal
 import socket
 import sys
+import threading
 import time
 
 import yaml
@@ -36,6 +37,7 @@ EXIT_OK, EXIT_INFRASTRUCTURE, EXIT_FAIL_UNDER = 0, 1, 3
 RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
 INFRASTRUCTURE_RETRIES = 1             # a run the bench failed (not the controller) runs again
 STOP_WAIT_S = 30.0                      # Ctrl-C: time for running graphs to stop and report
+STOP_CHECK_S = 0.5                      # a worker's wait on the stop Event, per ask
 POLL_S = 0.25
 PLAIN_PROGRESS_EVERY_S = 10.0
 
@@ -57,20 +59,40 @@ def _reset_run_dir(run_dir: str) -> None:
             shutil.rmtree(path) if os.path.isdir(path) else os.remove(path)
 
 
-def _stop_requested(event_name: str):
-    """on_progress callback: raises KeyboardInterrupt (the runner's clean stop) once
-    the client has set the campaign's stop Event; asks the scheduler twice a second."""
-    from distributed import Event
-    event = Event(event_name)
-    last = [0.0]
+class StopFlag:
+    """The campaign's stop Event, watched by a thread of its own on the worker.
 
-    def check(_status):
-        now = time.monotonic()
-        if now - last[0] >= 0.5:
-            last[0] = now
-            if event.is_set():
-                raise KeyboardInterrupt('campaign stopped')
-    return check
+    ``check`` is the run's on_progress callback: it raises KeyboardInterrupt (the
+    runner's clean stop) once the client set the Event, and only reads a local flag,
+    so a slow or unreachable scheduler can delay a stop but never hold up a run.
+    """
+
+    def __init__(self, event_name: str):
+        from distributed import Event, get_client
+        self.stop = threading.Event()
+        self.done = threading.Event()
+        try:
+            client = get_client()       # the task's thread knows its worker's client
+        except ValueError:
+            return                      # not on a worker: nothing can ask for a stop
+        self.event = Event(event_name, client=client)
+        threading.Thread(target=self._watch, name='campaign-stop', daemon=True).start()
+
+    def _watch(self) -> None:
+        while not self.done.is_set():
+            try:
+                if self.event.wait(timeout=STOP_CHECK_S):
+                    self.stop.set()
+                    return
+            except Exception:  # noqa: BLE001 - the scheduler is away: ask again later
+                self.done.wait(STOP_CHECK_S)
+
+    def check(self, _status) -> None:
+        if self.stop.is_set():
+            raise KeyboardInterrupt('campaign stopped')
+
+    def close(self) -> None:
+        self.done.set()
 
 
 def _worker_name() -> str:
@@ -88,15 +110,20 @@ def run_task(task: dict) -> dict:
     from rlv_sil.scenario import load_scenario
     run_dir = task['run_dir']
     fields = {'worker': _worker_name(), 'status': 'infrastructure', 'failure': None}
+    stop = None
     try:
         _reset_run_dir(run_dir)
         scenario_file = os.path.join(run_dir, 'scenario.yaml')
         _write_atomic(scenario_file, task['scenario_yaml'])
+        stop = StopFlag(task['stop_event'])
         outcome = run_scenario(load_scenario(scenario_file), run_dir, report=False,
-                               on_progress=_stop_requested(task['stop_event']))
+                               on_progress=stop.check)
     except Exception as error:  # noqa: BLE001 - no result: an infrastructure failure
         fields['failure'] = f'{type(error).__name__}: {error}'.splitlines()[0]
         return fields
+    finally:
+        if stop is not None:
+            stop.close()
     fields['wall_s'] = outcome.wall_s
     if outcome.exit_code == EXIT_INTERRUPTED:
         return {**fields, 'status': 'interrupted', 'failure': outcome.failure}

@@ -28,6 +28,7 @@ from rlv_analysis.run_layout import bag_directory
 from rlv_common import status_file
 from rlv_common.domain import DomainUnavailable, acquire_domain_id
 from rlv_common.params import ConfigurationError
+from rlv_common.protocol import STACK_DUMP_SIGNAL
 from rlv_common.resolve import ExecutableNotFound, executable_path
 from rlv_sil import scenario as scenarios
 
@@ -46,6 +47,13 @@ FULL_DISK_BYTES = 64 * 1024     # less free than this: a status file may not hav
 POLL_S = 0.05
 NOTICE_GRACE_S = 5.0    # policy abort: the plant's time to act on a peer-lost notice
 RECORDER_NICENESS = 5   # the recorder is flow-controlled: let the control loop go first
+# The plant bumps a heartbeat every second from its own timer (status_file.Heartbeat). A
+# counter that stops while the process lives means its event loop is stuck: it beats
+# through all of its own waits (peer_timeout_s, startup_timeout_s); only its 1 s exit flush
+# runs without a beat.
+PLANT_STALL_S = 30.0
+FIRST_HEARTBEAT_S = 60.0    # from the launch: imports and node construction come first
+STACK_DUMP_WAIT_S = 1.0
 
 
 # Whose failure it is: the run's (the plant ended it - a diverging state, a bad torque, a
@@ -141,6 +149,34 @@ def describe_exit(code: int) -> str:
     return f'exit code {code}'
 
 
+class StallWatch:
+    """The plant's heartbeat counter against the runner's clock: ``stalled_for(beat, now)``
+    is the time the counter has not moved, once that passes its limit, else None."""
+
+    def __init__(self, now_s: float):
+        self.beat = None
+        self.moved_s = now_s
+        self.limit_s = FIRST_HEARTBEAT_S
+
+    def stalled_for(self, beat, now_s: float) -> float | None:
+        if beat != self.beat:
+            self.beat, self.moved_s, self.limit_s = beat, now_s, PLANT_STALL_S
+        silent_s = now_s - self.moved_s
+        return silent_s if silent_s > self.limit_s else None
+
+
+def dump_stacks(processes: dict[str, NodeProcess]) -> None:
+    """Every live node process prints its threads' Python stacks to its log."""
+    signal_number = getattr(signal, STACK_DUMP_SIGNAL)
+    for node in {id(node): node for node in processes.values()}.values():
+        if node.poll() is None:
+            try:
+                node.process.send_signal(signal_number)
+            except ProcessLookupError:
+                continue
+    time.sleep(STACK_DUMP_WAIT_S)
+
+
 class ExitWatch:
     """Wakes the supervisor the moment a node process ends (a pidfd per process).
 
@@ -180,13 +216,17 @@ def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort'
     it applies ``peer_loss_policy`` from its next timer tick. With abort the
     plant gets ``NOTICE_GRACE_S`` to record why before the graph is stopped;
     with hold / zero_torque it flies on and the run still completes.
-    ``on_progress(plant_status)`` is called with the plant's status file.
+    ``on_progress(plant_status)`` is called with the plant's status file. A plant whose
+    heartbeat stops for ``PLANT_STALL_S`` while its process lives is stuck: every node
+    prints its stacks to its log (``STACK_DUMP_SIGNAL``), the plant is killed, and the run
+    is an infrastructure failure (the others stop as always, the recording is kept).
     """
     plant = processes['plant']
     dead: dict[str, int] = {}
     last_progress = None
     abort_deadline = None
     watch = ExitWatch(processes)
+    stall = StallWatch(time.monotonic())
     try:
         while plant.poll() is None:
             for role, node in processes.items():
@@ -200,11 +240,18 @@ def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort'
                     abort_deadline = time.monotonic() + NOTICE_GRACE_S
             if abort_deadline is not None and time.monotonic() > abort_deadline:
                 break
-            if on_progress is not None:
-                current = plant.status()
-                if current.get('sim_time_s') != last_progress:
-                    last_progress = current.get('sim_time_s')
-                    on_progress(current)
+            current = plant.status()
+            silent_s = stall.stalled_for(current.get('heartbeat'), time.monotonic())
+            if silent_s is not None and plant.poll() is None:
+                dump_stacks(processes)
+                plant.process.kill()    # stuck: it would not act on SIGINT or SIGTERM
+                plant.process.wait()
+                return (f'plant stalled: no heartbeat for {silent_s:.0f} s while its process '
+                        f'lives (each node\'s Python stacks are at the end of its log)',
+                        FAILURE_INFRASTRUCTURE)
+            if on_progress is not None and current.get('sim_time_s') != last_progress:
+                last_progress = current.get('sim_time_s')
+                on_progress(current)
             watch.wait(POLL_S)
     finally:
         watch.close()
