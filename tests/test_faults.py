@@ -386,6 +386,43 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     assert all(published == recorded for published, recorded in counts.values())
 
 
+class SlowAckPublisher:
+    """A publisher whose readers acknowledge only at the next DDS heartbeat (never, here);
+    ``readers`` of them leave after ``leave_after`` waits."""
+
+    def __init__(self, topic_name, readers, leave_after=None):
+        self.topic_name, self.readers, self.leave_after, self.waits = (
+            topic_name, readers, leave_after, 0)
+
+    def get_subscription_count(self):
+        return self.readers
+
+    def wait_for_all_acked(self, timeout):
+        time.sleep(timeout.nanoseconds * 1e-9)
+        self.waits += 1
+        if self.leave_after is not None and self.waits >= self.leave_after:
+            self.readers = 0
+        return False
+
+
+def test_the_exit_flush_ends_when_the_readers_left_or_are_served():
+    """Waiting for acknowledgements at exit cost a whole second per process and run: a
+    live reader acknowledges only at the writer's next heartbeat. Readers leaving (peers
+    that have the final status) or served by the recorder's confirmation end it."""
+    from rlv_common.peer import flush_publishers
+    node = type('Node', (), {'context': type('Context', (), {'ok': lambda self: True})()})()
+    node.publishers = [SlowAckPublisher('/rlv/attitude', 2, leave_after=3),
+                       SlowAckPublisher('/rlv/geodetic', 1)]
+    started = time.monotonic()
+    flush_publishers(node, timeout_s=5.0, served=lambda p: p.topic_name == '/rlv/geodetic')
+    assert time.monotonic() - started < 1.0
+    assert [p.waits for p in node.publishers] == [3, 0]
+    node.publishers = [SlowAckPublisher('/rlv/plant/status', 1)]    # a reader that stays
+    started = time.monotonic()
+    flush_publishers(node, timeout_s=0.3)
+    assert 0.3 <= time.monotonic() - started < 1.0, 'bounded in all'
+
+
 def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatch):
     """A plant process that lives but no longer runs its timers (here: SIGSTOP) must not
     hold the runner forever: its heartbeat stops, the others print their stacks, the plant

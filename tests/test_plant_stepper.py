@@ -332,18 +332,19 @@ def test_the_process_stays_until_the_recorder_confirms_the_whole_run():
         answer(stepper, now_s=102.5)
     assert stepper.finished and stepper.counters['steps'] == 3
     stepper.on_recorder_ack(2 * PERIOD_NS, 102.6)             # the last step: not yet all
-    assert not stepper.released(102.6)
+    assert not stepper.released(102.6) and not stepper.recorder_holds_whole_run()
     assert stepper.released(102.6, lambda: False)             # it left the graph
     timeout_s = stepper.values['peer_timeout_s']
     assert stepper.released(102.5 + timeout_s + 0.01)          # or the fallback passed
     stepper.on_recorder_ack(3 * PERIOD_NS, 102.7)             # steps x period: complete
-    assert stepper.released(102.7)
+    assert stepper.released(102.7) and stepper.recorder_holds_whole_run()
 
     stepper, _ = started(duration_s=0.02, lockstep_peers=peers)
     for _ in range(3):
         answer(stepper, now_s=102.5)
     stepper.peer_died('recorder', 'recorder process ended (exit code 1)', 102.6)
     assert stepper.released(102.6)                             # reported dead: no wait
+    assert not stepper.recorder_holds_whole_run()              # so the plant flushes all
 
     stepper, _ = started(duration_s=0.02, lockstep_peers=peers)
     stepper.peer_lost('recorder', 'no acknowledgement', 101.0)    # policy abort

@@ -36,20 +36,29 @@ PEER_PARAMETERS = (
 )
 
 
-def flush_publishers(node, timeout_s: float = 1.0) -> None:
-    """Wait until every reader acknowledged what ``node`` published, ``timeout_s`` in all.
+FLUSH_SLICE_S = 0.02
 
-    A dead reader never acknowledges, so the bound is on the total, not per publisher.
+
+def flush_publishers(node, timeout_s: float = 1.0, served=lambda publisher: False) -> None:
+    """Before exit: wait until each publisher's readers acknowledged all it sent, or left
+    the graph, or ``served(publisher)``; ``timeout_s`` in all.
+
+    A live reader may acknowledge only at the writer's next DDS heartbeat (seconds), a
+    reader that left never does: so a reader leaving, which a peer does once it has what
+    it needs, ends the wait too, and the bound is on the total, not per publisher.
     """
     if not node.context.ok():
         return
     deadline = time.monotonic() + timeout_s
     for publisher in node.publishers:
-        remaining = deadline - time.monotonic()
-        if remaining <= 0:
-            return
         try:
-            publisher.wait_for_all_acked(timeout=Duration(seconds=remaining))
+            while publisher.get_subscription_count() > 0 and not served(publisher):
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return
+                if publisher.wait_for_all_acked(
+                        timeout=Duration(seconds=min(FLUSH_SLICE_S, remaining))):
+                    break
         except Exception:  # noqa: BLE001 - best effort at shutdown
             return
 

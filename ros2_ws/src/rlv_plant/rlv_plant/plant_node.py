@@ -209,7 +209,12 @@ class PlantNode(Node):
     def close(self) -> None:
         self.stepper.interrupt('interrupted', time.monotonic())     # no-op once finished
         # Let the final status and last samples reach the readers before the process exits.
-        flush_publishers(self)
+        # A recorder that confirmed the whole run holds them: then only the other readers
+        # (the peers, who leave once they have the final status) are waited for.
+        recorder_served = self.stepper.recorder_holds_whole_run()
+        flush_publishers(self, served=lambda publisher: recorder_served and all(
+            reader.node_name == contract.RECORDER
+            for reader in self.get_subscriptions_info_by_topic(publisher.topic_name)))
 
 
 main = main_for(PlantNode, 'plant')

@@ -355,10 +355,14 @@ class LockstepStepper:
         live only in this process's DDS writers until they are acknowledged."""
         if not self.finished:
             return False
-        return (not self.recorder_in_loop
-                or self.last_recorder_ack_step >= self.counters['steps']
+        return (not self.recorder_in_loop or self.recorder_holds_whole_run()
                 or now_s - self.ended_wall_s > self.values['peer_timeout_s']
                 or not recorder_connected())
+
+    def recorder_holds_whole_run(self) -> bool:
+        """The recorder in the window acknowledged the stamp past the last step (it does so
+        once it holds every message of the run, the final status included)."""
+        return self.recorder_in_loop and self.last_recorder_ack_step >= self.counters['steps']
 
     def status_values(self, now_s: float) -> dict:
         values = dict(self.counters)
