@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -76,6 +77,22 @@ def test_counts_equal_what_the_nodes_published(recorded_run):
     assert counts['/rlv/torque_command'] == STEPS
     assert counts['/rlv/guidance/command'] == STEPS
     assert counts['/rlv/controller/s1'] == STEPS
+
+
+def test_recorded_counts_from_the_statistics_equal_the_messages_read(recorded_run):
+    """The summary (and a campaign row) take the recorded counts from the file's statistics
+    record instead of a second pass: it must say what reading every message says."""
+    from rlv_analysis.run_data import iter_raw_messages, published_and_recorded
+    counted = {}
+    for topic, _ in iter_raw_messages(str(recorded_run)):
+        counted[topic] = counted.get(topic, 0) + 1
+    counts = published_and_recorded(str(recorded_run))
+    assert {topic: recorded for topic, (_, recorded) in counts.items()} == {
+        topic: counted[topic] for topic in counts}
+    summary = json.loads((recorded_run / 'summary.json').read_text())
+    assert summary['messages'] == {topic: {'published': published, 'recorded': recorded}
+                                   for topic, (published, recorded) in counts.items()}
+    assert summary['recorded_equals_published'] is True
 
 
 def test_mcap_ros2_decoder_reads_every_message(recorded_run):
@@ -198,6 +215,10 @@ def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_i
     with pytest.raises(RunDataError, match='not finalized.*--recover'):
         next(iter_raw_messages(str(tmp_path / 'bag')))
     readable = count_readable(tmp_path / 'bag' / 'bag_0.mcap')
+    from rlv_analysis.run_data import recorded_counts
+    topics = {topic for topic, _ in iter_raw_messages(str(tmp_path / 'bag'), recover=True)}
+    assert sum(recorded_counts(str(tmp_path / 'bag'), topics, recover=True).values()) \
+        == readable, 'no statistics in a cut file: counted message by message'
     # 4 KiB chunks of ~100-byte records: at most one chunk (~50 messages) is lost.
     assert published - 60 <= readable <= published
     assert readable > 100

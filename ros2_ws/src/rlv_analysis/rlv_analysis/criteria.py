@@ -55,12 +55,6 @@ def parse_criteria(entries) -> dict[str, dict]:
     return result
 
 
-def needs_series(criteria: dict) -> bool:
-    """Whether ``evaluate`` needs the recorded series (an after_s the summary lacks)."""
-    settings = criteria.get('max_error_after_deg')
-    return settings is not None and settings['after_s'] != TRACKING_START_S
-
-
 def max_error_after_deg(series: RunSeries, after_s: float, outside_maneuvers: bool) -> float:
     """The largest |e| over channels from ``after_s`` on (nan when no sample qualifies)."""
     mask = series.time_s >= after_s

@@ -24,6 +24,22 @@ from rlv_analysis.run_layout import (BAG_DIR_NAME, RunDataError, bag_directory, 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
+def _read_summary(mcap_path: str):
+    """The file's MCAP summary section, or None when it has none (not finalized)."""
+    try:
+        with open(mcap_path, 'rb') as stream:
+            magic = stream.read(len(MCAP_MAGIC))
+    except OSError as error:
+        raise RunDataError(f'{mcap_path}: cannot open ({error})') from None
+    if magic != MCAP_MAGIC:
+        raise RunDataError(f'{mcap_path}: not an MCAP file')
+    try:
+        with open(mcap_path, 'rb') as stream:
+            return make_reader(stream).get_summary()
+    except Exception:  # noqa: BLE001 - any failure here means: no usable summary
+        return None
+
+
 def iter_raw_messages(path: str, topics=None, recover: bool = False):
     """Yield ``(topic, mcap Message)`` in file order.
 
@@ -34,18 +50,7 @@ def iter_raw_messages(path: str, topics=None, recover: bool = False):
     """
     mcap_path = find_mcap(path)
     wanted = None if topics is None else set(topics)
-    try:
-        with open(mcap_path, 'rb') as stream:
-            magic = stream.read(len(MCAP_MAGIC))
-    except OSError as error:
-        raise RunDataError(f'{mcap_path}: cannot open ({error})') from None
-    if magic != MCAP_MAGIC:
-        raise RunDataError(f'{mcap_path}: not an MCAP file')
-    try:
-        with open(mcap_path, 'rb') as stream:
-            summary = make_reader(stream).get_summary()
-    except Exception:  # noqa: BLE001 - any failure here means: no usable summary
-        summary = None
+    summary = _read_summary(mcap_path)
     if summary is not None:
         try:
             with open(mcap_path, 'rb') as stream:
@@ -83,26 +88,44 @@ def read_topics(path: str, topics, recover: bool = False) -> dict[str, list]:
     return messages
 
 
-def published_and_recorded(path: str, recover: bool = False) -> dict[str, tuple[int, int]]:
+def published_and_recorded(path: str, recover: bool = False, statuses=None
+                           ) -> dict[str, tuple[int, int]]:
     """Per topic: (messages published, messages the recording holds).
 
-    Published counts come from the plant's final status: its own outputs, and for
+    Published counts come from the plant's final status (``statuses``: the decoded plant
+    statuses when the caller has read them already): its own outputs, and for
     the torque command the commands the plant received (each step waits for it).
     The guidance command and the controller's diagnostics have no published count
     there (the plant may end before it has counted the last guidance command), so
     they are not listed.
     """
-    statuses = read_topics(path, [contract.PLANT_STATUS], recover)[contract.PLANT_STATUS.name]
+    if statuses is None:
+        statuses = read_topics(path, [contract.PLANT_STATUS],
+                               recover)[contract.PLANT_STATUS.name]
     if not statuses:
         raise RunDataError(f'{path}: the recording holds no plant status')
     values = {item.key: item.value for item in statuses[-1].values}
     published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
                  if key.startswith('published:')}
     published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
-    recorded = dict.fromkeys(published, 0)
-    for topic, _ in iter_raw_messages(path, list(published), recover):
-        recorded[topic] += 1
+    recorded = recorded_counts(path, published, recover)
     return {topic: (count, recorded[topic]) for topic, count in published.items()}
+
+
+def recorded_counts(path: str, topics, recover: bool = False) -> dict[str, int]:
+    """Messages per topic the recording holds: a finalized file's statistics record (what
+    ``ros2 bag info`` lists), else counted message by message (``recover``)."""
+    counts = dict.fromkeys(topics, 0)
+    summary = _read_summary(find_mcap(path))
+    if summary is not None and summary.statistics is not None:
+        per_channel = summary.statistics.channel_message_counts
+        for channel_id, channel in summary.channels.items():
+            if channel.topic in counts:
+                counts[channel.topic] += per_channel.get(channel_id, 0)
+        return counts
+    for topic, _ in iter_raw_messages(path, list(counts), recover):
+        counts[topic] += 1
+    return counts
 
 
 # The encapsulation the contract's codecs read (XCDR1, little endian): every rmw on the

@@ -140,12 +140,10 @@ def run_task(task: dict) -> dict:
 def _result_fields(task: dict, run_dir: str, outcome) -> dict:
     from rlv_analysis import criteria as run_criteria
     from rlv_analysis.campaign_report import metric_columns
-    from rlv_analysis.run_data import bag_directory, load_series, published_and_recorded
+    from rlv_analysis.run_data import bag_directory
     summary = outcome.summary
-    series = (load_series(run_dir)[0] if run_criteria.needs_series(task['criteria'])
-              else None)
-    verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], series)
-    counts = published_and_recorded(run_dir)
+    verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], outcome.series)
+    counts = summary['messages']
     status = 'ok' if outcome.failure is None else 'aborted'
     passed = status == 'ok' and all(verdicts.values())
     if task['keep_recordings'] == 'failed' and passed:
@@ -154,10 +152,9 @@ def _result_fields(task: dict, run_dir: str, outcome) -> dict:
             **{f'pass.{name}': value for name, value in verdicts.items()},
             **metric_columns(summary['metrics']),
             'state_digest': summary['state_digest_sha256'],
-            'recorded': sum(recorded for _, recorded in counts.values()),
-            'published': sum(published for published, _ in counts.values()),
-            'recorded_equals_published': all(published == recorded
-                                             for published, recorded in counts.values())}
+            'recorded': sum(count['recorded'] for count in counts.values()),
+            'published': sum(count['published'] for count in counts.values()),
+            'recorded_equals_published': summary['recorded_equals_published']}
 
 
 # ------------------------------------------------------------ on the client

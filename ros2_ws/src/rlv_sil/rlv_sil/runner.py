@@ -70,6 +70,7 @@ class RunOutcome:
     wall_s: float
     summary: dict | None           # what summary.json holds (None: nothing recorded)
     failure_kind: str | None = None    # FAILURE_RUN or FAILURE_INFRASTRUCTURE when failed
+    series: object = None          # the recorded RunSeries the summary was computed from
 
 
 def _die_with_parent(niceness: int = 0) -> None:
@@ -331,12 +332,15 @@ def composed_command(param_files: dict, guidance_replay: str | None,
 
 
 def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
-                  launch_time_ns=None) -> dict:
+                  launch_time_ns=None) -> tuple[dict, object]:
+    """(what summary.json holds, the recorded RunSeries), from one pass over the file."""
     # Imported here: reading MCAP pulls in rclpy's serialisation, not needed before.
     from rlv_analysis.metrics import compute_metrics
-    from rlv_analysis.run_data import find_mcap, iter_raw_messages, load_series, series_digest
+    from rlv_analysis.run_data import (find_mcap, iter_raw_messages, load_series,
+                                       published_and_recorded, series_digest)
     from rlv_common import contract
     series, statuses = load_series(run_dir)
+    counts = published_and_recorded(run_dir, statuses=statuses)
     final = statuses[-1] if statuses else None
     values = {item.key: item.value for item in final.values} if final else {}
     stepping_s = float(values.get('stepping_wall_s', 'nan'))
@@ -367,8 +371,12 @@ def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
                    'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')},
         'metrics': metrics,
         'state_digest_sha256': series_digest(series),
+        'messages': {topic: {'published': published, 'recorded': recorded}
+                     for topic, (published, recorded) in counts.items()},
+        'recorded_equals_published': all(published == recorded
+                                         for published, recorded in counts.values()),
         'mcap': find_mcap(run_dir),
-    }
+    }, series
 
 
 def default_run_dir(name: str) -> str:
@@ -459,11 +467,11 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                 processes[role].stop()
         domain_lock.close()
     wall_s = time.monotonic() - started_wall
-    summary = None
+    summary = series = None
     if os.path.isdir(bag_directory(run_dir)):
         try:
-            summary = build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
-                                    launch_time_ns)
+            summary, series = build_summary(run_dir, scenario, torque_limit, law_bound,
+                                            wall_s, launch_time_ns)
         except Exception as error:  # noqa: BLE001 - the run's verdict must still be given
             if failure is None:
                 failure = f'cannot summarise the recording: {error}'
@@ -489,4 +497,4 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
         _write(os.path.join(run_dir, 'FAILED'), failure + '\n', log)
     exit_code = (EXIT_OK if failure is None else EXIT_INTERRUPTED if interrupted
                  else EXIT_FAILED)
-    return RunOutcome(exit_code, failure, run_dir, wall_s, summary, kind)
+    return RunOutcome(exit_code, failure, run_dir, wall_s, summary, kind, series)
