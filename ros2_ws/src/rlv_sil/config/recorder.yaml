@@ -5,6 +5,7 @@ recorder:
     compression: none             # none (rosbag2's default) | zstd | lz4
     chunk_size_bytes: 786432      # rosbag2's mcap default, 768 KiB
     ack_every_steps: 10
+    poll_period_s: 0.01           # wall time between reads of the recorded topics (batches)
     extra_topics: ''              # comma-separated glob patterns of more topics to record
     finish_timeout_s: 10.0
     graph_roles: [plant, guidance, controller]

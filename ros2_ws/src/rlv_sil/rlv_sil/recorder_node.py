@@ -24,6 +24,7 @@ import signal
 import threading
 import time
 
+from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -49,6 +50,12 @@ PARAMETERS = PEER_PARAMETERS + (
                   '768 KiB); a kill -9 loses at most the open chunk', 1024, 64 * 1024 * 1024),
     ParameterSpec('ack_every_steps', 10, 'acknowledge progress to the plant every N steps',
                   1, contract.CONTROL_LOOP_DEPTH // 4),
+    # Batches: one wake of rclpy's single-threaded executor per read, not one per message
+    # (~65 us a wake and callback, ~10 us a take; measured with 15 topics).
+    ParameterSpec('poll_period_s', 0.01, 'wall time between the reads of the recorded '
+                  'topics, s; the plant waits for the acknowledgements only beyond its '
+                  'recorder_window_steps, so keep it under that many steps of wall time',
+                  0.001, 1.0),
     ParameterSpec('extra_topics', '', 'also record topics matching these comma-separated '
                   "glob patterns (e.g. '/rlv/*,/tf'); found by graph discovery every second"),
     ParameterSpec('finish_timeout_s', 10.0, 'wall time to wait for the last messages after '
@@ -57,6 +64,7 @@ PARAMETERS = PEER_PARAMETERS + (
 # A recorder that joined after step 0 cannot know which messages it can still get: it
 # finalises once nothing new arrived for this long after the end.
 LATE_JOINER_QUIET_S = 1.0
+POLL_TAKE_LIMIT = contract.CONTROL_LOOP_DEPTH   # messages of one topic per poll, at most
 
 EXTRA_TOPIC_QOS = QoSProfile(depth=contract.CONTROL_LOOP_DEPTH,
                              reliability=ReliabilityPolicy.RELIABLE,
@@ -79,8 +87,22 @@ def offered_qos_map(qos) -> dict:
         bool(qos.avoid_ros_namespace_conventions))
 
 
+class PolledCallbackGroup(CallbackGroup):
+    """Its subscriptions are never in the executor's wait set: their owner takes the
+    messages itself (``RecorderNode.take_pending``)."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
 class RecorderNode(LockstepPeer, Node):
-    EXECUTOR = 'single'     # the events executor cannot hand a callback its message info
+    EXECUTOR = 'single'     # it honours a callback group's can_execute (PolledCallbackGroup)
 
     def __init__(self, **node_kwargs):
         super().__init__('recorder', **node_kwargs)
@@ -107,11 +129,14 @@ class RecorderNode(LockstepPeer, Node):
         self.ack_publisher = self.create_publisher(Clock, contract.RECORDER_ACK.name,
                                                    contract.RECORDER_ACK.qos)
         subscriptions = {}
+        self.polled = PolledCallbackGroup()
+        self.polled_topics = []
         for topic in contract.RECORDED_TOPICS:
             record = self.bag.add_topic(topic.name, topic.type_name)
-            subscriptions[topic] = self.create_subscription(
-                topic.msg_type, topic.name, self.make_callback(topic, record), topic.qos,
-                raw=True)
+            subscriptions[topic] = self.subscribe_polled(
+                topic.msg_type, topic.name, self.make_callback(topic, record), topic.qos)
+        self.create_timer(values['poll_period_s'], self.take_pending,
+                          clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.step_end = self.bag.topics[contract.APPLIED_TORQUE.name]
         self.expected_counts: dict[str, int] | None = None
         self.in_window: bool | None = None      # known from the plant's final status
@@ -155,9 +180,27 @@ class RecorderNode(LockstepPeer, Node):
                 self.get_logger().warning(f'cannot record {name} ({type_name}): {error}')
                 continue
             # Volatile: compatible with any publisher (a transient-local reader is not).
-            self.extra_subscriptions[name] = self.create_subscription(
-                message_type, name, self.make_callback(None, record), EXTRA_TOPIC_QOS, raw=True)
+            self.extra_subscriptions[name] = self.subscribe_polled(
+                message_type, name, self.make_callback(None, record), EXTRA_TOPIC_QOS)
             self.get_logger().info(f'recording extra topic {name} ({type_name})')
+
+    def subscribe_polled(self, message_type, name: str, on_message, qos):
+        """A raw subscription the executor never waits on; ``take_pending`` reads it."""
+        subscription = self.create_subscription(message_type, name, on_message, qos,
+                                                raw=True, callback_group=self.polled)
+        self.polled_topics.append((subscription, message_type, on_message))
+        return subscription
+
+    def take_pending(self) -> None:
+        """Every recorded topic's waiting messages, in recording order (the clock first: it
+        sets the log time), at most POLL_TAKE_LIMIT a topic, with the executor's own call."""
+        for subscription, message_type, on_message in self.polled_topics:
+            with subscription.handle:
+                for _ in range(POLL_TAKE_LIMIT):
+                    taken = subscription.handle.take_message(message_type, True)
+                    if taken is None:
+                        break
+                    on_message(*taken)
 
     def make_callback(self, topic: contract.Topic | None, record):
         """``topic`` is None for an extra topic (no lockstep role)."""
