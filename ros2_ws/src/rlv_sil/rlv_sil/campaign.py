@@ -409,9 +409,10 @@ def run(args) -> int:
         return EXIT_INFRASTRUCTURE
     cluster_s = time.monotonic() - started
     workers = len(client.nthreads())
+    workers_text = f'{workers} worker{"" if workers == 1 else "s"}'
     previous = campaign.counts()[0]
     print(f'campaign: {spec.name}: {spec.runs} runs ({spec.runs - previous} to do) -> {out_dir} '
-          f'on {args.scheduler or "a local cluster (127.0.0.1)"}, {workers} workers, '
+          f'on {args.scheduler or "a local cluster (127.0.0.1)"}, {workers_text}, '
           f'{sum(client.nthreads().values())} graphs at a time', flush=True)
     try:
         interrupted = campaign.run(client, Progress(spec.runs))
@@ -431,7 +432,7 @@ def run(args) -> int:
     per_hour = session['runs_done'] * 3600.0 / wall_s if wall_s > 0 else 0.0
     print(f'campaign: {done}/{spec.runs} runs with a result, pass rate {rate:.3f}; this session '
           f'{session["runs_done"]} runs in {wall_s:.1f} s ({per_hour:.0f} runs/hour, '
-          f'{workers} workers); report {report}', flush=True)
+          f'{workers_text}); report {report}', flush=True)
     if interrupted:
         return EXIT_INTERRUPTED
     if done < spec.runs:
