@@ -457,6 +457,46 @@ def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatc
     assert 0.5 <= series.time_s[-1] < 20.0
 
 
+HANGING_TEARDOWN = """
+import time
+from rclpy.node import Node
+from rlv_common import node_runtime
+
+class HangsAtTeardown(Node):
+    finished, exit_code = True, 0
+
+    def __init__(self):
+        super().__init__('hangs_at_teardown')
+
+    def close(self):
+        pass
+
+    def destroy_node(self):
+        while True:         # stands for Fast DDS deleting its participant: holds the GIL
+            sum(range(10**6))
+
+node_runtime.TEARDOWN_LIMIT_S = 1.0
+node_runtime.hard_exit(node_runtime.run(HangsAtTeardown, name='plant'))
+"""
+
+
+def test_a_teardown_that_hangs_ends_the_process_with_the_runs_code(tmp_path, domain_id):
+    """Destroying a node deadlocked in Fast DDS (1 of ~40 node-by-node processes), with the
+    GIL held: once the run's work is reported, the process prints its stacks and ends
+    with the code of its run, whatever the teardown does."""
+    import sys
+    from rlv_common import status_file
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               RLV_STATUS_DIR=str(tmp_path))
+    started = time.monotonic()
+    result = subprocess.run([sys.executable, '-c', HANGING_TEARDOWN], env=env, timeout=60,
+                            capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    assert time.monotonic() - started < 30, 'not the 120 s teardown'
+    assert result.returncode == 0, result.stderr
+    assert 'Timeout' in result.stderr and 'destroy_node' in result.stderr
+    assert status_file.read(str(tmp_path), 'plant')['exit_code'] == 0
+
+
 def test_whose_failure_a_plant_end_is():
     from rlv_sil.runner import FAILURE_INFRASTRUCTURE, FAILURE_RUN, plant_failure_kind
     assert plant_failure_kind(1, {'message': 'plant state invalid at t=3.2 s: sideslip'}) \

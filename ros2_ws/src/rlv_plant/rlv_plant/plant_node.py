@@ -27,7 +27,10 @@ from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
 from rlv_plant.stepper import OK, LockstepStepper, format_value
 
 
-DISCOVERY_SETTLE_S = 2.0
+# A participant that was up first announces itself every 3 s (Fast DDS's default
+# leaseDuration_announcementperiod): a newcomer may see it only that late (2 s missed a
+# recorder started first in 1 of 5 starts).
+DISCOVERY_SETTLE_S = 3.5
 OPTIONAL_RECORDER_WAIT_S = 10.0
 
 

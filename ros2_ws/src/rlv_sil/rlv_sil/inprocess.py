@@ -11,7 +11,6 @@ container would run them.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -85,8 +84,8 @@ def graph_node_classes() -> list[tuple[str, type]]:
 
 def composed_main(args=None):
     """Console script ``composed``: the whole graph in this process."""
-    from rlv_common.node_runtime import run_composed
-    sys.exit(run_composed(graph_node_classes(), args=args))
+    from rlv_common.node_runtime import hard_exit, run_composed
+    hard_exit(run_composed(graph_node_classes(), args=args))
 
 
 def run_graph(domain_id: int, plant: dict | None = None, guidance: dict | None = None,
