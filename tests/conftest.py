@@ -44,6 +44,7 @@ def domain_id():
 def wait_for_sim_time(status_dir, sim_time_s: float, timeout_s: float = 60.0) -> None:
     """Wait until the plant's status file (rlv_common.status_file) shows ``sim_time_s``."""
     import time
+
     from rlv_common import status_file
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:

@@ -6,9 +6,18 @@ import warnings
 import pytest
 
 from rlv_plant.aerodynamics import (
-    DEFAULT_ALPHA_DEG, DEFAULT_MACH, DRAG_QUADRATIC_PER_RAD2, AerodynamicModel,
-    AerodynamicRangeWarning, AerodynamicTableError, AnalyticAerodynamics, TableAerodynamics,
-    load_default_aerodynamics, load_table_aerodynamics, write_default_tables)
+    DEFAULT_ALPHA_DEG,
+    DEFAULT_MACH,
+    DRAG_QUADRATIC_PER_RAD2,
+    AerodynamicModel,
+    AerodynamicRangeWarning,
+    AerodynamicTableError,
+    AnalyticAerodynamics,
+    TableAerodynamics,
+    load_default_aerodynamics,
+    load_table_aerodynamics,
+    write_default_tables,
+)
 
 ALPHAS_DEG = (-5.0, 0.0, 10.0, 30.0)
 MACHS = (2.0, 6.0, 10.0)

@@ -6,10 +6,9 @@ import os
 
 import pytest
 from catkin_pkg.package import parse_package
+from conftest import REPO_ROOT
 
 from rlv_common.resolve import ExecutableNotFound, executable_path
-
-from conftest import REPO_ROOT
 
 PACKAGES = ('rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller', 'rlv_sil')
 EXECUTABLES = [('rlv_plant', 'plant_node'), ('rlv_guidance', 'guidance_node'),

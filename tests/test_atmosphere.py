@@ -13,8 +13,14 @@ import numpy as np
 import pytest
 
 from rlv_plant.atmosphere import (
-    MAX_ALTITUDE_M, MIN_ALTITUDE_M, AtmosphereState, atmosphere, atmosphere_arrays,
-    geometric_from_geopotential_m, geopotential_from_geometric_m)
+    MAX_ALTITUDE_M,
+    MIN_ALTITUDE_M,
+    AtmosphereState,
+    atmosphere,
+    atmosphere_arrays,
+    geometric_from_geopotential_m,
+    geopotential_from_geometric_m,
+)
 
 FOUR_SIGNIFICANT_DIGITS = 5e-4
 

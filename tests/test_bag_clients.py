@@ -20,9 +20,8 @@ import subprocess
 
 import pytest
 import yaml
-from mcap.reader import make_reader
-
 from conftest import REPO_ROOT
+from mcap.reader import make_reader
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 CLIENTS = os.path.join(REPO_ROOT, 'tests', 'clients')

@@ -7,8 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from rlv_guidance.command_profile import (ProfileError, load_profile, quintic_blend,
-                                          reference_profile, resolve_profile_path)
+from rlv_guidance.command_profile import (
+    ProfileError,
+    load_profile,
+    quintic_blend,
+    reference_profile,
+    resolve_profile_path,
+)
 
 HEADER = 'time_s,alpha_cmd_deg,beta_cmd_deg,sigma_cmd_deg\n'
 

@@ -23,17 +23,25 @@ for _package in ('rlv_plant', 'rlv_guidance', 'rlv_controller', 'rlv_sil'):
         sys.path.insert(0, str(_SRC / _package))
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix  # noqa: E402
-from rlv_controller.laws import (DEFAULT_LAW, LAWS, REGISTRY, law_names, make_law,  # noqa: E402
-                                 validate_params)
-from rlv_controller.laws.base import (REQUIRED_DIAGNOSTICS, fast_terminal_reaching_time,  # noqa: E402
-                                      terminal_attractor)
+from rlv_controller.laws import (  # noqa: E402
+    DEFAULT_LAW,
+    LAWS,
+    REGISTRY,
+    law_names,
+    make_law,
+    validate_params,
+)
+from rlv_controller.laws.base import (  # noqa: E402
+    REQUIRED_DIAGNOSTICS,
+    fast_terminal_reaching_time,
+    terminal_attractor,
+)
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter  # noqa: E402
 from rlv_guidance.command_profile import transitions_profile  # noqa: E402
 from rlv_sil.closed_loop import simulate  # noqa: E402
 
 J0 = nominal_inertia_matrix()
 U_MAX = TORQUE_LIMIT_NM
-CONFIG_DIR = _SRC / 'rlv_controller' / 'config'
 TRACKING_LIMIT_DEG = 0.5
 REVERSAL_WINDOW_S = (10.0, 16.0)       # bank reversal 10-14 s plus the 2 s allowed after it
 
@@ -92,11 +100,13 @@ def test_parameter_specs_are_complete_and_defaults_valid(name):
     law_class = LAWS[name]
     assert law_class.PARAMETERS
     for pname, spec in law_class.PARAMETERS.items():
-        assert spec.type in ('float', 'int', 'bool', 'float3'), pname
+        assert spec.name == pname and spec.type in ('double', 'integer', 'bool',
+                                                    'double_array'), pname
         assert spec.description, pname
         if spec.type != 'bool':
             values = np.atleast_1d(np.asarray(spec.default, dtype=float))
-            assert values.size == (3 if spec.type == 'float3' else 1), pname
+            assert values.size == (3 if spec.type == 'double_array' else 1), pname
+            assert spec.type != 'double_array' or (spec.length == 3 and spec.broadcast), pname
             assert np.all(values >= spec.minimum) and np.all(values <= spec.maximum), pname
     validated = validate_params(law_class, {})
     assert set(validated) == set(law_class.PARAMETERS)
@@ -105,7 +115,7 @@ def test_parameter_specs_are_complete_and_defaults_valid(name):
 @pytest.mark.parametrize('name', sorted(LAWS))
 def test_validate_params_rejects_out_of_range_with_name_and_range(name):
     law_class = LAWS[name]
-    pname, spec = next((n, s) for n, s in law_class.PARAMETERS.items() if s.type == 'float3')
+    pname, spec = next((n, s) for n, s in law_class.PARAMETERS.items() if s.type == 'double_array')
     bad = [spec.maximum * 10.0 + 1.0] * 3
     with pytest.raises(ValueError) as info:
         validate_params(law_class, {pname: bad})
@@ -126,24 +136,6 @@ def test_validate_params_rejects_negative_scalar_and_even_exponents():
         validate_params(LAWS['abftsmc'], {'q1': 4})
     with pytest.raises(ValueError, match='q2'):
         validate_params(LAWS['cabftsmc'], {'q2': 9, 'p2': 7})
-
-
-@pytest.mark.parametrize('name', sorted(LAWS))
-def test_example_config_file_repeats_the_law_defaults(name):
-    """config/<law>.yaml is optional; where shipped it documents the defaults (the tuned
-    set), less torque_limit_Nm, which follows rlv_common.reference_vehicle."""
-    yaml = pytest.importorskip('yaml')
-    path = CONFIG_DIR / f'{name}.yaml'
-    if not path.exists():
-        pytest.skip(f'no example config for {name}')
-    document = yaml.safe_load(path.read_text())
-    params = dict(document['controller']['ros__parameters'])
-    assert params.pop('controller') == name
-    assert set(params) == set(LAWS[name].PARAMETERS) - {'torque_limit_Nm'}
-    validated = validate_params(LAWS[name], params)
-    for pname, spec in LAWS[name].PARAMETERS.items():
-        assert np.allclose(np.asarray(validated[pname], dtype=float),
-                           np.asarray(spec.default, dtype=float)), pname
 
 
 @pytest.mark.parametrize('name', sorted(LAWS))

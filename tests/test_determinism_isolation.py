@@ -11,7 +11,6 @@ import sys
 import time
 
 import pytest
-
 from conftest import REPO_ROOT, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')

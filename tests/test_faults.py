@@ -14,7 +14,6 @@ import time
 import numpy as np
 import pytest
 import yaml
-
 from conftest import REPO_ROOT, every_step_has_a_torque_or_a_miss, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
@@ -84,8 +83,8 @@ def kill_node_mid_run(tmp_path, node_executable, scenario=None, kill_at_s=2.0, s
 
 
 def final_status(run_dir, recover=False):
-    from rlv_common import contract
     from rlv_analysis.run_data import read_topics
+    from rlv_common import contract
     statuses = read_topics(str(run_dir), [contract.PLANT_STATUS], recover)[contract.PLANT_STATUS.name]
     final = statuses[-1]
     return final, {item.key: item.value for item in final.values}
@@ -255,6 +254,7 @@ class BadController:
 def test_bad_torque_messages_are_rejected_counted_and_never_integrated(ros_context):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+
     from rlv_plant.plant_node import PlantNode
     from rlv_sil.inprocess import ProbeNode, overrides
     context = ros_context
@@ -265,6 +265,7 @@ def test_bad_torque_messages_are_rejected_counted_and_never_integrated(ros_conte
         probe = ProbeNode(context=context)
         helper = rclpy.create_node('bad_controller', context=context)
         from std_msgs.msg import String
+
         from rlv_common import contract
         BadController(helper, {5: 'nan', 6: 'absurd', 7: 'future', 8: 'duplicate', 9: 'stale'})
         ready = helper.create_publisher(String, contract.LOCKSTEP_READY.name,
@@ -351,9 +352,11 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     """The plant's final status and last samples live only in its DDS writers: the plant
     must not exit before the recorder confirmed the whole run, however slow it is."""
     import threading
+
     from rlv_analysis.run_data import published_and_recorded
     from rlv_common import status_file
-    from rlv_sil import runner, scenario as scenarios
+    from rlv_sil import runner
+    from rlv_sil import scenario as scenarios
     scenario = scenarios.load_scenario(write_scenario(
         tmp_path, scenario={'duration_s': 2.0}, recorder_window_steps=400,
         progress_period_s=0.1))
@@ -428,8 +431,10 @@ def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatc
     hold the runner forever: its heartbeat stops, the others print their stacks, the plant
     is killed, the run is the bench's failure, and what was recorded is kept."""
     import threading
+
     from rlv_analysis.run_data import load_series
-    from rlv_sil import runner, scenario as scenarios
+    from rlv_sil import runner
+    from rlv_sil import scenario as scenarios
     monkeypatch.setattr(runner, 'PLANT_STALL_S', 3.0)
     scenario = scenarios.load_scenario(write_scenario(
         tmp_path, scenario={'duration_s': 20.0}, progress_period_s=0.1))
@@ -485,6 +490,7 @@ def test_a_teardown_that_hangs_ends_the_process_with_the_runs_code(tmp_path, dom
     GIL held: once the run's work is reported, the process prints its stacks and ends
     with the code of its run, whatever the teardown does."""
     import sys
+
     from rlv_common import status_file
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                RLV_STATUS_DIR=str(tmp_path))

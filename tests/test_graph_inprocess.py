@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import every_step_has_a_torque_or_a_miss
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
@@ -70,6 +69,7 @@ def test_commands_sent_ahead_leave_the_run_unchanged(domain_id):
 
 def test_startup_fails_clearly_without_peers(ros_context):
     from rclpy.executors import SingleThreadedExecutor
+
     from rlv_plant.plant_node import PlantNode
     from rlv_sil.inprocess import overrides
     plant = PlantNode(context=ros_context, parameter_overrides=overrides(

@@ -129,6 +129,7 @@ def test_controller_node_without_a_params_file_runs_the_tuned_default(ros_contex
 
 def test_controller_choices_follow_the_registry_at_construction(pd_law, ros_context):
     from rclpy.parameter import Parameter
+
     from rlv_controller.controller_node import ControllerNode
     node = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter('controller', value=pd_law)])

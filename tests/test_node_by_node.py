@@ -10,7 +10,6 @@ import subprocess
 import time
 
 import yaml
-
 from conftest import REPO_ROOT
 
 RUN_NODE = os.path.join(REPO_ROOT, 'scripts', 'run_node.sh')

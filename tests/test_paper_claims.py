@@ -19,15 +19,26 @@ import subprocess
 
 import numpy as np
 import pytest
-
-from rlv_analysis.metrics import (AXES, CHANNELS, SETTLING_BAND_DEG, TRACKING_BOUND_DEG,
-                                  compute_metrics)
-from rlv_analysis.reproduction.claims import (
-    CASE1_SETTLING_BOUND_S, CHATTER_RATIO_MIN, DIVERGED_ERROR_DEG, LIMIT_NM, LIMIT_TOLERANCE,
-    LOSS_CHECK_FROM_S, STEADY_FROM_S, TRANSIENT_END_S)
-from rlv_analysis.run_data import load_series
-
 from conftest import REPO_ROOT
+
+from rlv_analysis.metrics import (
+    AXES,
+    CHANNELS,
+    SETTLING_BAND_DEG,
+    TRACKING_BOUND_DEG,
+    compute_metrics,
+)
+from rlv_analysis.reproduction.claims import (
+    CASE1_SETTLING_BOUND_S,
+    CHATTER_RATIO_MIN,
+    DIVERGED_ERROR_DEG,
+    LIMIT_NM,
+    LIMIT_TOLERANCE,
+    LOSS_CHECK_FROM_S,
+    STEADY_FROM_S,
+    TRANSIENT_END_S,
+)
+from rlv_analysis.run_data import load_series
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPRODUCE = os.path.join(REPO_ROOT, 'scripts', 'reproduce.sh')

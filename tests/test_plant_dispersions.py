@@ -10,7 +10,11 @@ import pytest
 from rlv_common.params import ConfigurationError, validate_value
 from rlv_common.reference_vehicle import NOMINAL_INERTIA_KGM2
 from rlv_plant.aerodynamics import ScaledAerodynamics, load_default_aerodynamics
-from rlv_plant.injections import ReferenceSinusoidDisturbance, symmetric_from_elements, true_inertia
+from rlv_plant.injections import (
+    ReferenceSinusoidDisturbance,
+    symmetric_from_elements,
+    true_inertia,
+)
 from rlv_plant.plant_parameters import PARAMETERS, build_plant_model, environment_models
 
 J0 = np.array(NOMINAL_INERTIA_KGM2, dtype=float).reshape(3, 3)

@@ -11,7 +11,6 @@ import pytest
 
 from rlv_controller.laws import make_law
 from rlv_guidance.command_profile import reference_profile
-from rlv_plant import kernel
 from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
 
 PERIOD_S = 0.01
@@ -76,19 +75,16 @@ def test_a_step_disturbance_is_cut_at_its_time():
     assert model.config.disturbance.breakpoints_s(0.02, 0.03) == []
 
 
-def test_compiled_and_pure_python_paths_give_identical_states(monkeypatch):
+def test_compiled_and_pure_python_paths_give_identical_states():
     pytest.importorskip('numba')
-    monkeypatch.setenv(kernel.KERNEL_ENV, 'compiled')
-    compiled = fly(1, 5.0)
-    monkeypatch.setenv(kernel.KERNEL_ENV, 'python')
-    assert np.array_equal(compiled, fly(1, 5.0))
+    compiled = fly(1, 5.0, kernel='compiled')
+    assert np.array_equal(compiled, fly(1, 5.0, kernel='python'))
 
 
-def test_the_compiled_path_serves_the_reference_plant_and_hands_edge_cases_back(monkeypatch):
+def test_the_compiled_path_serves_the_reference_plant_and_hands_edge_cases_back():
     pytest.importorskip('numba')
-    monkeypatch.setenv(kernel.KERNEL_ENV, 'compiled')
     values = {spec.name: spec.default for spec in PARAMETERS}
-    model = build_plant_model(values)
+    model = build_plant_model(dict(values, kernel='compiled'))
     assert model.compiled is not None
     # Outside the aerodynamic table the kernel declines; the Python path clamps and reports.
     state = model.state.copy()
@@ -96,8 +92,6 @@ def test_the_compiled_path_serves_the_reference_plant_and_hands_edge_cases_back(
     torque = np.zeros((1, 3, 3))
     ok, _ = model.compiled.integrate(state, torque, 1, PERIOD_S)
     assert not ok
-    monkeypatch.setenv(kernel.KERNEL_ENV, 'python')
-    assert build_plant_model(values).compiled is None
-    monkeypatch.setenv(kernel.KERNEL_ENV, 'fortran')
-    with pytest.raises(ValueError, match='RLV_PLANT_KERNEL'):
-        build_plant_model(values)
+    assert build_plant_model(dict(values, kernel='python')).compiled is None
+    with pytest.raises(ValueError, match='fortran'):
+        build_plant_model(dict(values, kernel='fortran'))

@@ -8,11 +8,20 @@ import numpy as np
 import pytest
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix
-from rlv_plant.injections import (ReferenceSinusoidDisturbance, StepDisturbance, TorqueLimit,
-                                  make_disturbance, true_inertia)
+from rlv_plant.injections import (
+    ReferenceSinusoidDisturbance,
+    StepDisturbance,
+    TorqueLimit,
+    make_disturbance,
+    true_inertia,
+)
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
-from rlv_plant.rotational import (angular_momentum_norm, kinematics_matrix, rotational_energy_J,
-                                  validate_inertia)
+from rlv_plant.rotational import (
+    angular_momentum_norm,
+    kinematics_matrix,
+    rotational_energy_J,
+    validate_inertia,
+)
 from rlv_plant.six_dof import STATE_NAMES, SixDofModel, VehicleProperties
 
 J0 = nominal_inertia_matrix()

@@ -9,8 +9,15 @@ import numpy as np
 import pytest
 
 from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
-from rlv_plant.stepper import (DEGRADED_STEP_PERIOD_S, ERROR, OK, WARN, LockstepStepper,
-                               format_value)
+from rlv_plant.stepper import (
+    DEGRADED_STEP_PERIOD_S,
+    ERROR,
+    OK,
+    WARN,
+    LockstepStepper,
+    StepperConfig,
+    format_value,
+)
 
 PERIOD_NS = 10_000_000
 CREATED_S = 100.0
@@ -62,8 +69,8 @@ def make(**overrides) -> tuple[LockstepStepper, RecordingOutput]:
                    'lockstep_peers': ['guidance', 'controller']})
     values.update(overrides)
     output = RecordingOutput()
-    return LockstepStepper(build_plant_model(values), output, values, PERIOD_NS,
-                           CREATED_S), output
+    return LockstepStepper(build_plant_model(values), output, StepperConfig.from_values(values),
+                           PERIOD_NS, CREATED_S), output
 
 
 def started(**overrides) -> tuple[LockstepStepper, RecordingOutput]:
@@ -334,7 +341,7 @@ def test_the_process_stays_until_the_recorder_confirms_the_whole_run():
     stepper.on_recorder_ack(2 * PERIOD_NS, 102.6)             # the last step: not yet all
     assert not stepper.released(102.6) and not stepper.recorder_holds_whole_run()
     assert stepper.released(102.6, lambda: False)             # it left the graph
-    timeout_s = stepper.values['peer_timeout_s']
+    timeout_s = stepper.config.peer_timeout_s
     assert stepper.released(102.5 + timeout_s + 0.01)          # or the fallback passed
     stepper.on_recorder_ack(3 * PERIOD_NS, 102.7)             # steps x period: complete
     assert stepper.released(102.7) and stepper.recorder_holds_whole_run()

@@ -11,10 +11,10 @@ import time
 import numpy as np
 import pytest
 import yaml
+from conftest import REPO_ROOT
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from conftest import REPO_ROOT
 from rlv_analysis.run_data import find_mcap
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
@@ -117,6 +117,7 @@ def test_mcap_ros2_decoder_reads_every_message(recorded_run):
 def test_rosbags_reads_the_run_directory_and_agrees(recorded_run):
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
+
     from rlv_analysis.run_data import load_series
     typestore = get_typestore(Stores.ROS2_JAZZY)
     torques = []
@@ -151,6 +152,7 @@ def start_recorder(out_dir, domain_id, *extra):
 def feed_recorder(context, seconds: float) -> int:
     """Publish attitude messages to the recorder from this process; return the count."""
     import rclpy
+
     from rlv_common import contract
     from rlv_common.messages import vector3_stamped
     node = rclpy.create_node('feeder', context=context)

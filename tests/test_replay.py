@@ -7,7 +7,6 @@ import os
 import subprocess
 
 import pytest
-
 from conftest import REPO_ROOT
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
@@ -90,8 +89,10 @@ def test_replay_of_a_missing_or_corrupt_recording_is_one_line(tmp_path):
 def collect_while(process, context, topics, max_wall_s=60.0, stop_after=None):
     """Spin a collector node until ``process`` exits (or ``stop_after`` messages)."""
     import time
+
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+
     from rlv_common import contract
     by_name = {topic.name: topic for topic in contract.RECORDED_TOPICS + (contract.CLOCK,)}
     received = {name: [] for name in topics}

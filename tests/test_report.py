@@ -12,10 +12,9 @@ import subprocess
 import numpy as np
 import pytest
 import yaml
+from conftest import REPO_ROOT
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
-
-from conftest import REPO_ROOT
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPORT = os.path.join(REPO_ROOT, 'scripts', 'report.sh')
@@ -362,6 +361,7 @@ def test_figures_on_forked_workers_equal_one_by_one_and_print_nothing(reported_r
     """Lever 6: the same files from 2 workers as from 1, and no traceback from a worker
     that inherited a raising SIGTERM handler (sil.sh installs one) when the pool ends."""
     import signal
+
     from rlv_analysis.report_figures import write_figures
     from rlv_analysis.run_record import load_run
 

@@ -7,7 +7,6 @@ import os
 import subprocess
 
 import pytest
-
 from conftest import REPO_ROOT, every_step_has_a_torque_or_a_miss
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')

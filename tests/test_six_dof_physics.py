@@ -20,10 +20,18 @@ import numpy as np
 
 from rlv_common.reference_vehicle import nominal_inertia_matrix
 from rlv_plant import six_dof
-from rlv_plant.frames import (aerodynamic_angles_from_body_and_velocity,
-                              body_from_velocity_frame, dcm_to_quaternion, ned_from_ecef,
-                              quaternion_rate, quaternion_to_dcm, rot_x, rot_y, rot_z,
-                              velocity_frame_from_ned)
+from rlv_plant.frames import (
+    aerodynamic_angles_from_body_and_velocity,
+    body_from_velocity_frame,
+    dcm_to_quaternion,
+    ned_from_ecef,
+    quaternion_rate,
+    quaternion_to_dcm,
+    rot_x,
+    rot_y,
+    rot_z,
+    velocity_frame_from_ned,
+)
 from rlv_plant.integrators import rk4_step
 from rlv_plant.six_dof import SixDofModel, VehicleProperties
 

@@ -11,8 +11,14 @@ import math
 import numpy as np
 import pytest
 
-from rlv_analysis.metrics import (AXES, CHANNELS, MANEUVER_MARGIN_S, RunSeries, compute_metrics,
-                                  steady_windows)
+from rlv_analysis.metrics import (
+    AXES,
+    CHANNELS,
+    MANEUVER_MARGIN_S,
+    RunSeries,
+    compute_metrics,
+    steady_windows,
+)
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 from rlv_sil.closed_loop import simulate
 

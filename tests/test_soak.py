@@ -7,8 +7,8 @@ import os
 import subprocess
 
 import pytest
-
 from conftest import REPO_ROOT
+
 from rlv_sil.soak import evaluate, fitted_change, linear_fit, step_times_ms
 
 PERIOD_S = 0.01

@@ -20,10 +20,16 @@ import sys
 import numpy as np
 
 from rlv_analysis.metrics import AXES, CHANNELS
-from rlv_analysis.report import EXIT_FAILED, EXIT_OK, EXIT_USAGE, fmt, settling_text, yes_no
-from rlv_analysis.report_figures import CHANNEL_SYMBOLS, FIGURE_DPI, TORQUE_SYMBOLS, pyplot
+from rlv_analysis.report import fmt, settling_text, yes_no
+from rlv_analysis.report_figures import (
+    CHANNEL_SYMBOLS,
+    FIGURE_DPI,
+    TORQUE_SYMBOLS,
+    pyplot,
+)
 from rlv_analysis.run_data import RunDataError
 from rlv_analysis.run_record import RunRecord, load_run
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 
 
 def run_labels(runs: list[RunRecord], overrides=None) -> list[str]:
@@ -31,7 +37,7 @@ def run_labels(runs: list[RunRecord], overrides=None) -> list[str]:
     are added where that alone would not tell runs apart."""
     overrides = list(overrides or [])
     labels = [run.settings.label for run in runs]
-    for extra in (lambda r: f'limit {r.settings.torque_limit_text}',
+    for extra in (lambda r: f'limit {r.settings.torque_limits.text}',
                   lambda r: os.path.basename(os.path.normpath(os.path.abspath(r.run_dir)))):
         counts = {label: labels.count(label) for label in labels}
         labels = [f'{label}, {extra(run)}' if counts[label] > 1 else label
@@ -94,7 +100,7 @@ def plot_comparison(runs: list[RunRecord], labels: list[str], path: str) -> None
             axes[i, 0].plot(s.time_s, error[:, i], color=color, linewidth=1.0, label=label)
             axes[i, 1].plot(s.time_s, s.torque_command_Nm[:, i], color=color, linewidth=1.0,
                             label=label)
-            upper, lower = run.settings.torque_limit_upper_Nm, run.settings.torque_limit_lower_Nm
+            upper, lower = run.settings.torque_limits.upper_Nm, run.settings.torque_limits.lower_Nm
             if upper is not None:
                 for value in (upper[i], lower[i]):
                     if (i, value) not in limits_drawn:
@@ -124,7 +130,7 @@ def render_markdown(runs: list[RunRecord], labels: list[str], table: str) -> str
     for run, label in zip(runs, labels):
         lines.append(f'| {_cell(label)} | `{os.path.abspath(run.run_dir)}` | '
                      f'{run.settings.scenario} | {run.settings.controller} | '
-                     f'{run.settings.torque_limit_text} | {run.metrics["samples"]} |')
+                     f'{run.settings.torque_limits.text} | {run.metrics["samples"]} |')
     lines += ['', '## Metrics', '', table, '', '## Figure', '',
               '![attitude error and commanded torque, all runs](compare.png)', '']
     return '\n'.join(lines)

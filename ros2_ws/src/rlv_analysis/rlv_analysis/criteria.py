@@ -10,8 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from rlv_analysis.metrics import (CHANNELS, TRACKING_BOUND_DEG, TRACKING_START_S, RunSeries,
-                                  maneuver_mask)
+from rlv_analysis.metrics import (
+    CHANNELS,
+    TRACKING_BOUND_DEG,
+    TRACKING_START_S,
+    RunSeries,
+    maneuver_mask,
+)
 from rlv_common.params import ConfigurationError
 
 CRITERIA = {

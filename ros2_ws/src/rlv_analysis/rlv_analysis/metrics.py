@@ -109,7 +109,10 @@ def high_passed(time_s: np.ndarray, signal: np.ndarray,
     (zero phase, 8th-order roll-off: a 0.3 Hz swing passes at 7e-5) on the signal less
     its linear trend; zeroing FFT bins instead would leak a slow swing that is not
     periodic in the window into every bin."""
-    from scipy.signal import butter, sosfiltfilt   # analysis only; keeps the import light
+    from scipy.signal import (  # analysis only; keeps the import light
+        butter,
+        sosfiltfilt,
+    )
     period_s = float(np.median(np.diff(time_s)))
     sos = butter(HIGH_PASS_ORDER, cutoff_Hz, btype='highpass', fs=1.0 / period_s, output='sos')
     centred = time_s - time_s.mean()

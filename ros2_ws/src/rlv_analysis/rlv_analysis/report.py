@@ -14,18 +14,19 @@ Exit codes: 0 report written; 1 the run cannot be read (one line on stderr);
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
 
 from rlv_analysis import metrics as metrics_mod
+from rlv_analysis import run_summary
 from rlv_analysis.metrics import AXES, CHANNELS
 from rlv_analysis.report_figures import CHANNEL_SYMBOLS, TORQUE_SYMBOLS, write_figures
 from rlv_analysis.run_data import RunDataError
 from rlv_analysis.run_record import RunRecord, load_run, run_directory
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from rlv_common.files import write_atomic
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 FIGURE_DIR = 'figures'
 # Run-time bookkeeping parameters that say nothing about the experiment.
 HIDDEN_PARAMETERS = {'graph_roles', 'lockstep_peers', 'use_sim_time', 'startup_timeout_s',
@@ -106,8 +107,8 @@ def _value_text(value) -> str:
 def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]]) -> str:
     settings, m = run.settings, run.metrics
     tracking = m['tracking']
-    plant = settings.params.get('plant', {})
-    guidance = settings.params.get('guidance', {})
+    plant = settings.nodes.get('plant', {})
+    guidance = settings.nodes.get('guidance', {})
     lines = [f'# Run report: {settings.scenario} ({settings.controller})', '',
              f'- run directory: `{os.path.abspath(run.run_dir)}`',
              f'- recording: `{os.path.relpath(run.mcap, run.run_dir)}` '
@@ -117,11 +118,11 @@ def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]
              f'mode: {settings.mode or "—"}; '
              f'control rate: {fmt(settings.control_rate_hz, "g")} Hz; '
              f'duration: {fmt(settings.duration_s, "g")} s',
-             f'- torque limit: {settings.torque_limit_text}'
-             + ('' if settings.torque_limit_upper_Nm is None else
-                f' ({settings.torque_limit_mode}; '
-                f'upper {_value_text(settings.torque_limit_upper_Nm)}'
-                f', lower {_value_text(settings.torque_limit_lower_Nm)} N m)'),
+             f'- torque limit: {settings.torque_limits.text}'
+             + ('' if settings.torque_limits.upper_Nm is None else
+                f' ({settings.torque_limits.mode}; '
+                f'upper {_value_text(settings.torque_limits.upper_Nm)}'
+                f', lower {_value_text(settings.torque_limits.lower_Nm)} N m)'),
              f'- guidance profile: {guidance.get("profile_file", "—")}; '
              f'disturbance: {plant.get("disturbance_model", "—")} '
              f'(amplitude {_value_text(plant.get("disturbance_amplitude_Nm", "—"))} N m); '
@@ -147,8 +148,8 @@ def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]
         lines += [f'### {caption}', '', f'![{caption}]({FIGURE_DIR}/{name})', '']
     lines += ['## Settings', '', 'From `params/` (the parameter files the nodes were started '
               'with); start-up bookkeeping omitted.', '']
-    for node in sorted(settings.params):
-        shown = {k: v for k, v in settings.params[node].items() if k not in HIDDEN_PARAMETERS}
+    for node in sorted(settings.nodes):
+        shown = {k: v for k, v in settings.nodes[node].items() if k not in HIDDEN_PARAMETERS}
         if not shown:
             continue
         lines += [f'**{node}**', '', '| parameter | value |', '|---|---|']
@@ -159,42 +160,6 @@ def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]
     return '\n'.join(lines)
 
 
-# --------------------------------------------------------------------------- summary
-
-def _status_values(statuses: list) -> tuple[str | None, dict]:
-    final = statuses[-1] if statuses else None
-    return (final.message if final else None,
-            {item.key: item.value for item in final.values} if final else {})
-
-
-def updated_summary(run: RunRecord) -> dict:
-    """summary.json with fresh metrics; every key already there is kept."""
-    summary = dict(run.summary)
-    settings = run.settings
-    final_message, values = _status_values(run.statuses)
-    defaults = {
-        'scenario': settings.scenario, 'controller': settings.controller,
-        'mode': settings.mode, 'control_rate_hz': settings.control_rate_hz,
-        'duration_s': settings.duration_s, 'torque_limit': settings.torque_limit_text,
-        'plant_final_status': final_message,
-        'plant_counters': {k: v for k, v in values.items() if not k.startswith('published:')
-                           and k not in ('stepping_wall_s', 'startup_wall_s', 'sim_time_s',
-                                         'period_ns', 'final_step')},
-        'mcap': run.mcap,
-    }
-    for key, value in defaults.items():
-        summary.setdefault(key, value)
-    summary['metrics'] = run.metrics
-    return summary
-
-
-def _write_atomic(path: str, text: str) -> None:
-    temporary = path + '.tmp'
-    with open(temporary, 'w', encoding='utf-8') as handle:
-        handle.write(text)
-    os.replace(temporary, path)
-
-
 def write_report(run_dir: str, figures: bool = True, recover: bool = False,
                  figure_workers: int | None = None) -> dict:
     """Write summary.json, report.md and figures/ of a run directory; return the summary.
@@ -203,12 +168,12 @@ def write_report(run_dir: str, figures: bool = True, recover: bool = False,
     directory = run.run_dir
     written = (write_figures(run, os.path.join(directory, FIGURE_DIR), figure_workers)
                if figures else [])
-    summary = updated_summary(run)
+    summary = run_summary.refreshed(directory, run.settings, run.series, run.statuses,
+                                    run.summary)
     summary['report'] = {'markdown': 'report.md',
                          'figures': [f'{FIGURE_DIR}/{name}' for name, _ in written]}
-    _write_atomic(os.path.join(directory, 'summary.json'),
-                  json.dumps(summary, indent=2, allow_nan=True) + '\n')
-    _write_atomic(os.path.join(directory, 'report.md'), render_markdown(run, summary, written))
+    run_summary.write(directory, summary)
+    write_atomic(os.path.join(directory, 'report.md'), render_markdown(run, summary, written))
     return summary
 
 

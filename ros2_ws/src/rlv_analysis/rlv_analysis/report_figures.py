@@ -95,13 +95,13 @@ def plot_rates(plt, run: RunRecord):
 
 def plot_torque(plt, run: RunRecord):
     s = run.series
-    upper, lower = run.settings.torque_limit_upper_Nm, run.settings.torque_limit_lower_Nm
+    upper, lower = run.settings.torque_limits.upper_Nm, run.settings.torque_limits.lower_Nm
     rows = [(f'{symbol} ({axis})',
              [(s.torque_command_Nm[:, i], {'color': 'C0', 'label': 'command'}),
               (s.applied_torque_Nm[:, i], {'color': 'C2', 'linestyle': '--', 'label': 'applied'})])
             for i, (symbol, axis) in enumerate(zip(TORQUE_SYMBOLS, AXES))]
     limits = None if upper is None else [(upper[i], lower[i]) for i in range(3)]
-    limit_text = 'no limit' if upper is None else f'limit {run.settings.torque_limit_text} dashed'
+    limit_text = 'no limit' if upper is None else f'limit {run.settings.torque_limits.text} dashed'
     return _paired_figure(plt, s.time_s, rows,
                           f'(c) control torque, commanded and applied ({limit_text}): '
                           f'{run.settings.label}', 'N m', limits)

@@ -15,11 +15,9 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
 
-from rlv_common import contract
 from rlv_analysis.metrics import RunSeries
-from rlv_analysis.run_layout import (BAG_DIR_NAME, RunDataError, bag_directory,  # noqa: F401
-                                     find_mcap)
-
+from rlv_analysis.run_layout import BAG_DIR_NAME, RunDataError, bag_directory, find_mcap  # noqa: F401
+from rlv_common import contract
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 

@@ -1,25 +1,30 @@
 """One recorded run, loaded for reports and comparisons (no ROS graph).
 
 ``load_run(RUN_DIR)`` reads the MCAP through :mod:`rlv_analysis.run_data`, the
-run's summary.json and parameter files, and computes the metrics with
+run's summary.json and its resolved settings (``settings.json``,
+``rlv_common.run_settings``), and computes the metrics with
 :func:`rlv_analysis.metrics.compute_metrics` (docs/design.md §7, Metrics).
 """
 
 from __future__ import annotations
 
-import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-import yaml
 
-from rlv_analysis.metrics import RunSeries, compute_metrics
-from rlv_analysis.run_data import (SERIES_TOPICS, RunDataError, find_mcap, read_stamped,
-                                   series_from)
-from rlv_analysis.run_layout import BAG_DIR_NAME, bag_directory, load_yaml
-from rlv_common import contract
-from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
+from rlv_analysis import run_summary
+from rlv_analysis.metrics import RunSeries
+from rlv_analysis.run_data import (
+    SERIES_TOPICS,
+    RunDataError,
+    find_mcap,
+    read_stamped,
+    series_from,
+)
+from rlv_analysis.run_layout import BAG_DIR_NAME, bag_directory
+from rlv_common import contract, run_settings
+from rlv_common.run_settings import RunSettings
 
 # Signals the figures show besides the ones load_series aligns for the metrics.
 EXTRA_TOPICS = {
@@ -33,37 +38,12 @@ EXTRA_TOPICS = {
 
 
 @dataclass
-class RunSettings:
-    """What the run was: from summary.json and the parameter files in RUN_DIR/params/."""
-    scenario: str
-    controller: str
-    mode: str | None
-    control_rate_hz: float | None
-    duration_s: float | None
-    torque_limit_upper_Nm: list[float] | None
-    torque_limit_lower_Nm: list[float] | None
-    torque_limit_mode: str
-    params: dict[str, dict] = field(default_factory=dict)   # node -> ros__parameters
-
-    @property
-    def torque_limit_text(self) -> str:
-        """As the runner writes it in summary.json['torque_limit']."""
-        if self.torque_limit_upper_Nm is None:
-            return 'none'
-        return f'{self.torque_limit_upper_Nm[0]:g} N m'
-
-    @property
-    def label(self) -> str:
-        return f'{self.controller.upper()} ({self.scenario})'
-
-
-@dataclass
 class RunRecord:
     run_dir: str
     mcap: str
     series: RunSeries
     statuses: list
-    settings: RunSettings
+    settings: RunSettings             # what every node was started with
     summary: dict                     # summary.json as found (empty if none)
     extras: dict[str, np.ndarray | None]   # aligned on series.time_s, NaN where missing
     metrics: dict
@@ -79,83 +59,6 @@ def run_directory(path: str) -> str:
     if os.path.basename(path) == BAG_DIR_NAME and not os.path.isdir(bag_directory(path)):
         return os.path.dirname(path)        # RUN_DIR/bag given: the run is its parent
     return path
-
-
-def _read_yaml(path: str):
-    try:
-        with open(path, encoding='utf-8') as handle:
-            return load_yaml(handle)
-    except FileNotFoundError:
-        return None
-    except (OSError, yaml.YAMLError) as error:
-        raise RunDataError(f'{path}: cannot read ({error})'.replace('\n', ' ')) from None
-
-
-def read_summary(run_dir: str) -> dict:
-    path = os.path.join(run_dir, 'summary.json')
-    try:
-        with open(path, encoding='utf-8') as handle:
-            data = json.load(handle)
-    except FileNotFoundError:
-        return {}
-    except (OSError, ValueError):
-        return {}       # a broken summary is rewritten from the recording
-    return data if isinstance(data, dict) else {}
-
-
-def read_params(run_dir: str) -> dict[str, dict]:
-    """``ros__parameters`` per node from RUN_DIR/params/*.yaml."""
-    directory = os.path.join(run_dir, 'params')
-    result: dict[str, dict] = {}
-    if not os.path.isdir(directory):
-        return result
-    for name in sorted(os.listdir(directory)):
-        if not name.endswith(('.yaml', '.yml')):
-            continue
-        data = _read_yaml(os.path.join(directory, name))
-        if not isinstance(data, dict):
-            continue
-        for node, section in data.items():
-            if isinstance(section, dict) and isinstance(section.get('ros__parameters'), dict):
-                result.setdefault(str(node).lstrip('/'), {}).update(section['ros__parameters'])
-    return result
-
-
-def torque_limits(plant: dict, summary: dict):
-    """(mode, upper, lower) of the plant's actuator limit; the plant node's rules."""
-    if plant:
-        mode = plant.get('torque_limit_mode', 'symmetric')
-        if mode == 'none':
-            return 'none', None, None
-        upper = [float(v) for v in plant.get('torque_limit_Nm', [TORQUE_LIMIT_NM] * 3)]
-        if mode == 'symmetric':
-            return mode, upper, [-v for v in upper]
-        lower = [float(v) for v in plant.get('torque_limit_lower_Nm', [-v for v in upper])]
-        return mode, upper, lower
-    upper = (summary.get('metrics') or {}).get('torque_limit_Nm')
-    if upper:
-        upper = [float(v) for v in upper]
-        return 'symmetric', upper, [-v for v in upper]
-    return 'none', None, None
-
-
-def read_settings(run_dir: str, summary: dict) -> RunSettings:
-    params = read_params(run_dir)
-    plant = params.get('plant', {})
-    controller = params.get('controller', {})
-    mode, upper, lower = torque_limits(plant, summary)
-
-    def first(*values):
-        return next((v for v in values if v is not None), None)
-    return RunSettings(
-        scenario=str(first(summary.get('scenario'),
-                           os.path.basename(os.path.normpath(os.path.abspath(run_dir))))),
-        controller=str(first(controller.get('controller'), summary.get('controller'), 'unknown')),
-        mode=first(plant.get('mode'), summary.get('mode')),
-        control_rate_hz=first(plant.get('control_rate_hz'), summary.get('control_rate_hz')),
-        duration_s=first(plant.get('duration_s'), summary.get('duration_s')),
-        torque_limit_upper_Nm=upper, torque_limit_lower_Nm=lower, torque_limit_mode=mode,
-        params=params)
 
 
 def _aligned(by_stamp: dict, stamps_ns: np.ndarray) -> np.ndarray | None:
@@ -177,12 +80,14 @@ def load_run(path: str, recover: bool = False) -> RunRecord:
                                      recover, [contract.PLANT_STATUS])
     series = series_from(stamped, run_dir)
     statuses = messages[contract.PLANT_STATUS.name]
-    summary = read_summary(run_dir)
-    settings = read_settings(run_dir, summary)
+    summary = run_summary.read(run_dir)
+    try:
+        settings = run_settings.read(run_dir)
+    except run_settings.SettingsError as error:
+        raise RunDataError(str(error)) from None
     stamps_ns = np.round(series.time_s * 1e9).astype(np.int64)
     extras = {key: _aligned(stamped[topic.name], stamps_ns)
               for key, topic in EXTRA_TOPICS.items()}
-    run_metrics = compute_metrics(series, None if settings.torque_limit_upper_Nm is None
-                                  else np.array(settings.torque_limit_upper_Nm))
+    run_metrics = run_summary.metrics_of(series, settings)
     return RunRecord(run_dir=run_dir, mcap=mcap, series=series, statuses=statuses,
                      settings=settings, summary=summary, extras=extras, metrics=run_metrics)

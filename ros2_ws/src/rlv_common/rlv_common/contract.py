@@ -12,18 +12,30 @@ from dataclasses import dataclass
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import String
 
 from rlv_common import cdr
+
 # Roles and run states (the 'state' value of /rlv/plant/status) live in protocol.
-from rlv_common.protocol import (ALL_ROLES, CONTROL_LOOP_DEPTH, CONTROLLER,  # noqa: F401
-                                 REQUIRED_BY_DEFAULT,
-                                 FINAL_RUN_STATES,
-                                 GUIDANCE, PLANT, RECORDER, RUN_ABORTED, RUN_DEGRADED,
-                                 RUN_FINISHED, RUN_INTERRUPTED, RUN_RUNNING, RUN_WAITING)
+from rlv_common.protocol import (  # noqa: F401
+    ALL_ROLES,
+    CONTROL_LOOP_DEPTH,
+    CONTROLLER,
+    FINAL_RUN_STATES,
+    GUIDANCE,
+    PLANT,
+    RECORDER,
+    REQUIRED_BY_DEFAULT,
+    RUN_ABORTED,
+    RUN_DEGRADED,
+    RUN_FINISHED,
+    RUN_INTERRUPTED,
+    RUN_RUNNING,
+    RUN_WAITING,
+)
 
 BODY_FRAME_ID = 'rlv/body_frd'
 FLIGHT_PATH_FRAME_ID = 'rlv/flight_path'

@@ -26,22 +26,32 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from rlv_common import status_file
-from rlv_common.params import ConfigurationError
-from rlv_common.protocol import (EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED,  # noqa: F401
-                                 STACK_DUMP_SIGNAL)
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from rlv_common.params import EXECUTOR, ConfigurationError
+from rlv_common.protocol import STACK_DUMP_SIGNAL
 
 TEARDOWN_LIMIT_S = 5.0
 
 
-def make_executor(context=None, kind: str | None = None):
-    """The executor every node process uses (RLV_EXECUTOR=events|single; events measured ~40 % faster per step).
-
-    ``kind`` overrides the variable for a node that needs one (the recorder: the events
-    executor cannot call a subscription callback with its message info)."""
-    if (kind or os.environ.get('RLV_EXECUTOR', 'events')) == 'events':
+def make_executor(context=None, kind: str = 'events'):
+    """The executor of a node process: ``kind`` is one of ``params.EXECUTORS`` (the nodes'
+    ``executor`` parameter; events measured ~40 % faster per step)."""
+    if kind == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
+
+
+def executor_kind(nodes) -> str:
+    """One executor for all: the single-threaded one if any node needs it (the recorder:
+    the events executor cannot call a subscription callback with its message info), else
+    the first node's ``executor`` parameter."""
+    if any(getattr(node, 'EXECUTOR', None) == 'single' for node in nodes):
+        return 'single'
+    for node in nodes:
+        if node.has_parameter(EXECUTOR.name):
+            return node.get_parameter(EXECUTOR.name).value
+    return EXECUTOR.default
 
 
 def spin_until_finished(executor, nodes, poll_s: float = 0.2, stop_requested=lambda: False):
@@ -100,9 +110,7 @@ def run_composed(nodes_to_run, args=None) -> int:
     try:
         for label, node_class in nodes_to_run:
             nodes[label] = node_class()
-        # One executor for all: the single-threaded one if any node needs it (the recorder).
-        needs = {getattr(node_class, 'EXECUTOR', None) for _, node_class in nodes_to_run}
-        executor = make_executor(kind='single' if 'single' in needs else None)
+        executor = make_executor(kind=executor_kind(nodes.values()))
         for node in nodes.values():
             executor.add_node(node)
         spin_until_finished(executor, list(nodes.values()),
@@ -116,14 +124,14 @@ def run_composed(nodes_to_run, args=None) -> int:
     except ConfigurationError as error:
         print(f'[{label}] configuration error: {error}', file=sys.stderr, flush=True)
         status_file.update(label, message=f'configuration error: {error}', failed=True)
-        exit_codes[label] = EXIT_CONFIGURATION
+        exit_codes[label] = EXIT_USAGE
     except (KeyboardInterrupt, ExternalShutdownException):
         exit_codes.update({label: node.exit_code for label, node in nodes.items()})
     except Exception as error:
         # Still a crash (traceback and exit 1), but the reason reaches the runner.
         status_file.update(label, message=f'crashed: {type(error).__name__}: {error}',
                            failed=True)
-        exit_codes[label] = EXIT_RUN_FAILED
+        exit_codes[label] = EXIT_FAILED
         raise
     finally:
         try:
@@ -138,7 +146,7 @@ def run_composed(nodes_to_run, args=None) -> int:
                     # close() can still fail a run (a recorder that cannot finalise its file).
                     exit_codes[label] = exit_codes[label] or node.exit_code
                 except Exception:
-                    exit_codes[label] = exit_codes[label] or EXIT_RUN_FAILED
+                    exit_codes[label] = exit_codes[label] or EXIT_FAILED
                     raise
         finally:
             usage = resource.getrusage(resource.RUSAGE_SELF)

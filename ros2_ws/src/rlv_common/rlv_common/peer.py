@@ -21,8 +21,8 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from rlv_common import contract, status_file
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK
 from rlv_common.lockstep import StartupGate
-from rlv_common.node_runtime import EXIT_OK, EXIT_RUN_FAILED
 from rlv_common.params import ConfigurationError, ParameterSpec
 
 PEER_PARAMETERS = (
@@ -30,9 +30,9 @@ PEER_PARAMETERS = (
                   'roles this node waits for before announcing (add recorder to make '
                   'the plant wait for a recorder too)'),
     ParameterSpec('startup_timeout_s', 30.0, 'wall time to wait for matched peers, s',
-                  0.1, 3600.0),
+                  minimum=0.1, maximum=3600.0),
     ParameterSpec('plant_timeout_s', 15.0, 'wall time of plant silence after which this '
-                  'node gives up, s', 0.1, 3600.0),
+                  'node gives up, s', minimum=0.1, maximum=3600.0),
 )
 
 
@@ -117,13 +117,13 @@ class LockstepPeer:
                 self.announced = True
                 self.get_logger().info(f'{self.role} matched all peers; announced ready')
             elif now - self.created_wall_s > self.peer_values['startup_timeout_s']:
-                self.end_peer(EXIT_RUN_FAILED,
+                self.end_peer(EXIT_FAILED,
                               f'start-up timed out after {self.peer_values["startup_timeout_s"]}'
                               f' s: {"; ".join(unmatched)}')
             return
         if self.run_started and self.last_plant_message_wall_s is not None and (
                 now - self.last_plant_message_wall_s > self.peer_values['plant_timeout_s']):
-            self.end_peer(EXIT_RUN_FAILED,
+            self.end_peer(EXIT_FAILED,
                           f'plant silent for {self.peer_values["plant_timeout_s"]} s; giving up')
 
     def on_plant_status(self, msg: DiagnosticStatus) -> None:

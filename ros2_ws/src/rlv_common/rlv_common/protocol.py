@@ -10,13 +10,14 @@ ALL_ROLES = (PLANT, GUIDANCE, CONTROLLER, RECORDER)
 # A graph started node by node: the recorder is optional (it joins if it is up first).
 REQUIRED_BY_DEFAULT = (PLANT, GUIDANCE, CONTROLLER)
 
+# How the plant paces its steps: on the torque's arrival, or to the wall clock.
+LOCKSTEP, REALTIME = 'lockstep', 'realtime'
+MODES = (LOCKSTEP, REALTIME)
+
 RUN_WAITING, RUN_RUNNING, RUN_DEGRADED = 'waiting', 'running', 'degraded'
 RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED = 'finished', 'aborted', 'interrupted'
 FINAL_RUN_STATES = (RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED)
 
-EXIT_OK = 0
-EXIT_RUN_FAILED = 1
-EXIT_CONFIGURATION = 2
 
 # Every node process prints the Python stack of each thread to its log on this signal
 # (faulthandler): the runner sends it to a stuck graph before it stops it.

@@ -28,3 +28,10 @@ def nominal_inertia_matrix():
     """J0 as a 3x3 numpy array."""
     import numpy as np
     return np.array(NOMINAL_INERTIA_KGM2, dtype=float).reshape(3, 3)
+
+# The reference run (docs/design.md, "Reference scenario"): every node's default control
+# rate and run length (the plant, the guidance and the controller must agree on them).
+CONTROL_RATE_HZ = 100.0
+DURATION_S = 20.0
+MAX_CONTROL_RATE_HZ = 10_000.0
+MAX_DURATION_S = 1.0e5

@@ -22,6 +22,8 @@ from __future__ import annotations
 import json
 import os
 
+from rlv_common.files import write_atomic
+
 STATUS_DIR_ENV = 'RLV_STATUS_DIR'
 HEARTBEAT_PERIOD_S = 1.0
 PEER_LOST = 'peer_lost'     # <status dir>/peer_lost.json: {role: reason} from the runner
@@ -44,13 +46,9 @@ def update(role: str, **values) -> None:
 
 
 def _replace(directory: str, name: str, content: dict) -> None:
-    path = os.path.join(directory, f'{name}.json')
-    temporary = f'{path}.{os.getpid()}.tmp'
     try:
         os.makedirs(directory, exist_ok=True)
-        with open(temporary, 'w', encoding='utf-8') as handle:
-            json.dump(content, handle, allow_nan=True)
-        os.replace(temporary, path)
+        write_atomic(os.path.join(directory, f'{name}.json'), json.dumps(content, allow_nan=True))
     except OSError:
         pass    # status is advisory: a full disk must not stop a node's run
 

@@ -18,19 +18,29 @@ from rclpy.node import Node
 from rlv_common import contract
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
-from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
-                               reject_undeclared)
+from rlv_common.params import (
+    EXECUTOR,
+    ConfigurationError,
+    ParameterSpec,
+    declare_and_read,
+    reject_undeclared,
+)
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_common.reference_vehicle import NOMINAL_INERTIA_KGM2
+from rlv_common.reference_vehicle import (
+    CONTROL_RATE_HZ,
+    MAX_CONTROL_RATE_HZ,
+    NOMINAL_INERTIA_KGM2,
+)
 from rlv_controller.laws import DEFAULT_LAW, law_class, law_names, make_law
 
 
 def node_parameters() -> tuple[ParameterSpec, ...]:
     """The node's own parameters; ``controller`` choices are the laws registered now."""
     return PEER_PARAMETERS + (
+        EXECUTOR,
         ParameterSpec('controller', DEFAULT_LAW, 'control law', choices=law_names()),
-        ParameterSpec('control_rate_hz', 100.0, 'control rate in Hz (must match the plant)',
-                      1.0, 10000.0),
+        ParameterSpec('control_rate_hz', CONTROL_RATE_HZ, 'control rate in Hz (must match the '
+                      'plant)', minimum=1.0, maximum=MAX_CONTROL_RATE_HZ),
         ParameterSpec('nominal_inertia_kgm2', list(NOMINAL_INERTIA_KGM2),
                       "controller's model inertia J0, row-major 3x3, kg m^2", length=9),
         ParameterSpec('publish_diagnostics', True, 'publish sliding variables, rate command, '
@@ -41,25 +51,6 @@ INPUTS = {'attitude': contract.ATTITUDE, 'body_rate': contract.BODY_RATE,
           'command': contract.GUIDANCE_COMMAND}
 
 
-def law_parameter_specs(law) -> tuple[ParameterSpec, ...]:
-    """The law's own gain table as ROS parameter specs."""
-    specs = []
-    for name, spec in law.PARAMETERS.items():
-        length = None
-        if spec.type == 'float3':
-            default = [float(value) for value in np.broadcast_to(spec.default, 3)]
-            length = 3
-        elif spec.type == 'int':
-            default = int(spec.default)
-        elif spec.type == 'bool':
-            default = bool(spec.default)
-        else:
-            default = float(spec.default)
-        specs.append(ParameterSpec(name, default, spec.description, spec.minimum,
-                                   spec.maximum, length=length))
-    return tuple(specs)
-
-
 class ControllerNode(LockstepPeer, Node):
     def __init__(self, **node_kwargs):
         super().__init__('controller', **node_kwargs)
@@ -68,7 +59,7 @@ class ControllerNode(LockstepPeer, Node):
             law = law_class(values['controller'])
         except ValueError as error:          # a registered path that does not import
             raise ConfigurationError(str(error)) from None
-        gains = declare_and_read(self, law_parameter_specs(law))
+        gains = declare_and_read(self, tuple(law.PARAMETERS.values()))
         reject_undeclared(self)
         try:
             period_ns = period_ns_from_rate(values['control_rate_hz'])

@@ -50,7 +50,10 @@ def resolve_profile_path(name_or_path: str) -> str:
     """A CSV path as given, or the path of a profile shipped in share/rlv_guidance/profiles."""
     if os.sep in name_or_path or name_or_path.endswith('.csv'):
         return name_or_path
-    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    from ament_index_python.packages import (
+        PackageNotFoundError,
+        get_package_share_directory,
+    )
     try:
         directory = os.path.join(get_package_share_directory('rlv_guidance'), 'profiles')
     except PackageNotFoundError:

@@ -17,21 +17,37 @@ from rclpy.node import Node
 from rlv_common import contract
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
-from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
-                               reject_undeclared)
+from rlv_common.params import (
+    EXECUTOR,
+    ConfigurationError,
+    ParameterSpec,
+    declare_and_read,
+    reject_undeclared,
+)
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_guidance.command_profile import ProfileError, load_profile, resolve_profile_path
+from rlv_common.reference_vehicle import (
+    CONTROL_RATE_HZ,
+    DURATION_S,
+    MAX_CONTROL_RATE_HZ,
+    MAX_DURATION_S,
+)
+from rlv_guidance.command_profile import (
+    ProfileError,
+    load_profile,
+    resolve_profile_path,
+)
 
 PARAMETERS = PEER_PARAMETERS + (
+    EXECUTOR,
     ParameterSpec('profile_file', 'reference', 'guidance CSV: a path, or the name of a profile '
                   'shipped in share/rlv_guidance/profiles (reference, long_reversals)'),
     ParameterSpec('command_lead_steps', 2, 'publish the commands of this many later steps '
-                  'ahead of the state (open-loop replay; 0: answer each step)', 0,
-                  contract.CONTROL_LOOP_DEPTH // 4),
-    ParameterSpec('control_rate_hz', 100.0, 'control rate in Hz (the plant\'s): the stamps of '
-                  'the commands sent ahead', 1.0, 10000.0),
-    ParameterSpec('duration_s', 20.0, 'run length in s (the plant\'s): no command is sent '
-                  'ahead past the last step', 0.0, 1.0e5),
+                  'ahead of the state (open-loop replay; 0: answer each step)', minimum=0,
+                  maximum=contract.CONTROL_LOOP_DEPTH // 4),
+    ParameterSpec('control_rate_hz', CONTROL_RATE_HZ, 'control rate in Hz (the plant\'s): the '
+                  'stamps of the commands sent ahead', minimum=1.0, maximum=MAX_CONTROL_RATE_HZ),
+    ParameterSpec('duration_s', DURATION_S, 'run length in s (the plant\'s): no command is sent '
+                  'ahead past the last step', minimum=0.0, maximum=MAX_DURATION_S),
 )
 
 

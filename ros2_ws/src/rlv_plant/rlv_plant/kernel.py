@@ -13,7 +13,7 @@ the caller then repeats it on the pure-Python path, which reports, raises and
 clamps exactly as before. A given segment therefore yields the same state on
 both paths (``tests/test_plant_kernel.py``).
 
-``RLV_PLANT_KERNEL=compiled`` selects this path (the default is pure Python: with one
+The plant parameter ``kernel: compiled`` (``PlantConfig.kernel``) selects this path (the default is pure Python: with one
 sub-step per period the plant step is ~0.2 ms, less than numba's import and cache load at
 every process start cost a 20 s run); numba's cache lives
 in ``NUMBA_CACHE_DIR`` (default: the user cache directory, outside the source
@@ -32,19 +32,10 @@ from rlv_plant import atmosphere as standard_atmosphere
 from rlv_plant import six_dof
 from rlv_plant.aerodynamics import TableAerodynamics
 
-KERNEL_ENV = 'RLV_PLANT_KERNEL'
-KERNEL_CHOICES = ('compiled', 'python')
+KERNELS = ('python', 'compiled')
 _DEFAULT_CACHE_DIR = os.path.join(
     os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache'),
     'rlv_sil', 'numba')
-
-
-def requested() -> str:
-    """The path ``RLV_PLANT_KERNEL`` asks for (default python)."""
-    choice = os.environ.get(KERNEL_ENV, 'python') or 'python'
-    if choice not in KERNEL_CHOICES:
-        raise ValueError(f'{KERNEL_ENV}={choice!r}: expected one of {", ".join(KERNEL_CHOICES)}')
-    return choice
 
 
 _lock = threading.Lock()
@@ -87,9 +78,12 @@ class CompiledStep:
         self._warm_up.start()
 
     @staticmethod
-    def for_model(model: six_dof.SixDofModel, state: np.ndarray):
+    def for_model(model: six_dof.SixDofModel, state: np.ndarray, requested: str):
+        """``requested``: one of ``KERNELS``; None unless 'compiled' can serve ``model``."""
+        if requested not in KERNELS:
+            raise ValueError(f'plant kernel {requested!r}: expected one of {", ".join(KERNELS)}')
         aero = model.aerodynamics
-        if (requested() != 'compiled' or importlib.util.find_spec('numba') is None
+        if (requested != 'compiled' or importlib.util.find_spec('numba') is None
                 or not model.translational
                 or not model.aerodynamic_forces or model.aerodynamic_moments
                 or model.atmosphere is not standard_atmosphere.atmosphere

@@ -12,7 +12,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rlv_plant import kernel, six_dof
-from rlv_plant.injections import Disturbance, NoDisturbance, TorqueLimit, TorqueRateLimit
+from rlv_plant.injections import (
+    Disturbance,
+    NoDisturbance,
+    TorqueLimit,
+    TorqueRateLimit,
+)
 from rlv_plant.integrators import rk4_integrate, rk4_sample_times
 from rlv_plant.six_dof import SixDofModel, VehicleProperties
 
@@ -45,6 +50,7 @@ class PlantConfig:
     atmosphere: object = None                  # callable altitude_m -> state
     aerodynamics: object = None                # coefficients(alpha, beta, mach)
     atmosphere_top_m: float = math.inf
+    kernel: str = 'python'                     # one of kernel.KERNELS: numerics of a step
 
 
 class InvalidStateError(RuntimeError):
@@ -75,7 +81,7 @@ class PlantModel:
             attitude, rate))
         self.last_applied_Nm = np.zeros(3)
         self.check_state()
-        self.compiled = kernel.CompiledStep.for_model(self.dynamics, self.state)
+        self.compiled = kernel.CompiledStep.for_model(self.dynamics, self.state, config.kernel)
 
     @property
     def attitude_rad(self) -> np.ndarray:

@@ -24,8 +24,7 @@ from rlv_common.params import ConfigurationError, declare_and_read, reject_undec
 from rlv_common.peer import flush_publishers
 from rlv_plant.plant_model import InvalidStateError
 from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
-from rlv_plant.stepper import OK, LockstepStepper, format_value
-
+from rlv_plant.stepper import OK, LockstepStepper, StepperConfig, format_value
 
 # A participant that was up first announces itself every 3 s (Fast DDS's default
 # leaseDuration_announcementperiod): a newcomer may see it only that late (2 s missed a
@@ -85,7 +84,8 @@ class PlantNode(Node):
                                 subscriptions)
         self.wall_clock = RosClock(clock_type=ClockType.STEADY_TIME)
         self.created_wall_s = time.monotonic()
-        self.stepper = LockstepStepper(self.model, self, values, period_ns, self.created_wall_s)
+        self.stepper = LockstepStepper(self.model, self, StepperConfig.from_values(values),
+                                       period_ns, self.created_wall_s)
         self.stepper.wait_for_peers(time.monotonic())
         self.notices = status_file.PeerLossNotices(status_file.status_directory())
         self.heartbeat = status_file.Heartbeat('plant')

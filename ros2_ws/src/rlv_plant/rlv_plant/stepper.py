@@ -11,13 +11,23 @@ through a narrow ``PlantOutput``; wall time comes in as float seconds.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
 from typing import Callable, Protocol
 
 import numpy as np
 
-from rlv_common.protocol import (CONTROLLER, EXIT_OK, EXIT_RUN_FAILED, GUIDANCE, RECORDER,
-                                 RUN_ABORTED, RUN_DEGRADED, RUN_FINISHED, RUN_INTERRUPTED,
-                                 RUN_RUNNING, RUN_WAITING)
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK
+from rlv_common.protocol import (
+    CONTROLLER,
+    GUIDANCE,
+    RECORDER,
+    RUN_ABORTED,
+    RUN_DEGRADED,
+    RUN_FINISHED,
+    RUN_INTERRUPTED,
+    RUN_RUNNING,
+    RUN_WAITING,
+)
 from rlv_plant.plant_model import InvalidStateError, PlantModel
 
 # diagnostic_msgs/DiagnosticStatus levels; the node sends bytes([level]).
@@ -60,10 +70,34 @@ class PlantOutput(Protocol):
         """Call ``on_timer`` every ``period_s`` wall seconds from now on."""
 
 
+@dataclass(frozen=True)
+class StepperConfig:
+    """The plant parameters the stepping rules read (``plant_parameters.PARAMETERS``)."""
+
+    mode: str
+    duration_s: float
+    realtime_factor: float
+    lockstep_peers: tuple[str, ...]
+    startup_timeout_s: float
+    peer_timeout_s: float
+    peer_loss_policy: str
+    recorder_window_steps: int
+    max_abs_torque_Nm: float
+    auxiliary_every_steps: int
+    progress_period_s: float
+
+    @classmethod
+    def from_values(cls, values: dict) -> 'StepperConfig':
+        """From the plant's validated parameters (every other key is ignored)."""
+        chosen = {item.name: values[item.name] for item in fields(cls)}
+        chosen['lockstep_peers'] = tuple(chosen['lockstep_peers'])
+        return cls(**chosen)
+
+
 class LockstepStepper:
     """Steps ``model`` under the lockstep (or realtime) protocol.
 
-    ``values`` are the plant's validated parameters (``plant_parameters.PARAMETERS``).
+    ``config``: what the stepping rules read of the plant's parameters.
     Entry points, each with the wall time ``now_s``: ``wait_for_peers``,
     ``watchdog``, ``on_torque_command``, ``on_guidance_command``,
     ``on_recorder_ack``, ``on_timer``, ``peer_died``, ``interrupt``; ``released``
@@ -74,14 +108,14 @@ class LockstepStepper:
     consecutive deadline misses; lockstep: 0, the plant waits for the torque).
     """
 
-    def __init__(self, model: PlantModel, output: PlantOutput, values: dict, period_ns: int,
-                 created_wall_s: float):
-        self.model, self.output, self.values = model, output, values
+    def __init__(self, model: PlantModel, output: PlantOutput, config: StepperConfig,
+                 period_ns: int, created_wall_s: float):
+        self.model, self.output, self.config = model, output, config
         self.period_ns = period_ns
         self.period_s = period_ns * 1e-9
-        self.final_step = int(round(values['duration_s'] * 1e9 / period_ns))
-        self.mode = values['mode']
-        self.peers = tuple(values['lockstep_peers'])
+        self.final_step = int(round(config.duration_s * 1e9 / period_ns))
+        self.mode = config.mode
+        self.peers = config.lockstep_peers
         self.recorder_in_loop = RECORDER in self.peers
         self.step = 0
         self.started = self.finished = False
@@ -103,7 +137,7 @@ class LockstepStepper:
         self.stepping_started_wall_s: float | None = None
         self.step_wall_s: float | None = None
         self.next_progress_ns = 0
-        self.progress_period_ns = int(values['progress_period_s'] * 1e9)
+        self.progress_period_ns = int(config.progress_period_s * 1e9)
 
     # ----------------------------------------------------------------- start-up
     def wait_for_peers(self, now_s: float) -> None:
@@ -119,7 +153,7 @@ class LockstepStepper:
             return
         if not self.started:
             missing, unmatched, absent = pending()
-            timeout = self.values['startup_timeout_s']
+            timeout = self.config.startup_timeout_s
             if not missing and not unmatched:
                 self.start(now_s)
             elif now_s - self.created_wall_s > timeout:
@@ -131,7 +165,7 @@ class LockstepStepper:
             return
         if self.mode != 'lockstep' or (self.degraded and not self.waiting_for_recorder):
             return
-        if now_s - self.step_wall_s > self.values['peer_timeout_s']:
+        if now_s - self.step_wall_s > self.config.peer_timeout_s:
             if self.waiting_for_recorder:
                 role = RECORDER
                 what = f'acknowledgement (last acked step {self.last_recorder_ack_step})'
@@ -140,7 +174,7 @@ class LockstepStepper:
                 what = 'torque command' if role == CONTROLLER else 'guidance command'
             self.peer_lost(role, f'no {what} from the {role} for step {self.step} '
                                  f'(t={self.step * self.period_s:.3f} s) within '
-                                 f'{self.values["peer_timeout_s"]} s', now_s)
+                                 f'{self.config.peer_timeout_s} s', now_s)
 
     def start(self, now_s: float) -> None:
         self.started = True
@@ -150,7 +184,7 @@ class LockstepStepper:
         self.publish_status(OK, 'running', RUN_RUNNING, now_s)
         self.publish_state(now_s)
         if self.mode != 'lockstep':
-            self.output.start_timer(self.period_s / self.values['realtime_factor'])
+            self.output.start_timer(self.period_s / self.config.realtime_factor)
 
     # ----------------------------------------------------------------- peers
     def on_guidance_command(self, stamp_ns: int) -> None:
@@ -178,7 +212,7 @@ class LockstepStepper:
 
     def peer_lost(self, role: str, reason: str, now_s: float) -> None:
         """Apply ``peer_loss_policy`` to a peer that stopped answering."""
-        policy = self.values['peer_loss_policy']
+        policy = self.config.peer_loss_policy
         self.counters['peers_lost'] += 1
         if role == RECORDER and RECORDER not in self.peers:
             # A recorder that joined without being required only leaves the window.
@@ -213,7 +247,7 @@ class LockstepStepper:
             self.publish_state(now_s)
 
     def policy_torque(self) -> np.ndarray:
-        if self.values['peer_loss_policy'] == 'zero_torque':
+        if self.config.peer_loss_policy == 'zero_torque':
             return np.zeros(3)
         return self.last_valid_torque_Nm
 
@@ -225,14 +259,14 @@ class LockstepStepper:
     def on_recorder_ack(self, stamp_ns: int, now_s: float) -> None:
         self.last_recorder_ack_step = stamp_ns // self.period_ns
         if self.waiting_for_recorder and (self.step - self.last_recorder_ack_step
-                                          <= self.values['recorder_window_steps']):
+                                          <= self.config.recorder_window_steps):
             self.waiting_for_recorder = False
             self.publish_state(now_s)
 
     # ----------------------------------------------------------------- stepping
     def publish_state(self, now_s: float) -> None:
         time_ns = self.step * self.period_ns
-        self.output.publish_state(time_ns, self.step % self.values['auxiliary_every_steps'] == 0)
+        self.output.publish_state(time_ns, self.step % self.config.auxiliary_every_steps == 0)
         # Degraded (controller lost): nobody answers, the degraded timer steps on.
         self.awaiting_torque = not self.degraded
         self.step_wall_s = now_s
@@ -261,7 +295,7 @@ class LockstepStepper:
         if not np.all(np.isfinite(torque)):
             self.counters['rejected_nonfinite'] += 1
             torque = self.last_valid_torque_Nm
-        elif np.max(np.abs(torque)) > self.values['max_abs_torque_Nm']:
+        elif np.max(np.abs(torque)) > self.config.max_abs_torque_Nm:
             self.counters['rejected_absurd'] += 1
             torque = self.last_valid_torque_Nm
         self.last_valid_torque_Nm = torque
@@ -300,7 +334,7 @@ class LockstepStepper:
             self.counters['deadline_misses'] += 1
             self.consecutive_misses += 1
             torque = self.last_valid_torque_Nm
-            lost_after = self.values['peer_timeout_s'] * self.values['realtime_factor'] / (
+            lost_after = self.config.peer_timeout_s * self.config.realtime_factor / (
                 self.period_s)
             if self.consecutive_misses > lost_after:
                 role = self.silent_role()
@@ -338,7 +372,7 @@ class LockstepStepper:
             return
         self.step += 1
         if self.mode == 'lockstep' and self.recorder_in_loop and (
-                self.step - self.last_recorder_ack_step > self.values['recorder_window_steps']):
+                self.step - self.last_recorder_ack_step > self.config.recorder_window_steps):
             self.output.publish_step_torques(time_ns, applied, disturbance)
             self.waiting_for_recorder = True
             self.step_wall_s = now_s
@@ -356,7 +390,7 @@ class LockstepStepper:
         if not self.finished:
             return False
         return (not self.recorder_in_loop or self.recorder_holds_whole_run()
-                or now_s - self.ended_wall_s > self.values['peer_timeout_s']
+                or now_s - self.ended_wall_s > self.config.peer_timeout_s
                 or not recorder_connected())
 
     def recorder_holds_whole_run(self) -> bool:
@@ -392,7 +426,7 @@ class LockstepStepper:
         self.finished = True
         self.end_reason = reason
         self.ended_wall_s = now_s
-        self.exit_code = EXIT_OK if level == OK else EXIT_RUN_FAILED
+        self.exit_code = EXIT_OK if level == OK else EXIT_FAILED
         if state is None:
             state = RUN_FINISHED if level == OK else RUN_ABORTED
         self.publish_status(level, reason, state, now_s, lost)

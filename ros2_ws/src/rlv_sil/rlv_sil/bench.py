@@ -48,6 +48,7 @@ def echo_main() -> int:
     """Child process: answer every ping with a pong (same message)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
+
     from rlv_common import contract
     from rlv_common.node_runtime import make_executor
     rclpy.init()
@@ -70,6 +71,7 @@ def echo_main() -> int:
 
 def measure_floor(round_trips: int, domain_id: int) -> dict:
     import rclpy
+
     from rlv_common import contract
     from rlv_common.messages import vector3_stamped
     from rlv_common.node_runtime import make_executor
@@ -116,8 +118,12 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
 
 # --------------------------------------------------------- (b, d, f) the graph
 def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), env=None) -> dict:
-    from rlv_analysis.run_data import (find_mcap, iter_raw_messages, published_and_recorded,
-                                       read_topics)
+    from rlv_analysis.run_data import (
+        find_mcap,
+        iter_raw_messages,
+        published_and_recorded,
+        read_topics,
+    )
     from rlv_common import contract, status_file
     command = [sys.executable, '-m', 'rlv_sil.sil_runner', '--rate', str(rate_hz), '--duration',
                str(duration_s), '--out', out_dir, '--no-report', *extra_args]
@@ -141,9 +147,8 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
     for topic, _ in iter_raw_messages(out_dir, [t.name for t in contract.TOPOLOGY]):
         recorded_per_topic[topic] = recorded_per_topic.get(topic, 0) + 1
     # The recorder records no ack of its own: it sends one every ack_every_steps steps.
-    from rlv_sil.scenario import read_params_file
-    ack_every = read_params_file(os.path.join(out_dir, 'params', 'recorder.yaml'),
-                                 'recorder').get('ack_every_steps', 10)
+    from rlv_common import run_settings
+    ack_every = run_settings.read(out_dir).nodes['recorder']['ack_every_steps']
     recorded_per_topic[contract.RECORDER_ACK.name] = steps // int(ack_every)
     events = message_events_per_step(recorded_per_topic, steps)
     cpu_ms_per_step, cpu_s = {}, {}
@@ -217,13 +222,8 @@ def plant_step_ms(repeats: int, substeps: int, kernel: str) -> float:
     from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
     values = {spec.name: spec.default for spec in PARAMETERS}
     values.update(integration_substeps=substeps, disturbance_model='reference_sinusoid')
-    saved = os.environ.get('RLV_PLANT_KERNEL')
-    os.environ['RLV_PLANT_KERNEL'] = kernel
-    try:
-        plant = build_plant_model(values)
-    finally:
-        os.environ.pop('RLV_PLANT_KERNEL') if saved is None else os.environ.update(
-            RLV_PLANT_KERNEL=saved)
+    values['kernel'] = kernel
+    plant = build_plant_model(values)
     torque = np.array([1e4, -2e4, 5e3])
     plant.advance(0.0, 0.01, torque)            # the compiled path loads on its first step
     started = time.perf_counter()
@@ -320,16 +320,16 @@ def step_budget(full: dict, short: dict, costs: dict) -> dict:
 LEVERS = {
     'baseline (events executor, all topics)': ({}, []),
     'lever 1 before: 10 RK4 sub-steps (1 ms)': ({}, ['--set-plant', 'integration_substeps=10']),
-    'lever 2: compiled plant (numba)': ({'RLV_PLANT_KERNEL': 'compiled'}, []),
+    'lever 2: compiled plant (numba)': ({}, ['--set-plant', 'kernel=compiled']),
     'lever 3 before: guidance answers each step (lead 0)': (
         {}, ['--set-scenario', 'guidance_lead_steps=0']),
     'lever 3: guidance 4 steps ahead': ({}, ['--set-scenario', 'guidance_lead_steps=4']),
     'lever 5: composed (one process)': ({}, ['--composed']),
-    'SingleThreadedExecutor': ({'RLV_EXECUTOR': 'single'}, []),
+    'SingleThreadedExecutor': ({}, ['--set-scenario', 'executor=single']),
     'no controller diagnostics': ({}, ['--set-controller', 'publish_diagnostics=false']),
     'auxiliary topics every 10 steps': ({}, ['--set-plant', 'auxiliary_every_steps=10']),
     'recorder compression none': ({}, ['--set-recorder', 'compression=none']),
-    'recorder at normal priority (nice 0)': ({'RLV_RECORDER_NICE': '0'}, []),
+    'recorder at normal priority (nice 0)': ({}, ['--set-recorder', 'niceness=0']),
 }
 
 

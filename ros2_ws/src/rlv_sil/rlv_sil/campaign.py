@@ -29,24 +29,23 @@ import time
 
 import yaml
 
+from rlv_common.exit_codes import (
+    EXIT_FAIL_UNDER,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+)
+from rlv_common.files import replaced_atomically, write_atomic
 from rlv_common.params import ConfigurationError
 from rlv_sil import campaign_spec
-from rlv_sil.runner import EXIT_INTERRUPTED, FAILURE_INFRASTRUCTURE
+from rlv_sil.runner import FAILURE_INFRASTRUCTURE
 
-EXIT_OK, EXIT_INFRASTRUCTURE, EXIT_FAIL_UNDER = 0, 1, 3
 RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
 INFRASTRUCTURE_RETRIES = 1             # a run the bench failed (not the controller) runs again
 STOP_WAIT_S = 30.0                      # Ctrl-C: time for running graphs to stop and report
 STOP_CHECK_S = 0.5                      # a worker's wait on the stop Event, per ask
 POLL_S = 0.25
 PLAIN_PROGRESS_EVERY_S = 10.0
-
-
-def _write_atomic(path: str, text: str) -> None:
-    temporary = f'{path}.tmp-{os.getpid()}'
-    with open(temporary, 'w', encoding='utf-8') as handle:
-        handle.write(text)
-    os.replace(temporary, path)
 
 
 # ------------------------------------------------------------ on the worker
@@ -114,7 +113,7 @@ def run_task(task: dict) -> dict:
     try:
         _reset_run_dir(run_dir)
         scenario_file = os.path.join(run_dir, 'scenario.yaml')
-        _write_atomic(scenario_file, task['scenario_yaml'])
+        write_atomic(scenario_file, task['scenario_yaml'])
         stop = StopFlag(task['stop_event'])
         outcome = run_scenario(load_scenario(scenario_file), run_dir, report=False,
                                on_progress=stop.check)
@@ -241,7 +240,7 @@ def prepare(spec, out_dir: str, resume: bool) -> dict[int, dict]:
             raise ConfigurationError(f'--resume: {out_dir} holds a campaign of another spec, '
                                      f'run count or seed')
     os.makedirs(rows_dir, exist_ok=True)
-    _write_atomic(identity_path, yaml.safe_dump(identity, sort_keys=False))
+    write_atomic(identity_path, yaml.safe_dump(identity, sort_keys=False))
     rows = {}
     for name in sorted(os.listdir(rows_dir)):
         if name.endswith('.json'):
@@ -261,9 +260,8 @@ def write_results(out_dir: str, rows: dict[int, dict]) -> str:
         columns += [name for name in row if name not in columns]
     table = pa.table({name: pa.array([row.get(name) for row in ordered]) for name in columns})
     path = os.path.join(out_dir, 'results.parquet')
-    temporary = path + '.tmp'
-    pq.write_table(table, temporary)
-    os.replace(temporary, path)
+    with replaced_atomically(path) as temporary:
+        pq.write_table(table, temporary)
     return path
 
 
@@ -302,12 +300,12 @@ class Campaign:
     def scenario_yaml(self, index: int) -> str:
         scenario = campaign_spec.apply_values(self.spec.base, self.samples[index],
                                               f'{self.spec.name}-{index:04d}')
-        return yaml.safe_dump(campaign_spec.scenario_document(scenario), sort_keys=False)
+        return yaml.safe_dump(scenario.document(), sort_keys=False)
 
     def write_scenarios(self) -> None:
         for index in range(self.spec.runs):
             os.makedirs(self.run_dir(index), exist_ok=True)
-            _write_atomic(os.path.join(self.run_dir(index), 'scenario.yaml'),
+            write_atomic(os.path.join(self.run_dir(index), 'scenario.yaml'),
                           self.scenario_yaml(index))
 
     def record(self, index: int, fields: dict) -> None:
@@ -316,7 +314,7 @@ class Campaign:
                **{k: v for k, v in fields.items() if k not in ('status', 'passed')},
                'rerun': f'scripts/sil.sh --scenario '
                         f'{os.path.join(self.run_dir(index), "scenario.yaml")}'}
-        _write_atomic(os.path.join(self.out_dir, 'rows', f'{index:04d}.json'),
+        write_atomic(os.path.join(self.out_dir, 'rows', f'{index:04d}.json'),
                       json.dumps(row, allow_nan=True))
         self.rows[index] = row
         write_results(self.out_dir, self.rows)
@@ -406,7 +404,7 @@ def run(args) -> int:
         client, close = start_cluster(args)
     except (ConnectionError, OSError) as error:
         print(f'campaign: error: {error}', file=sys.stderr)
-        return EXIT_INFRASTRUCTURE
+        return EXIT_FAILED
     cluster_s = time.monotonic() - started
     workers = len(client.nthreads())
     workers_text = f'{workers} worker{"" if workers == 1 else "s"}'
@@ -439,7 +437,7 @@ def run(args) -> int:
         print(f'campaign: {spec.runs - done} runs without a result (infrastructure failure); '
               f'see the failure column of {os.path.join(out_dir, "results.parquet")}; '
               f'--resume redoes them', file=sys.stderr)
-        return EXIT_INFRASTRUCTURE
+        return EXIT_FAILED
     if args.fail_under is not None and rate < args.fail_under:
         print(f'campaign: pass rate {rate:.3f} is below --fail-under {args.fail_under:g}',
               file=sys.stderr)
@@ -457,7 +455,7 @@ def _append_session(out_dir: str, spec, session: dict) -> None:
         with open(path, encoding='utf-8') as handle:
             meta['sessions'] = json.load(handle).get('sessions', [])
     meta['sessions'].append(session)
-    _write_atomic(path, json.dumps(meta, indent=2))
+    write_atomic(path, json.dumps(meta, indent=2))
 
 
 def main(argv=None) -> int:

@@ -23,15 +23,18 @@ import math
 import os
 import re
 import zlib
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable
 
 import numpy as np
 import yaml
 
-from rlv_common import params as node_params
-from rlv_common.params import ConfigurationError
-from rlv_common.params import ParameterSpec as NodeParameter
+from rlv_common.params import (
+    DOUBLE_ARRAY,
+    ConfigurationError,
+    ParameterSpec,
+    validate_value,
+)
 from rlv_sil import scenario as scenarios
 
 SPEC_KEYS = ('name', 'description', 'base', 'runs', 'seed', 'sampling', 'dispersions',
@@ -39,26 +42,23 @@ SPEC_KEYS = ('name', 'description', 'base', 'runs', 'seed', 'sampling', 'dispers
 SAMPLINGS = ('random', 'latin_hypercube')
 KEEP_RECORDINGS = ('all', 'failed')
 DISTRIBUTIONS = ('uniform', 'normal', 'truncated_normal', 'log_uniform', 'choice')
-# Set by the runner from the scenario's own keys: dispersing them under plant. would be void.
-RUNNER_OWNED_PLANT_KEYS = ('mode', 'control_rate_hz', 'duration_s', 'realtime_factor',
-                           'lockstep_peers')
 MAX_RUNS = 100_000
+# Scenario keys a campaign cannot set: it names its runs itself.
+NOT_SETTABLE = ('name', 'description', 'plant', 'controller_gains')
 
 
 @dataclass(frozen=True)
-class KeyType:
-    """What a key path accepts: kind number/integer/string/bool, vector length, range."""
+class Key:
+    """A scenario key path (``duration_s``, ``plant.<name>``, ``controller_gains.<name>``):
+    its row of the bench's one schema, named by the path; ``check`` validates a value
+    (its row, and a law's consistency rules) and returns it normalised."""
 
-    path: str
-    kind: str
-    length: int | None = None
-    minimum: float | None = None
-    maximum: float | None = None
-    check: Any = None          # value -> normalised value, raises ConfigurationError
+    spec: ParameterSpec
+    check: Callable[[Any], Any]
 
     @property
-    def numeric(self) -> bool:
-        return self.kind == 'number'
+    def length(self) -> int | None:
+        return self.spec.length if self.spec.type == DOUBLE_ARRAY else None
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class Dispersion:
     path: str
     kind: str                  # one of DISTRIBUTIONS
     arguments: dict
-    key: KeyType
+    key: Key
     shared: bool = False       # one draw for every element of a vector
 
     @property
@@ -103,76 +103,58 @@ class CampaignSpec:
         return names
 
 
-def _node_key(path: str, spec: NodeParameter) -> KeyType:
-    kind = {node_params.BOOL: 'bool', node_params.INTEGER: 'integer',
-            node_params.DOUBLE: 'number', node_params.DOUBLE_ARRAY: 'number'}.get(
-        node_params.type_of(spec.default), 'string')
-    length = spec.length if isinstance(spec.default, list) else None
+def _key(path: str, spec: ParameterSpec, extra_check=None) -> Key:
+    row = replace(spec, name=path)
 
     def check(value):
         try:
-            return node_params.validate_value(spec, value)
+            value = validate_value(row, value)
         except ConfigurationError as error:
             raise ConfigurationError(f'{path}: {str(error).split(": ", 1)[1]}') from None
-    return KeyType(path, kind, length, spec.minimum, spec.maximum, check)
+        return extra_check(value) if extra_check is not None else value
+    return Key(row, check)
 
 
-# The scenario's own top-level keys a campaign may set or disperse.
-TOP_LEVEL = {
-    'duration_s': NodeParameter('duration_s', 20.0, 'simulated duration, s',
-                                *scenarios.NUMBER_RANGES['duration_s']),
-    'control_rate_hz': NodeParameter('control_rate_hz', 100.0, 'control rate, Hz',
-                                     *scenarios.NUMBER_RANGES['control_rate_hz']),
-    'realtime_factor': NodeParameter('realtime_factor', 1.0, 'realtime factor',
-                                     *scenarios.NUMBER_RANGES['realtime_factor']),
-    'law_torque_limit_Nm': NodeParameter('law_torque_limit_Nm', 3.0e5, "the law's design bound",
-                                         *scenarios.NUMBER_RANGES['law_torque_limit_Nm']),
-    'mode': NodeParameter('mode', 'lockstep', 'run mode', choices=scenarios.MODES),
-    'guidance': NodeParameter('guidance', 'reference', 'guidance profile'),
-}
-
-
-def key_type(path: str, controller: str) -> KeyType:
-    """The type of a scenario key path; ConfigurationError naming it if it does not exist."""
-    if path == 'controller':
-        return _node_key(path, NodeParameter('controller', 'cabftsmc', 'control law',
-                                             choices=scenarios.controllers()))
-    if path in TOP_LEVEL:
-        return _node_key(path, TOP_LEVEL[path])
+def key_type(path: str, controller: str) -> Key:
+    """The row of a scenario key path; ConfigurationError naming it if it does not exist."""
+    top_level = {name: spec for name, spec in scenarios.scenario_parameters().items()
+                 if name not in NOT_SETTABLE}
+    if path in top_level:
+        return _key(path, top_level[path])
     section, _, name = path.partition('.')
-    if section == 'plant' and name:
-        from rlv_plant.plant_parameters import PARAMETERS
-        specs = {spec.name: spec for spec in PARAMETERS}
-        if name in RUNNER_OWNED_PLANT_KEYS:
+    if section in ('plant', 'controller_gains') and name:
+        if name in scenarios.RUNNER_OWNED[section]:
             raise ConfigurationError(f'{path}: set by the runner from the scenario; use the '
                                      f'top-level key instead')
-        if name not in specs:
-            raise ConfigurationError(f'{path}: unknown plant parameter (see '
-                                     f'rlv_plant/plant_parameters.py)')
-        return _node_key(path, specs[name])
-    if section == 'controller_gains' and name:
-        from rlv_controller.laws import law_class
-        from rlv_controller.laws.base import validate_params
-        law = law_class(controller)
-        if name not in law.PARAMETERS or name == 'torque_limit_Nm':
-            raise ConfigurationError(f'{path}: not a gain of law {controller!r} '
-                                     f'(known: {", ".join(sorted(law.PARAMETERS))})')
-        spec = law.PARAMETERS[name]
+        rows = scenarios.node_tables(controller)['plant' if section == 'plant'
+                                                 else 'controller']
+        if name not in rows or name in ('graph_roles', 'use_sim_time'):
+            known = sorted(set(rows) - set(scenarios.RUNNER_OWNED[section]))
+            raise ConfigurationError(f'{path}: unknown parameter of the '
+                                     f'{"plant" if section == "plant" else controller}; '
+                                     f'known: {", ".join(known)}')
+        if section == 'plant' or name not in law_parameters(controller):
+            return _key(path, rows[name])
+        from rlv_controller.laws import law_class, validate_params
 
-        def check(value):
+        def law_check(value):
             try:
-                return validate_params(law, {name: value})[name]
+                validate_params(law_class(controller), {name: value})
             except ValueError as error:
                 raise ConfigurationError(f'{path}: {error}') from None
-        kind = {'float': 'number', 'float3': 'number', 'int': 'integer'}.get(spec.type, 'bool')
-        return KeyType(path, kind, 3 if spec.type == 'float3' else None, spec.minimum,
-                       spec.maximum, check)
+            return value
+        return _key(path, rows[name], law_check)
     raise ConfigurationError(f'{path}: unknown key path; use a top-level scenario key '
-                             f'({", ".join(["controller", *TOP_LEVEL])}), plant.<parameter> '
+                             f'({", ".join(top_level)}), plant.<parameter> '
                              f'or controller_gains.<parameter>')
 
 
-def _numbers(path: str, value, key: KeyType, what: str) -> np.ndarray:
+def law_parameters(controller: str) -> set[str]:
+    from rlv_controller.laws import law_class
+    return set(law_class(controller).PARAMETERS)
+
+
+def _numbers(path: str, value, key: Key, what: str) -> np.ndarray:
     """A scalar or, for a vector key, a scalar (broadcast) or one value per element."""
     values = np.atleast_1d(np.asarray(value, dtype=object))
     size = key.length or 1
@@ -184,11 +166,12 @@ def _numbers(path: str, value, key: KeyType, what: str) -> np.ndarray:
     return np.broadcast_to(values.astype(float), (size,)).copy()
 
 
-def _in_range(path: str, key: KeyType, low: np.ndarray, high: np.ndarray, kind: str) -> None:
-    if key.minimum is not None and np.any(low < key.minimum) or (
-            key.maximum is not None and np.any(high > key.maximum)):
+def _in_range(path: str, key: Key, low: np.ndarray, high: np.ndarray, kind: str) -> None:
+    minimum, maximum = key.spec.minimum, key.spec.maximum
+    if minimum is not None and np.any(low < minimum) or (
+            maximum is not None and np.any(high > maximum)):
         raise ConfigurationError(f'dispersions.{path}: {kind} [{_show(low)}, {_show(high)}] '
-                                 f'leaves the validated range [{key.minimum}, {key.maximum}]')
+                                 f'leaves the validated range [{minimum}, {maximum}]')
 
 
 def _show(values: np.ndarray) -> str:
@@ -222,8 +205,8 @@ def parse_dispersion(path: str, entry, controller: str) -> Dispersion:
                                          f'{len(values)} non-negative numbers, not all zero')
             weights = [float(w) / sum(weights) for w in weights]
         return Dispersion(path, kind, {'values': checked, 'weights': weights}, key, shared)
-    if not key.numeric:
-        raise ConfigurationError(f'dispersions.{path}: {kind} does not fit a {key.kind} '
+    if not key.spec.numeric:
+        raise ConfigurationError(f'dispersions.{path}: {kind} does not fit a {key.spec.type} '
                                  f'parameter; use choice')
     if kind in ('uniform', 'log_uniform'):
         if not isinstance(arguments, list) or len(arguments) != 2:
@@ -319,30 +302,14 @@ def sample_columns(spec: CampaignSpec, values: dict) -> dict[str, Any]:
 
 def apply_values(base: scenarios.Scenario, values: dict, name: str) -> scenarios.Scenario:
     """The base scenario with key path -> value assignments applied, validated."""
-    result = copy.deepcopy(base)
-    result.name = name
+    document = {**base.document(), 'name': name, 'source': base.source}
     for path, value in values.items():
         section, _, key = path.partition('.')
         if key:
-            getattr(result, section)[key] = value
+            document[section] = {**document.get(section, {}), key: value}
         else:
-            setattr(result, path, value)
-    scenarios.validate(result, name)
-    return result
-
-
-def scenario_document(scenario: scenarios.Scenario) -> dict:
-    """A scenario file's content: ``load_scenario`` of it gives back ``scenario``."""
-    document = {'name': scenario.name, 'description': scenario.description,
-                'duration_s': scenario.duration_s, 'control_rate_hz': scenario.control_rate_hz,
-                'mode': scenario.mode, 'guidance': scenario.guidance,
-                'controller': scenario.controller, 'realtime_factor': scenario.realtime_factor,
-                'plant': scenario.plant, 'controller_gains': scenario.controller_gains}
-    if scenario.law_torque_limit_Nm is not None:
-        document['law_torque_limit_Nm'] = scenario.law_torque_limit_Nm
-    if scenario.guidance_lead_steps is not None:
-        document['guidance_lead_steps'] = scenario.guidance_lead_steps
-    return document
+            document[path] = value
+    return scenarios.validate(document, name)
 
 
 def _overrides(data: dict, controller: str) -> dict:
@@ -434,7 +401,7 @@ def load_spec(path: str, runs: int | None = None) -> CampaignSpec:
         raise ConfigurationError(f'{path}: campaign spec not found') from None
     except yaml.YAMLError as error:
         raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
-    unknown = sorted(set(data or {}) - set(SPEC_KEYS) - scenarios.SCENARIO_KEYS) if isinstance(
+    unknown = sorted(set(data or {}) - set(SPEC_KEYS) - set(scenarios.scenario_parameters())) if isinstance(
         data, dict) else []
     dotted = [key for key in unknown if '.' in str(key)]
     if sorted(set(unknown) - set(dotted)):

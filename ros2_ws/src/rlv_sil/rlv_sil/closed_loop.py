@@ -14,8 +14,12 @@ import numpy as np
 from rlv_common.reference_vehicle import nominal_inertia_matrix
 from rlv_controller.laws import make_law
 from rlv_guidance.command_profile import GuidanceProfile, reference_profile
-from rlv_plant.injections import (NoDisturbance, ReferenceSinusoidDisturbance, TorqueLimit,
-                                  true_inertia)
+from rlv_plant.injections import (
+    NoDisturbance,
+    ReferenceSinusoidDisturbance,
+    TorqueLimit,
+    true_inertia,
+)
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
 
 INITIAL_ATTITUDE_DEG = (2.0, 1.0, 5.0)     # docs/design.md §5 (Reference scenario)

@@ -32,13 +32,23 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from rlv_common import cdr, contract, status_file
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK
 from rlv_common.messages import message_class
-from rlv_common.node_runtime import EXIT_OK, EXIT_RUN_FAILED, main_for
-from rlv_common.params import (ConfigurationError, ParameterSpec, declare_and_read,
-                               reject_undeclared)
+from rlv_common.node_runtime import main_for
+from rlv_common.params import (
+    ConfigurationError,
+    ParameterSpec,
+    declare_and_read,
+    reject_undeclared,
+)
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
 from rlv_sil import bag_format
-from rlv_sil.bag_writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE_BYTES, BagWriteError, BagWriter
+from rlv_sil.bag_writer import (
+    COMPRESSIONS,
+    DEFAULT_CHUNK_SIZE_BYTES,
+    BagWriteError,
+    BagWriter,
+)
 from rlv_sil.message_definitions import type_description_hash
 
 PARAMETERS = PEER_PARAMETERS + (
@@ -47,19 +57,23 @@ PARAMETERS = PEER_PARAMETERS + (
     ParameterSpec('compression', 'none', "MCAP chunk compression ('none' as rosbag2's default)",
                   choices=tuple(COMPRESSIONS)),
     ParameterSpec('chunk_size_bytes', DEFAULT_CHUNK_SIZE_BYTES, 'MCAP chunk size (rosbag2: '
-                  '768 KiB); a kill -9 loses at most the open chunk', 1024, 64 * 1024 * 1024),
+                  '768 KiB); a kill -9 loses at most the open chunk', minimum=1024, maximum=64 * 1024 * 1024),
     ParameterSpec('ack_every_steps', 10, 'acknowledge progress to the plant every N steps',
-                  1, contract.CONTROL_LOOP_DEPTH // 4),
+                  minimum=1, maximum=contract.CONTROL_LOOP_DEPTH // 4),
     # Batches: one wake of rclpy's single-threaded executor per read, not one per message
     # (~65 us a wake and callback, ~10 us a take; measured with 15 topics).
     ParameterSpec('poll_period_s', 0.01, 'wall time between the reads of the recorded '
                   'topics, s; the plant waits for the acknowledgements only beyond its '
                   'recorder_window_steps, so keep it under that many steps of wall time',
-                  0.001, 1.0),
+                  minimum=0.001, maximum=1.0),
     ParameterSpec('extra_topics', '', 'also record topics matching these comma-separated '
                   "glob patterns (e.g. '/rlv/*,/tf'); found by graph discovery every second"),
     ParameterSpec('finish_timeout_s', 10.0, 'wall time to wait for the last messages after '
-                  'the plant reported the end', 0.1, 600.0),
+                  'the plant reported the end', minimum=0.1, maximum=600.0),
+    # Flow-controlled by the plant's window: the control loop may go first.
+    ParameterSpec('niceness', 5, 'scheduling niceness the runner (scripts/sil.sh) starts this '
+                  'process with; a recorder started by hand: use nice -n', minimum=0,
+                  maximum=19),
 )
 # A recorder that joined after step 0 cannot know which messages it can still get: it
 # finalises once nothing new arrived for this long after the end.
@@ -272,7 +286,7 @@ class RecorderNode(LockstepPeer, Node):
             self.end_peer(EXIT_OK, f'recorded from where it joined ({self.total()} messages; '
                                    f'missing {self.missing_text(missing)})')
         elif now > self.end_deadline_wall_s:
-            self.end_peer(EXIT_RUN_FAILED, f'messages lost: {self.missing_text(missing)}')
+            self.end_peer(EXIT_FAILED, f'messages lost: {self.missing_text(missing)}')
 
     @staticmethod
     def missing_text(missing: dict) -> str:
@@ -307,11 +321,11 @@ class RecorderNode(LockstepPeer, Node):
         """Full disk or file-size limit: end with the reason; the plant applies its policy."""
         reason = f'recorder: {error.strerror}'
         if self.finished:           # at close: the run had ended, its file did not
-            self.exit_code = EXIT_RUN_FAILED
+            self.exit_code = EXIT_FAILED
             self.get_logger().error(reason)
             status_file.update(contract.RECORDER, message=reason, failed=True)
         else:
-            self.end_peer(EXIT_RUN_FAILED, reason)
+            self.end_peer(EXIT_FAILED, reason)
 
     def close(self) -> None:
         try:

@@ -34,11 +34,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from rlv_common import cdr, contract
-from rlv_common.messages import message_class, torque_array
-from rlv_common.node_runtime import EXIT_CONFIGURATION, EXIT_OK, EXIT_RUN_FAILED, make_executor
-from rlv_common.peer import LockstepPeer
 from rlv_analysis.run_data import RunDataError, find_mcap
+from rlv_common import cdr, contract
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from rlv_common.messages import message_class, torque_array
+from rlv_common.node_runtime import make_executor
+from rlv_common.peer import LockstepPeer
 
 # Lockstep plumbing of the recorded graph: never replayed unless asked for by name.
 NOT_REPLAYED_BY_DEFAULT = {contract.CLOCK.name, contract.PLANT_STATUS.name,
@@ -246,7 +247,7 @@ class ReplayNode(LockstepPeer, Node):
     def fail(self, reason: str) -> None:
         self.get_logger().error(f'replay failed: {reason}')
         self.finished = True
-        self.exit_code = EXIT_RUN_FAILED
+        self.exit_code = EXIT_FAILED
 
 
 def parse_args(argv):
@@ -293,7 +294,7 @@ def main(argv=None) -> int:
         messages, types = load_recording(args.recording, topics)
     except RunDataError as error:
         print(f'replay: error: {error}', file=sys.stderr)
-        return EXIT_CONFIGURATION
+        return EXIT_USAGE
     mode = 'drive_controller' if args.drive_controller else (
         'follow_clock' if args.follow_clock else 'original')
     rclpy.init()
@@ -326,14 +327,14 @@ def main(argv=None) -> int:
                   f"{comparison['identical']}", flush=True)
             if comparison['max_abs_difference_Nm'] is None or (
                     comparison['max_abs_difference_Nm'] > args.tolerance):
-                exit_code = EXIT_RUN_FAILED
+                exit_code = EXIT_FAILED
         else:
             print(f'replay: published {node.published} messages', flush=True)
     except KeyboardInterrupt:
         pass
     except RunDataError as error:
         print(f'replay: error: {error}', file=sys.stderr)
-        exit_code = EXIT_CONFIGURATION
+        exit_code = EXIT_USAGE
     finally:
         if node is not None:
             node.close()

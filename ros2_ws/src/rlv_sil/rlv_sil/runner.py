@@ -14,7 +14,6 @@ after grace periods), then summarises the recording. ``scripts/sil.sh`` (the
 from __future__ import annotations
 
 import datetime
-import json
 import os
 import selectors
 import shutil
@@ -27,13 +26,15 @@ from dataclasses import dataclass
 from rlv_analysis.run_layout import bag_directory
 from rlv_common import status_file
 from rlv_common.domain import DomainUnavailable, acquire_domain_id
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from rlv_common.files import write_atomic
 from rlv_common.params import ConfigurationError
 from rlv_common.protocol import STACK_DUMP_SIGNAL
 from rlv_common.resolve import ExecutableNotFound, executable_path
+from rlv_common.run_settings import RunSettings
 from rlv_sil import scenario as scenarios
+from rlv_sil.scenario import GRAPH_ROLES
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
-GRAPH_ROLES = ('plant', 'guidance', 'controller', 'recorder')
 EXECUTABLES = {
     'recorder': ('rlv_sil', 'recorder'),
     'controller': ('rlv_controller', 'controller_node'),
@@ -46,7 +47,6 @@ STOP_GRACE_S = 5.0
 FULL_DISK_BYTES = 64 * 1024     # less free than this: a status file may not have fit
 POLL_S = 0.05
 NOTICE_GRACE_S = 5.0    # policy abort: the plant's time to act on a peer-lost notice
-RECORDER_NICENESS = 5   # the recorder is flow-controlled: let the control loop go first
 # The plant bumps a heartbeat every second from its own timer (status_file.Heartbeat). A
 # counter that stops while the process lives means its event loop is stuck: it beats
 # through all of its own waits (peer_timeout_s, startup_timeout_s); only its 1 s exit flush
@@ -71,6 +71,7 @@ class RunOutcome:
     summary: dict | None           # what summary.json holds (None: nothing recorded)
     failure_kind: str | None = None    # FAILURE_RUN or FAILURE_INFRASTRUCTURE when failed
     series: object = None          # the recorded RunSeries the summary was computed from
+    settings: RunSettings | None = None   # what every node was started with
 
 
 def _die_with_parent(niceness: int = 0) -> None:
@@ -289,8 +290,23 @@ def plant_failure_kind(exit_code: int, status: dict) -> str:
     return FAILURE_RUN
 
 
-def node_commands(param_files: dict, guidance_replay: str | None,
-                  recorder_params=()) -> dict[str, list[str]]:
+def recorder_overrides(assignments) -> dict:
+    """``--recorder-param NAME:=VALUE`` options as parameter values (YAML scalars, as ROS
+    reads ``-p``); resolve_run validates them with the rest of the run."""
+    import yaml
+    values = {}
+    for assignment in assignments:
+        name, separator, text = assignment.partition(':=')
+        if not separator or not name:
+            raise ConfigurationError(f'--recorder-param needs NAME:=VALUE, got {assignment!r}')
+        try:
+            values[name] = yaml.safe_load(text) if text else ''
+        except yaml.YAMLError:
+            values[name] = text
+    return values
+
+
+def node_commands(param_files: dict, guidance_replay: str | None) -> dict[str, list[str]]:
     commands = {}
     for role in START_ORDER:
         try:
@@ -298,10 +314,6 @@ def node_commands(param_files: dict, guidance_replay: str | None,
         except ExecutableNotFound as error:
             raise ConfigurationError(str(error)) from None
         commands[role] = [path, '--ros-args', '--params-file', param_files[role]]
-    for assignment in recorder_params:
-        if ':=' not in assignment:
-            raise ConfigurationError(f'--recorder-param needs NAME:=VALUE, got {assignment!r}')
-        commands['recorder'] += ['-p', assignment]
     if guidance_replay:
         if not os.path.exists(guidance_replay):
             raise ConfigurationError(f'--guidance-replay: {guidance_replay} not found')
@@ -312,8 +324,7 @@ def node_commands(param_files: dict, guidance_replay: str | None,
     return commands
 
 
-def composed_command(param_files: dict, guidance_replay: str | None,
-                     recorder_params=()) -> list[str]:
+def composed_command(param_files: dict, guidance_replay: str | None) -> list[str]:
     """The one process of a composed run: every node's parameter file, keyed by node name."""
     if guidance_replay:
         raise ConfigurationError('--composed runs the guidance node; it does not take '
@@ -324,25 +335,18 @@ def composed_command(param_files: dict, guidance_replay: str | None,
         raise ConfigurationError(str(error)) from None
     for role in START_ORDER:
         command += ['--params-file', param_files[role]]
-    for assignment in recorder_params:
-        if ':=' not in assignment:
-            raise ConfigurationError(f'--recorder-param needs NAME:=VALUE, got {assignment!r}')
-        command += ['-p', f'recorder:{assignment}']
     return command
 
 
-def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
-                  launch_time_ns=None) -> tuple[dict, object]:
+def summarise_run(run_dir: str, settings: RunSettings, wall_s: float,
+                  launch_time_ns: int | None = None) -> tuple[dict, object]:
     """(what summary.json holds, the recorded RunSeries), from one pass over the file."""
     # Imported here: reading MCAP pulls in rclpy's serialisation, not needed before.
-    from rlv_analysis.metrics import compute_metrics
-    from rlv_analysis.run_data import (find_mcap, iter_raw_messages, load_series,
-                                       published_and_recorded, series_digest)
+    from rlv_analysis import run_summary
+    from rlv_analysis.run_data import iter_raw_messages, load_series
     from rlv_common import contract
     series, statuses = load_series(run_dir)
-    counts = published_and_recorded(run_dir, statuses=statuses)
-    final = statuses[-1] if statuses else None
-    values = {item.key: item.value for item in final.values} if final else {}
+    _, values = run_summary.status_values(statuses)
     stepping_s = float(values.get('stepping_wall_s', 'nan'))
     startup_s = float(values.get('startup_wall_s', 'nan'))
     if launch_time_ns is not None:
@@ -351,32 +355,10 @@ def build_summary(run_dir, scenario, torque_limit, law_bound, wall_s,
             startup_s = (first_clock.publish_time - launch_time_ns) * 1e-9
             break
     sim_s = float(values.get('sim_time_s', 'nan'))
-    metrics = compute_metrics(series, torque_limit)
-    law_bound_Nm, law_bound_differs = law_bound
-    return {
-        'scenario': scenario.name,
-        'controller': scenario.controller,
-        'mode': scenario.mode,
-        'control_rate_hz': scenario.control_rate_hz,
-        'duration_s': scenario.duration_s,
-        'torque_limit': 'none' if torque_limit is None else f'{torque_limit[0]:g} N m',
-        'law_torque_limit_Nm': law_bound_Nm,
-        'law_torque_limit_differs_from_plant': law_bound_differs,
-        'plant_final_status': final.message if final else None,
-        'plant_counters': {k: v for k, v in values.items() if not k.startswith('published:')
-                           and k not in ('stepping_wall_s', 'startup_wall_s', 'sim_time_s',
-                                         'period_ns', 'final_step', 'recorder_in_window')},
-        'timing': {'wall_s': wall_s, 'startup_s': startup_s, 'stepping_s': stepping_s,
-                   'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
-                   'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')},
-        'metrics': metrics,
-        'state_digest_sha256': series_digest(series),
-        'messages': {topic: {'published': published, 'recorded': recorded}
-                     for topic, (published, recorded) in counts.items()},
-        'recorded_equals_published': all(published == recorded
-                                         for published, recorded in counts.values()),
-        'mcap': find_mcap(run_dir),
-    }, series
+    timing = {'wall_s': wall_s, 'startup_s': startup_s, 'stepping_s': stepping_s,
+              'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
+              'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')}
+    return run_summary.summarise(run_dir, settings, series, statuses, timing), series
 
 
 def default_run_dir(name: str) -> str:
@@ -394,11 +376,10 @@ def or_usage_error(prog: str, call):
         raise SystemExit(EXIT_USAGE) from None
 
 
-def _write(path: str, text: str, log) -> None:
-    """Write a run's own file; a full disk costs that file, not the verdict."""
+def _write(path: str, write, log) -> None:
+    """``write()`` a run's own file; a full disk costs that file, not the verdict."""
     try:
-        with open(path, 'w', encoding='utf-8') as handle:
-            handle.write(text)
+        write()
     except OSError as error:
         log(f'warning: cannot write {path}: {error.strerror or error}')
 
@@ -423,12 +404,12 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     status_dir = os.path.join(run_dir, 'status')
     os.makedirs(os.path.join(run_dir, 'logs'), exist_ok=True)
     os.makedirs(status_dir, exist_ok=True)
-    param_files = scenarios.node_parameter_files(scenario, run_dir, GRAPH_ROLES)
-    plant_values = scenarios.read_params_file(param_files['plant'], 'plant')
-    torque_limit = scenarios.torque_limit_of(scenario, plant_values)
-    law_bound = scenarios.law_design_bound_Nm(scenario, plant_values)
-    commands = (composed_command(param_files, guidance_replay, recorder_params) if composed
-                else node_commands(param_files, guidance_replay, recorder_params))
+    settings = scenarios.resolve_run(scenario, run_dir, GRAPH_ROLES,
+                                     recorder_overrides(recorder_params))
+    settings.write(run_dir)
+    param_files = scenarios.write_parameter_files(settings, run_dir)
+    commands = (composed_command(param_files, guidance_replay) if composed
+                else node_commands(param_files, guidance_replay))
     try:
         domain, domain_lock = acquire_domain_id(domain_id)
     except DomainUnavailable as error:
@@ -448,15 +429,14 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                                 'composed.log'), status_dir, keep_fds=(domain_lock.fileno(),))
             processes = {role: graph for role in START_ORDER}
         for role in () if composed else START_ORDER:
-            nice = (RECORDER_NICENESS if role == 'recorder'
-                    and os.environ.get('RLV_RECORDER_NICE', '1') == '1' else 0)
+            nice = settings.nodes[role].get('niceness', 0)
             processes[role] = NodeProcess(role, commands[role], env,
                                           os.path.join(run_dir, 'logs', f'{role}.log'),
                                           status_dir, keep_fds=(domain_lock.fileno(),),
                                           niceness=nice)
         if on_nodes is not None:
             on_nodes({role: node.process.pid for role, node in processes.items()})
-        failure, kind = supervise(processes, plant_values.get('peer_loss_policy', 'abort'),
+        failure, kind = supervise(processes, settings.nodes['plant']['peer_loss_policy'],
                                   on_progress)
     except KeyboardInterrupt:
         interrupted = True
@@ -470,8 +450,7 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     summary = series = None
     if os.path.isdir(bag_directory(run_dir)):
         try:
-            summary, series = build_summary(run_dir, scenario, torque_limit, law_bound,
-                                            wall_s, launch_time_ns)
+            summary, series = summarise_run(run_dir, settings, wall_s, launch_time_ns)
         except Exception as error:  # noqa: BLE001 - the run's verdict must still be given
             if failure is None:
                 failure = f'cannot summarise the recording: {error}'
@@ -481,8 +460,9 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     if summary is not None:
         summary['result'] = 'ok' if failure is None else f'failed: {failure}'
         summary['failure_kind'] = kind
-        _write(os.path.join(run_dir, 'summary.json'),
-               json.dumps(summary, indent=2, allow_nan=True), log)
+        from rlv_analysis import run_summary
+        _write(os.path.join(run_dir, run_summary.SUMMARY_FILE),
+               lambda: run_summary.write(run_dir, summary), log)
         if on_summary is not None:
             on_summary(summary)
         if report:
@@ -494,7 +474,8 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                 log(f'warning: no report: {error}')
     if failure is not None:
         # A failed run never looks like a success: the reason sits beside the data.
-        _write(os.path.join(run_dir, 'FAILED'), failure + '\n', log)
+        _write(os.path.join(run_dir, 'FAILED'),
+               lambda: write_atomic(os.path.join(run_dir, 'FAILED'), failure + '\n'), log)
     exit_code = (EXIT_OK if failure is None else EXIT_INTERRUPTED if interrupted
                  else EXIT_FAILED)
-    return RunOutcome(exit_code, failure, run_dir, wall_s, summary, kind, series)
+    return RunOutcome(exit_code, failure, run_dir, wall_s, summary, kind, series, settings)

@@ -1,46 +1,89 @@
-"""Scenario files: one YAML naming guidance, plant injections, controller, rates.
+"""Scenario files, and a run resolved once from them (no rclpy use of its own).
 
-A scenario is resolved into one ROS parameter file per node; command-line
-options override the scenario's values. No rclpy import.
+A scenario names the guidance, the controller and its gains, the plant's
+parameters, the run's length and rate. Its keys are one table
+(``scenario_parameters``) whose defaults, with the node tables' defaults, are
+the reference scenario (Case 2): a scenario file states only what differs.
+``resolve_run`` turns a scenario into the run's ``RunSettings``: every node's
+parameters, from its table's defaults, the scenario and what the runner owns,
+validated once; the runner writes the nodes' parameter files from it.
 
 The torque limit is one setting: the plant's (``plant.torque_limit_mode`` /
-``plant.torque_limit_Nm``, defaults from ``rlv_common.reference_vehicle``) is
-what the actuator applies and, unless the scenario names a different
+``plant.torque_limit_Nm``, meaning: ``rlv_common.torque_limit``) is what the
+actuator applies and, unless the scenario names a different
 ``law_torque_limit_Nm``, what a saturation-aware law designs for.
 """
 
 from __future__ import annotations
 
 import copy
-import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import yaml
-from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+from ament_index_python.packages import (
+    PackageNotFoundError,
+    get_package_share_directory,
+)
 
 from rlv_analysis.run_layout import bag_directory
-from rlv_common import protocol, reference_vehicle
-from rlv_common.params import ConfigurationError
+from rlv_common import protocol, torque_limit
+from rlv_common.params import (
+    DOUBLE,
+    EXECUTOR,
+    INTEGER,
+    ConfigurationError,
+    ParameterSpec,
+    table,
+    validate_values,
+)
+from rlv_common.run_settings import RunSettings
 
-SCENARIO_KEYS = {'name', 'description', 'duration_s', 'control_rate_hz', 'mode', 'guidance',
-                 'controller', 'plant', 'controller_gains', 'realtime_factor',
-                 'law_torque_limit_Nm', 'guidance_lead_steps'}
-MODES = ('lockstep', 'realtime')
+GRAPH_ROLES = (protocol.PLANT, protocol.GUIDANCE, protocol.CONTROLLER, protocol.RECORDER)
 MAX_GUIDANCE_LEAD_STEPS = protocol.CONTROL_LOOP_DEPTH // 4    # the guidance node's own bound
-# The law's design bound when the plant applies no limit: the top of the law's
-# parameter range, i.e. the law never sees its command as saturated.
-UNLIMITED_LAW_BOUND_NM = 1.0e9
-# The validated range of each numeric top-level key.
-NUMBER_RANGES = {'duration_s': (0.0, 1.0e5), 'control_rate_hz': (1.0, 10000.0),
-                 'realtime_factor': (0.01, 100.0),
-                 'law_torque_limit_Nm': (1.0, UNLIMITED_LAW_BOUND_NM)}
+# The scenario's top-level keys of the plant's table: the runner passes them to every node.
+RUN_KEYS = ('duration_s', 'control_rate_hz', 'mode', 'realtime_factor')
+# Node parameters the runner sets from the scenario's own keys and the graph: a scenario's
+# plant: or controller_gains: entry for one of them would be void.
+RUNNER_OWNED = {'plant': (*RUN_KEYS, 'lockstep_peers', EXECUTOR.name),
+                'controller_gains': ('controller', 'control_rate_hz', 'graph_roles',
+                                     'torque_limit_Nm', EXECUTOR.name)}
 
 
 def controllers() -> tuple[str, ...]:
     """The registered control laws (rlv_controller.laws is the one registry)."""
     from rlv_controller.laws import law_names
     return tuple(law_names())
+
+
+def scenario_parameters() -> dict[str, ParameterSpec]:
+    """The scenario's keys: one table (controller choices are the laws registered now)."""
+    from rlv_controller.laws import DEFAULT_LAW
+    from rlv_plant.plant_parameters import PARAMETERS as PLANT
+    plant = table(*PLANT)
+    return table(
+        ParameterSpec('name', '', 'scenario name (default: the file name)'),
+        ParameterSpec('description', '', 'what the scenario is, one line'),
+        *(plant[key] for key in RUN_KEYS),
+        ParameterSpec('guidance', 'reference', 'guidance profile: a shipped name or a CSV path'),
+        ParameterSpec('controller', DEFAULT_LAW, 'control law', choices=controllers()),
+        ParameterSpec('law_torque_limit_Nm', None, "the bound a saturation-aware law designs "
+                      "for, when it must differ from the plant's limit on purpose (default: "
+                      "the plant's)", kind=DOUBLE, minimum=1.0,
+                      maximum=torque_limit.UNLIMITED_LAW_BOUND_NM),
+        ParameterSpec('guidance_lead_steps', None, "the guidance node's command_lead_steps "
+                      '(default: its own)', kind=INTEGER, minimum=0,
+                      maximum=MAX_GUIDANCE_LEAD_STEPS),
+        ParameterSpec('plant', {}, 'plant parameters over their defaults '
+                      '(rlv_plant/plant_parameters.py)'),
+        ParameterSpec('controller_gains', {}, "the controller's parameters over their "
+                      "defaults: the law's gains (its PARAMETERS) and the node's own "
+                      "(nominal_inertia_kgm2, publish_diagnostics)"),
+        EXECUTOR,
+    )
+
+
+MODES = protocol.MODES
 
 
 @dataclass
@@ -50,14 +93,39 @@ class Scenario:
     duration_s: float
     control_rate_hz: float
     mode: str
+    realtime_factor: float
     guidance: str
     controller: str
-    realtime_factor: float = 1.0
-    law_torque_limit_Nm: float | None = None     # None: the law designs for the plant's limit
-    guidance_lead_steps: int | None = None      # None: the guidance node's command_lead_steps
-    plant: dict = field(default_factory=dict)
-    controller_gains: dict = field(default_factory=dict)
+    law_torque_limit_Nm: float | None      # None: the law designs for the plant's limit
+    guidance_lead_steps: int | None        # None: the guidance node's command_lead_steps
+    plant: dict
+    controller_gains: dict
+    executor: str                          # every node process's executor
     source: str = ''
+
+    def document(self) -> dict:
+        """A scenario file's content: ``load_scenario`` of it gives back this scenario."""
+        return {key: copy.deepcopy(getattr(self, key)) for key in scenario_parameters()
+                if getattr(self, key) is not None}
+
+
+def validate(values: dict, where: str) -> Scenario:
+    """A scenario from key -> value (missing keys take the table's defaults), checked."""
+    rows = scenario_parameters()
+    unknown = sorted(set(values) - set(rows) - {'source'})
+    if unknown:
+        raise ConfigurationError(f'{where}: unknown scenario key(s) {unknown}; '
+                                 f'known: {sorted(rows)}')
+    checked = validate_values(rows, {key: value for key, value in values.items()
+                                     if key != 'source'}, where)
+    for section, owned in RUNNER_OWNED.items():
+        for key in owned:
+            if key in checked[section]:
+                raise ConfigurationError(
+                    f"{where}: {section}.{key}: set by the runner from the scenario's own "
+                    f"keys" + ("; set law_torque_limit_Nm to make the law's bound differ on "
+                               "purpose" if key == 'torque_limit_Nm' else ''))
+    return Scenario(source=values.get('source', ''), **checked)
 
 
 def share_dir(package: str) -> str:
@@ -94,51 +162,10 @@ def load_scenario(name_or_file: str) -> Scenario:
         raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
     if not isinstance(data, dict):
         raise ConfigurationError(f'{path}: a scenario must be a YAML mapping')
-    unknown = sorted(set(data) - SCENARIO_KEYS)
-    if unknown:
-        raise ConfigurationError(f'{path}: unknown scenario key(s) {unknown}; '
-                                 f'known: {sorted(SCENARIO_KEYS)}')
-    defaults = {'name': os.path.splitext(os.path.basename(path))[0], 'description': '',
-                'duration_s': 20.0, 'control_rate_hz': 100.0, 'mode': 'lockstep',
-                'guidance': 'reference', 'controller': 'cabftsmc', 'realtime_factor': 1.0}
-    merged = {**defaults, **data}
-    for key in ('plant', 'controller_gains'):
-        merged[key] = merged.get(key) or {}
-        if not isinstance(merged[key], dict):
-            raise ConfigurationError(f'{path}: {key} must be a mapping of parameters')
-    scenario = Scenario(source=path, **merged)
-    validate(scenario, path)
-    return scenario
-
-
-def validate(scenario: Scenario, where: str) -> None:
-    def number(key):
-        low, high = NUMBER_RANGES[key]
-        value = getattr(scenario, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-                value) or not low <= value <= high:
-            raise ConfigurationError(f'{where}: {key} must be a number in [{low}, {high}], '
-                                     f'got {value!r}')
-        setattr(scenario, key, float(value))
-    for key in ('duration_s', 'control_rate_hz', 'realtime_factor'):
-        number(key)
-    if scenario.law_torque_limit_Nm is not None:
-        number('law_torque_limit_Nm')
-    lead = scenario.guidance_lead_steps
-    if lead is not None and (isinstance(lead, bool) or not isinstance(lead, int)
-                             or not 0 <= lead <= MAX_GUIDANCE_LEAD_STEPS):
-        raise ConfigurationError(f'{where}: guidance_lead_steps must be an integer in '
-                                 f'[0, {MAX_GUIDANCE_LEAD_STEPS}], got {lead!r}')
-    if 'torque_limit_Nm' in scenario.controller_gains:
-        raise ConfigurationError(f"{where}: controller_gains.torque_limit_Nm: the law's design "
-                                 f"bound follows the plant's limit; set law_torque_limit_Nm to "
-                                 f"make it differ on purpose")
-    if scenario.mode not in MODES:
-        raise ConfigurationError(f'{where}: mode must be one of {", ".join(MODES)}, '
-                                 f'got {scenario.mode!r}')
-    if scenario.controller not in controllers():
-        raise ConfigurationError(f'{where}: controller must be one of {", ".join(controllers())}, '
-                                 f'got {scenario.controller!r}')
+    data = {key: ({} if key in ('plant', 'controller_gains') and value is None else value)
+            for key, value in data.items()}
+    data.setdefault('name', os.path.splitext(os.path.basename(path))[0])
+    return validate({**data, 'source': path}, path)
 
 
 def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration_s=None,
@@ -147,124 +174,107 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
     """Command-line options (and derived runs' overrides) win over the scenario file.
 
     ``plant`` / ``controller_gains`` are merged over the scenario's own;
+    ``torque_limit`` is a number of N m (symmetric) or 'none';
     ``law_torque_limit`` is a number of N m or 'plant' (follow the plant again).
     """
-    result = copy.deepcopy(scenario)
-    result.plant.update(plant or {})
-    result.controller_gains.update(controller_gains or {})
+    values = {key: copy.deepcopy(getattr(scenario, key))
+              for key in (*scenario_parameters(), 'source')}
+    values['plant'].update(plant or {})
+    values['controller_gains'].update(controller_gains or {})
     if law_torque_limit == 'plant':
-        result.law_torque_limit_Nm = None
+        values['law_torque_limit_Nm'] = None
     elif law_torque_limit is not None:
-        result.law_torque_limit_Nm = law_torque_limit
-    for attribute, value in (('controller', controller), ('guidance', guidance),
-                             ('duration_s', duration_s), ('control_rate_hz', rate_hz),
-                             ('mode', mode)):
+        values['law_torque_limit_Nm'] = law_torque_limit
+    for key, value in (('controller', controller), ('guidance', guidance),
+                       ('duration_s', duration_s), ('control_rate_hz', rate_hz),
+                       ('mode', mode)):
         if value is not None:
-            setattr(result, attribute, value)
+            values[key] = value
     if torque_limit is not None:
         if torque_limit == 'none':
-            result.plant['torque_limit_mode'] = 'none'
+            values['plant']['torque_limit_mode'] = 'none'
         else:
-            result.plant['torque_limit_mode'] = 'symmetric'
-            result.plant['torque_limit_Nm'] = [float(torque_limit)] * 3
-    validate(result, 'command line')
-    return result
+            values['plant']['torque_limit_mode'] = 'symmetric'
+            values['plant']['torque_limit_Nm'] = [float(torque_limit)] * 3
+    return validate(values, 'command line')
 
 
-def _upper_limits_Nm(plant: dict) -> list[float]:
-    return [float(value) for value in plant.get(
-        'torque_limit_Nm', [reference_vehicle.TORQUE_LIMIT_NM] * 3)]
-
-
-def torque_limit_of(scenario: Scenario, plant_defaults: dict) -> list[float] | None:
-    """The per-axis upper limit the plant will apply (None when unlimited)."""
-    plant = {**plant_defaults, **scenario.plant}
-    if plant.get('torque_limit_mode', 'symmetric') == 'none':
-        return None
-    return _upper_limits_Nm(plant)
-
-
-def plant_design_bound_Nm(plant: dict) -> float:
-    """The largest |u| the plant applies on every axis in both directions."""
-    mode = plant.get('torque_limit_mode', 'symmetric')
-    if mode == 'none':
-        return UNLIMITED_LAW_BOUND_NM
-    upper = _upper_limits_Nm(plant)
-    if mode == 'symmetric':
-        return min(upper)
-    lower = [float(value) for value in plant.get('torque_limit_lower_Nm',
-                                                 [-value for value in upper])]
-    return min(min(upper), min(-value for value in lower))
-
-
-def law_design_bound_Nm(scenario: Scenario, plant_defaults: dict) -> tuple[float, bool]:
-    """(the bound the law designs for, whether it differs from the plant's on purpose)."""
-    plant_bound = plant_design_bound_Nm({**plant_defaults, **scenario.plant})
-    if scenario.law_torque_limit_Nm is None:
-        return plant_bound, False
-    return float(scenario.law_torque_limit_Nm), scenario.law_torque_limit_Nm != plant_bound
-
-
-def read_params_file(path: str, *node_names: str) -> dict:
-    """``ros__parameters`` of the first of ``node_names`` (or ``/**``) in a params file."""
-    try:
-        with open(path, encoding='utf-8') as handle:
-            data = yaml.safe_load(handle) or {}
-    except FileNotFoundError:
-        raise ConfigurationError(f'parameter file {path} not found') from None
-    except yaml.YAMLError as error:
-        raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
-    values = dict(data.get('/**', {}).get('ros__parameters', {}))
-    for name in node_names:
-        if name in data:
-            values.update(data[name].get('ros__parameters', {}))
-            break
-    return values
-
-
-def law_parameter_names(controller: str) -> set[str]:
+def node_tables(controller: str) -> dict[str, dict[str, ParameterSpec]]:
+    """Every node's parameter table (the nodes' own, imported where they live)."""
+    from rlv_controller.controller_node import node_parameters
     from rlv_controller.laws import law_class
-    return set(law_class(controller).PARAMETERS)
+    from rlv_guidance.guidance_node import PARAMETERS as GUIDANCE
+    from rlv_plant.plant_parameters import PARAMETERS as PLANT
+    from rlv_sil.recorder_node import PARAMETERS as RECORDER
+    try:
+        law = law_class(controller)
+    except ValueError as error:
+        raise ConfigurationError(str(error)) from None
+    return {protocol.PLANT: table(*PLANT), protocol.GUIDANCE: table(*GUIDANCE),
+            protocol.CONTROLLER: table(*node_parameters(), *law.PARAMETERS.values()),
+            protocol.RECORDER: table(*RECORDER)}
 
 
-def node_parameter_files(scenario: Scenario, run_dir: str, graph_roles) -> dict[str, str]:
-    """Write ``params/<node>.yaml`` for every node of the run; return the paths."""
+def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
+                recorder: dict | None = None) -> RunSettings:
+    """Every node's parameters for ``scenario`` in ``run_dir``: defaults, the scenario,
+    what the runner owns; validated here, once (ConfigurationError naming the key).
+    ``recorder``: the recorder's parameters over its defaults (``--recorder-param``)."""
+    from rlv_controller.laws import law_class, validate_params
+    tables = node_tables(scenario.controller)
+    run = {key: getattr(scenario, key) for key in RUN_KEYS}
+    plant = validate_values(tables[protocol.PLANT], {
+        **scenario.plant, **run, EXECUTOR.name: scenario.executor,
+        'lockstep_peers': [role for role in graph_roles if role != protocol.PLANT]}, 'plant')
+    try:
+        limits = torque_limit.of_plant(plant)
+    except ValueError as error:
+        raise ConfigurationError(f'plant: {error}') from None
+    plant_bound = limits.design_bound_Nm
+    law_bound = (plant_bound if scenario.law_torque_limit_Nm is None
+                 else scenario.law_torque_limit_Nm)
+    law = law_class(scenario.controller)
+    controller_values = {**scenario.controller_gains, 'controller': scenario.controller,
+                         'control_rate_hz': scenario.control_rate_hz}
+    if 'torque_limit_Nm' in law.PARAMETERS:
+        # One setting: the law designs for what the plant applies, unless told otherwise.
+        controller_values['torque_limit_Nm'] = law_bound
+    try:
+        validate_params(law, {key: value for key, value in controller_values.items()
+                              if key in law.PARAMETERS})     # the law's consistency rules
+    except ValueError as error:
+        raise ConfigurationError(f'controller_gains: {error}') from None
+    guidance_values = {'profile_file': scenario.guidance,
+                       'control_rate_hz': scenario.control_rate_hz,
+                       'duration_s': scenario.duration_s}
+    if scenario.guidance_lead_steps is not None:
+        guidance_values['command_lead_steps'] = scenario.guidance_lead_steps
+    nodes = {protocol.PLANT: plant}
+    for role, values in ((protocol.GUIDANCE, guidance_values),
+                         (protocol.CONTROLLER, controller_values),
+                         (protocol.RECORDER, {**(recorder or {}), 'output_dir': os.path.abspath(
+                             bag_directory(run_dir))})):
+        values = {**values, 'graph_roles': list(graph_roles)}
+        if EXECUTOR.name in tables[role]:
+            values[EXECUTOR.name] = scenario.executor
+        nodes[role] = {**validate_values(tables[role], values, role), 'use_sim_time': True}
+    return RunSettings(
+        scenario=scenario.name, description=scenario.description,
+        controller=scenario.controller, mode=scenario.mode,
+        control_rate_hz=scenario.control_rate_hz, duration_s=scenario.duration_s,
+        realtime_factor=scenario.realtime_factor, guidance=scenario.guidance,
+        torque_limits=limits, law_torque_limit_Nm=float(law_bound),
+        law_torque_limit_differs_from_plant=scenario.law_torque_limit_Nm is not None
+        and law_bound != plant_bound,
+        nodes=nodes)
+
+
+def write_parameter_files(settings: RunSettings, run_dir: str) -> dict[str, str]:
+    """``params/<node>.yaml`` for every node of the run, from its settings; the paths."""
     params_dir = os.path.join(run_dir, 'params')
     os.makedirs(params_dir, exist_ok=True)
-    plant = read_params_file(os.path.join(share_dir('rlv_plant'), 'config', 'plant.yaml'),
-                             'plant')
-    plant.update(scenario.plant)
-    if plant.get('torque_limit_mode', 'symmetric') != 'none':
-        # The run's parameter file states the limit it flew with, default or not.
-        plant.setdefault('torque_limit_Nm', [reference_vehicle.TORQUE_LIMIT_NM] * 3)
-    plant.update({'mode': scenario.mode, 'control_rate_hz': scenario.control_rate_hz,
-                  'duration_s': scenario.duration_s,
-                  'realtime_factor': scenario.realtime_factor,
-                  'lockstep_peers': [role for role in graph_roles if role != 'plant']})
-    guidance = read_params_file(os.path.join(share_dir('rlv_guidance'), 'config',
-                                             'guidance.yaml'), 'guidance')
-    guidance.update({'profile_file': scenario.guidance, 'graph_roles': list(graph_roles),
-                     'control_rate_hz': scenario.control_rate_hz,
-                     'duration_s': scenario.duration_s})
-    if scenario.guidance_lead_steps is not None:
-        guidance['command_lead_steps'] = scenario.guidance_lead_steps
-    gains_file = os.path.join(share_dir('rlv_controller'), 'config',
-                              f'{scenario.controller}.yaml')
-    controller = read_params_file(gains_file, 'controller') if os.path.isfile(gains_file) else {}
-    if 'torque_limit_Nm' in law_parameter_names(scenario.controller):
-        # One setting: the law designs for what the plant applies, unless told otherwise.
-        controller['torque_limit_Nm'] = law_design_bound_Nm(scenario, plant)[0]
-    controller.update(scenario.controller_gains)
-    controller.update({'controller': scenario.controller, 'use_sim_time': True,
-                       'control_rate_hz': scenario.control_rate_hz,
-                       'graph_roles': list(graph_roles)})
-    recorder = read_params_file(os.path.join(share_dir('rlv_sil'), 'config', 'recorder.yaml'),
-                                'recorder')
-    recorder.update({'output_dir': os.path.abspath(bag_directory(run_dir)),
-                     'graph_roles': list(graph_roles)})
     files = {}
-    for node_name, values in (('plant', plant), ('guidance', guidance),
-                              ('controller', controller), ('recorder', recorder)):
+    for node_name, values in settings.nodes.items():
         path = os.path.join(params_dir, f'{node_name}.yaml')
         with open(path, 'w', encoding='utf-8') as handle:
             yaml.safe_dump({node_name: {'ros__parameters': values}}, handle, sort_keys=False)

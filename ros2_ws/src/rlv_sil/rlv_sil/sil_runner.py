@@ -17,10 +17,15 @@ import signal
 import sys
 import threading
 
+from rlv_common.exit_codes import EXIT_OK, EXIT_USAGE
 from rlv_common.params import ConfigurationError
-from rlv_guidance.command_profile import ProfileError, load_profile, resolve_profile_path
+from rlv_guidance.command_profile import (
+    ProfileError,
+    load_profile,
+    resolve_profile_path,
+)
 from rlv_sil import scenario as scenarios
-from rlv_sil.runner import EXIT_OK, EXIT_USAGE, default_run_dir, run_scenario
+from rlv_sil.runner import default_run_dir, run_scenario
 
 
 def parse_args(argv):

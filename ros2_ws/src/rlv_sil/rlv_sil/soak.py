@@ -240,10 +240,7 @@ def soak(minutes: float, rate_hz: float, run_dir: str, scenario_name: str = 'cas
     outcome = run_scenario(scenario, run_dir, report=False, on_nodes=sampler.on_nodes,
                            on_progress=sampler.on_progress,
                            log=lambda line: log(f'soak: {line}'))
-    from rlv_plant.plant_parameters import PARAMETERS
-    plant_values = {spec.name: spec.default for spec in PARAMETERS}
-    plant_values.update(scenarios.read_params_file(
-        os.path.join(run_dir, 'params', 'plant.yaml'), 'plant'))
+    plant_values = outcome.settings.nodes['plant']
     counters = (outcome.summary or {}).get('plant_counters', {})
     counts = published_and_recorded(run_dir) if outcome.summary else {}
     try:

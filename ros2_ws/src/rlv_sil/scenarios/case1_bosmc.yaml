@@ -1,13 +1,6 @@
 # Case 1, BOSMC baseline: same plant as case1, backstepping ordinary sliding mode.
 name: case1_bosmc
 description: BOSMC, no torque limit, inertia error +20 %, reference disturbance
-duration_s: 20.0
-control_rate_hz: 100.0
-mode: lockstep
-guidance: reference
 controller: bosmc
 plant:
   torque_limit_mode: none
-  inertia_error_scale: 0.2
-  disturbance_model: reference_sinusoid
-controller_gains: {}

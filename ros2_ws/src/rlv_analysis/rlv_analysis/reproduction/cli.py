@@ -34,8 +34,8 @@ import time
 
 from rlv_analysis.reproduction import claims as claims_mod
 from rlv_analysis.reproduction import execute, figures, render
-from rlv_analysis.reproduction.execute import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rlv_analysis.reproduction.plan import plan_runs
+from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rlv_common.params import ConfigurationError
 
 DEFAULT_OUT = 'reproduction'

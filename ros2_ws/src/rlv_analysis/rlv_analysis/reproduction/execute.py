@@ -21,11 +21,11 @@ import shutil
 import sys
 from dataclasses import dataclass, field
 
-from rlv_analysis.run_record import load_run
 from rlv_analysis.reproduction.plan import CASE_KEYS, RunSpec
 from rlv_analysis.run_data import RunDataError, find_mcap
+from rlv_analysis.run_record import load_run
+from rlv_common.exit_codes import EXIT_INTERRUPTED
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 RETRIES = 2                       # a run failing outside the control loop is run again
 RESULT_FAILURE = 'plant state invalid'   # the plant stopped on a validity limit: a result
 SAVED_OUTCOME = 'reproduce_run.json'

@@ -20,13 +20,35 @@ from rlv_analysis import report as report_mod
 from rlv_analysis.metrics import AXES
 from rlv_analysis.report_figures import RATE_SYMBOLS
 from rlv_analysis.reproduction.claims import (
-    DIVERGED_ERROR_DEG, LOSS_CHECK_FROM_S, STEADY_FROM_S, aborted, beta_hat_trajectory, cell,
-    channel_settling, chattering, claims_table, end_time, f2, last_saturated, max_error_from,
-    oscillation_percent, peak_applied, peak_command, quiet_error, rate_tracking, sci, triple,
-    worst)
+    DIVERGED_ERROR_DEG,
+    LOSS_CHECK_FROM_S,
+    STEADY_FROM_S,
+    aborted,
+    beta_hat_trajectory,
+    cell,
+    channel_settling,
+    chattering,
+    claims_table,
+    end_time,
+    f2,
+    last_saturated,
+    max_error_from,
+    oscillation_percent,
+    peak_applied,
+    peak_command,
+    quiet_error,
+    rate_tracking,
+    sci,
+    triple,
+    worst,
+)
 from rlv_analysis.reproduction.execute import RunResult
-from rlv_analysis.reproduction.plan import (LIMIT_TEXT, REFERENCE_INERTIA_ERROR,
-                                            SATURATION_VARIANTS, limit_text)
+from rlv_analysis.reproduction.plan import (
+    LIMIT_TEXT,
+    REFERENCE_INERTIA_ERROR,
+    SATURATION_VARIANTS,
+    limit_text,
+)
 
 DESIGN_REFERENCE = 'docs/design.md §5 (Reference scenario)'
 CASE_SECTIONS = (('case1', 'Case 1: ABFTSMC without torque limit', 'case1'),
@@ -225,7 +247,7 @@ def header_section(report: Report) -> list[str]:
 
 def scenario_section(runs: dict[str, RunResult]) -> list[str]:
     reference = runs.get('case2') or next(iter(runs.values()))
-    plant = reference.record.settings.params.get('plant', {})
+    plant = reference.record.settings.nodes.get('plant', {})
 
     def value(key, default='—'):
         return report_mod._value_text(plant.get(key, default))
@@ -352,7 +374,7 @@ def runs_table(results: list[RunResult]) -> list[str]:
     for run in results:
         settings = run.record.settings
         lines.append(f"| `{run.spec.key}` | {cell(run.spec.title)} | {settings.controller} | "
-                     f"{settings.torque_limit_text} | {end_time(run):.2f} | "
+                     f"{settings.torque_limits.text} | {end_time(run):.2f} | "
                      f"{run.exit_code if run.exit_code is not None else '—'} | "
                      f"{cell(run.final_status)}"
                      + (f' ({cell(run.failure)})' if run.failure else '')

@@ -21,8 +21,12 @@ from collections.abc import Iterator, Mapping
 
 import numpy as np
 
-from rlv_controller.laws.base import (ControlLaw, ControlOutput, ParameterSpec,
-                                      validate_params)
+from rlv_controller.laws.base import (
+    ControlLaw,
+    ControlOutput,
+    ParameterSpec,
+    validate_params,
+)
 
 # name -> law class or 'package.module:Class'. One line per law.
 REGISTRY: dict[str, type[ControlLaw] | str] = {

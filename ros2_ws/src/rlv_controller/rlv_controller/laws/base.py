@@ -1,7 +1,8 @@
 """Common interface of the attitude control laws (pure numpy, no ROS).
 
 A law is a class derived from :class:`ControlLaw` with a ``PARAMETERS`` table
-of :class:`ParameterSpec`; the defaults of that table are the law's shipped
+of ``rlv_common.params.ParameterSpec`` rows (the bench's one schema; per-axis gains are
+lists of three with ``broadcast``); the defaults of that table are the law's shipped
 (tuned) gain set. The controller node declares every entry of that table as a
 ROS parameter, validates it with :func:`validate_params` and then only calls
 :meth:`ControlLaw.reset` and :meth:`ControlLaw.step`; adding a law means
@@ -24,30 +25,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-PARAMETER_TYPES = ('float', 'int', 'bool', 'float3')
+from rlv_common.params import ConfigurationError, ParameterSpec, table, validate_value
+
+__all__ = ['ParameterSpec', 'table', 'ControlLaw', 'ControlOutput', 'validate_params']
 
 # Diagnostics every law must provide (each a 3-vector).
 REQUIRED_DIAGNOSTICS = ('s1', 's2', 'rate_command', 'adaptive_estimates', 'saturation_degree')
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One tunable of a law.
-
-    ``type`` is one of ``PARAMETER_TYPES``: 'float', 'int', 'bool' or 'float3'
-    (a list of three floats, one per channel/axis). ``minimum``/``maximum``
-    bound every element (inclusive) and are ignored for 'bool'.
-    """
-
-    default: Any
-    minimum: float | None = None
-    maximum: float | None = None
-    description: str = ''
-    type: str = 'float'
-
-    def __post_init__(self):
-        if self.type not in PARAMETER_TYPES:
-            raise ValueError(f'parameter type must be one of {PARAMETER_TYPES}, got {self.type!r}')
 
 
 @dataclass
@@ -62,72 +45,27 @@ class ControlOutput:
     diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def _coerce(name: str, spec: ParameterSpec, value: Any) -> Any:
-    """Convert ``value`` to the spec's type or raise ValueError naming ``name``."""
-    if spec.type == 'bool':
-        if isinstance(value, (bool, np.bool_)):
-            return bool(value)
-        raise ValueError(f'parameter {name!r} must be a bool, got {value!r}')
-    if spec.type == 'int':
-        try:
-            integral = not isinstance(value, (bool, np.bool_)) and float(value).is_integer()
-        except (TypeError, ValueError):
-            integral = False
-        if not integral:
-            raise ValueError(f'parameter {name!r} must be an integer, got {value!r}')
-        return int(value)
-    if spec.type == 'float':
-        if isinstance(value, (bool, np.bool_)):
-            raise ValueError(f'parameter {name!r} must be a number, got {value!r}')
-        try:
-            return float(value)
-        except (TypeError, ValueError):
-            raise ValueError(f'parameter {name!r} must be a number, got {value!r}') from None
-    # float3
-    try:
-        array = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f'parameter {name!r} must be a list of 3 numbers, got {value!r}') from None
-    if array.size == 1:
-        array = np.full(3, float(array[0]))
-    if array.size != 3:
-        raise ValueError(f'parameter {name!r} must be a list of 3 numbers, got {value!r}')
-    return array
-
-
 def validate_params(law_class: type['ControlLaw'], params: dict | None) -> dict[str, Any]:
-    """Return the complete, type-converted parameter set of ``law_class``.
+    """Return the complete, validated gain set of ``law_class`` (vectors as numpy arrays).
 
-    Missing names take their default. Raises ValueError naming the parameter
-    and its allowed range for an unknown name, a wrong type, a non-finite or
-    out-of-range value, or a law-specific inconsistency (``check_params``).
+    Missing names take their default. Raises ConfigurationError (a ValueError) naming
+    the parameter for an unknown name, a wrong type, a non-finite or out-of-range value,
+    or a law-specific inconsistency (``check_params``).
     """
     params = dict(params or {})
     unknown = sorted(set(params) - set(law_class.PARAMETERS))
     if unknown:
-        raise ValueError(f'unknown parameter(s) {unknown} for law {law_class.NAME!r}; '
-                         f'known: {sorted(law_class.PARAMETERS)}')
+        raise ConfigurationError(f'unknown parameter(s) {unknown} for law {law_class.NAME!r}; '
+                                 f'known: {sorted(law_class.PARAMETERS)}')
     result: dict[str, Any] = {}
     for name, spec in law_class.PARAMETERS.items():
-        value = _coerce(name, spec, params.get(name, spec.default))
-        if spec.type != 'bool':
-            values = np.atleast_1d(np.asarray(value, dtype=float))
-            allowed = f'[{spec.minimum}, {spec.maximum}]'
-            if not np.all(np.isfinite(values)):
-                raise ValueError(f'parameter {name!r} = {value!r} is not finite; allowed range {allowed}')
-            if spec.minimum is not None and np.any(values < spec.minimum):
-                raise ValueError(f'parameter {name!r} = {_show(value)} is below the allowed range '
-                                 f'{allowed} ({spec.description})')
-            if spec.maximum is not None and np.any(values > spec.maximum):
-                raise ValueError(f'parameter {name!r} = {_show(value)} is above the allowed range '
-                                 f'{allowed} ({spec.description})')
-        result[name] = value
+        try:
+            value = validate_value(spec, params.get(name, spec.default))
+        except ConfigurationError as error:
+            raise ConfigurationError(f'{error} ({spec.description})') from None
+        result[name] = np.array(value) if isinstance(value, list) else value
     law_class.check_params(result)
     return result
-
-
-def _show(value: Any) -> str:
-    return str(list(np.asarray(value).tolist())) if isinstance(value, np.ndarray) else repr(value)
 
 
 def check_odd_ratio(params: dict, numerator: str, denominator: str) -> None:
@@ -231,10 +169,6 @@ class ControlLaw(abc.ABC):
     @classmethod
     def check_params(cls, params: dict[str, Any]) -> None:
         """Law-specific consistency checks beyond ranges (raise ValueError)."""
-
-    @classmethod
-    def default_params(cls) -> dict[str, Any]:
-        return {name: spec.default for name, spec in cls.PARAMETERS.items()}
 
     @abc.abstractmethod
     def reset(self) -> None:

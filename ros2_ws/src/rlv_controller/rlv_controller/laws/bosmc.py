@@ -23,10 +23,15 @@ from __future__ import annotations
 import numpy as np
 
 from rlv_controller.laws.abftsmc import OUTER_PARAMETERS
-from rlv_controller.laws.base import ControlLaw, ControlOutput, ParameterSpec, kinematics_matrix_inverse
+from rlv_controller.laws.base import (
+    ControlLaw,
+    ControlOutput,
+    ParameterSpec,
+    kinematics_matrix_inverse,
+    table,
+)
 from rlv_controller.laws.filters import SecondOrderFilter
 
-F3 = 'float3'
 _SHARED = ('command_filter_natural_frequency_radps', 'command_filter_damping',
            'rate_filter_natural_frequency_radps', 'rate_filter_damping')
 
@@ -35,15 +40,13 @@ class BOSMC(ControlLaw):
     """Baseline with linear manifolds and sign switching (it chatters)."""
 
     NAME = 'bosmc'
-    PARAMETERS = {
-        'c1': ParameterSpec([1.0, 1.0, 1.0], 1e-3, 100.0, 'linear attitude gain per channel (1/s)', F3),
-        'eta1': ParameterSpec([0.01, 0.01, 0.01], 0.0, 10.0,
-                              'attitude switching gain per channel (rad/s)', F3),
-        'c2': ParameterSpec([15.0, 15.0, 15.0], 1e-3, 1000.0, 'linear rate gain per axis (1/s)', F3),
-        'eta2': ParameterSpec([0.1, 0.1, 0.1], 0.0, 100.0,
-                              'rate switching gain per axis, J0-normalised (rad/s^2)', F3),
-        **{name: OUTER_PARAMETERS[name] for name in _SHARED},
-    }
+    PARAMETERS = table(
+        ParameterSpec('c1', [1.0, 1.0, 1.0], 'linear attitude gain per channel (1/s)', minimum=1e-3, maximum=100.0, length=3, broadcast=True),
+        ParameterSpec('eta1', [0.01, 0.01, 0.01], 'attitude switching gain per channel (rad/s)', minimum=0.0, maximum=10.0, length=3, broadcast=True),
+        ParameterSpec('c2', [15.0, 15.0, 15.0], 'linear rate gain per axis (1/s)', minimum=1e-3, maximum=1000.0, length=3, broadcast=True),
+        ParameterSpec('eta2', [0.1, 0.1, 0.1], 'rate switching gain per axis, J0-normalised (rad/s^2)', minimum=0.0, maximum=100.0, length=3, broadcast=True),
+        *(OUTER_PARAMETERS[name] for name in _SHARED),
+    )
 
     def reset(self) -> None:
         p = self.params

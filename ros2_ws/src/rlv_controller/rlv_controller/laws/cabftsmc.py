@@ -58,48 +58,41 @@ of the limit, controller README, "Saturation mechanism"):
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from rlv_controller.laws.abftsmc import OUTER_PARAMETERS, FtsmcLaw
-from rlv_controller.laws.base import ParameterSpec, dead_zone_adaptation, sig
+from rlv_controller.laws.base import ParameterSpec, dead_zone_adaptation, sig, table
 
-F3 = 'float3'
-
-
-def _override(spec: ParameterSpec, default) -> ParameterSpec:
-    return ParameterSpec(default, spec.minimum, spec.maximum, spec.description, spec.type)
+# Our additions to the outer loop that CABFTSMC switches on (controller README,
+# "Saturation mechanism").
+ON_IN_CABFTSMC = ('rate_command_limit_enabled', 'conditional_integration')
 
 
 class CABFTSMC(FtsmcLaw):
     """Saturation-aware law (paper's Case 2); the default controller."""
 
     NAME = 'cabftsmc'
-    PARAMETERS = {
-        **OUTER_PARAMETERS,
-        'rate_command_limit_enabled': _override(OUTER_PARAMETERS['rate_command_limit_enabled'], True),
-        'conditional_integration': _override(OUTER_PARAMETERS['conditional_integration'], True),
-        'lambda21': ParameterSpec([15.0, 15.0, 15.0], 1e-3, 1000.0,
-                                  'linear gain on the rate error e2 per axis (1/s)', F3),
-        'lambda22': ParameterSpec([2.0, 2.0, 2.0], 0.0, 1000.0,
-                                  'terminal gain on e2 ((rad/s)^(1-q2/p2)/s)', F3),
-        'q2': ParameterSpec(5, 1, 99, 'numerator of the rate terminal exponent q2/p2 (odd)', 'int'),
-        'p2': ParameterSpec(7, 1, 99, 'denominator of the rate terminal exponent q2/p2 (odd)', 'int'),
-        'k3': ParameterSpec([0.02, 0.02, 0.02], 0.0, 1000.0,
-                            'fixed switching gain of the boundary-layer term, J0-normalised (rad/s^2)', F3),
-        'epsilon': ParameterSpec(0.005, 1e-6, 10.0, 'boundary-layer width on |e2| (rad/s)'),
-        'gamma3': ParameterSpec(0.5, 0.0, 1e4, 'adaptation rate of rho3_hat (1/s)'),
-        'rho3_initial': ParameterSpec(0.0, 0.0, 1000.0, 'initial rho3_hat (rad/s^2)'),
-        'delta3': ParameterSpec(0.002, 0.0, 10.0, 'dead zone of the rho3_hat law on |e2| (rad/s)'),
-        'gamma4': ParameterSpec(1.0, 0.0, 1e4, 'adaptation rate of beta_hat = 1/theta_min estimate (s/rad)'),
-        'inv_theta_initial': ParameterSpec(1.0, 1.0, 1000.0, 'initial beta_hat (-)'),
-        'delta4': ParameterSpec(0.01, 0.0, 10.0, 'dead zone of the beta_hat law on |e2| (rad/s)'),
-        'inv_theta_bound_enabled': ParameterSpec(
-            False, None, None, 'OUR addition: keep beta_hat <= inv_theta_max', 'bool'),
-        'inv_theta_max': ParameterSpec(2.0, 1.0, 1000.0, 'upper bound of beta_hat (-)'),
-        'inv_theta_leakage_per_s': ParameterSpec(
-            1.0, 0.0, 1e3, 'rate sigma4 at which beta_hat returns to 1 while nothing saturates (1/s)'),
-    }
+    PARAMETERS = table(
+        *(replace(spec, default=True) if spec.name in ON_IN_CABFTSMC else spec
+          for spec in OUTER_PARAMETERS.values()),
+        ParameterSpec('lambda21', [15.0, 15.0, 15.0], 'linear gain on the rate error e2 per axis (1/s)', minimum=1e-3, maximum=1000.0, length=3, broadcast=True),
+        ParameterSpec('lambda22', [2.0, 2.0, 2.0], 'terminal gain on e2 ((rad/s)^(1-q2/p2)/s)', minimum=0.0, maximum=1000.0, length=3, broadcast=True),
+        ParameterSpec('q2', 5, 'numerator of the rate terminal exponent q2/p2 (odd)', minimum=1, maximum=99),
+        ParameterSpec('p2', 7, 'denominator of the rate terminal exponent q2/p2 (odd)', minimum=1, maximum=99),
+        ParameterSpec('k3', [0.02, 0.02, 0.02], 'fixed switching gain of the boundary-layer term, J0-normalised (rad/s^2)', minimum=0.0, maximum=1000.0, length=3, broadcast=True),
+        ParameterSpec('epsilon', 0.005, 'boundary-layer width on |e2| (rad/s)', minimum=1e-6, maximum=10.0),
+        ParameterSpec('gamma3', 0.5, 'adaptation rate of rho3_hat (1/s)', minimum=0.0, maximum=1e4),
+        ParameterSpec('rho3_initial', 0.0, 'initial rho3_hat (rad/s^2)', minimum=0.0, maximum=1000.0),
+        ParameterSpec('delta3', 0.002, 'dead zone of the rho3_hat law on |e2| (rad/s)', minimum=0.0, maximum=10.0),
+        ParameterSpec('gamma4', 1.0, 'adaptation rate of beta_hat = 1/theta_min estimate (s/rad)', minimum=0.0, maximum=1e4),
+        ParameterSpec('inv_theta_initial', 1.0, 'initial beta_hat (-)', minimum=1.0, maximum=1000.0),
+        ParameterSpec('delta4', 0.01, 'dead zone of the beta_hat law on |e2| (rad/s)', minimum=0.0, maximum=10.0),
+        ParameterSpec('inv_theta_bound_enabled', False, 'OUR addition: keep beta_hat <= inv_theta_max'),
+        ParameterSpec('inv_theta_max', 2.0, 'upper bound of beta_hat (-)', minimum=1.0, maximum=1000.0),
+        ParameterSpec('inv_theta_leakage_per_s', 1.0, 'rate sigma4 at which beta_hat returns to 1 while nothing saturates (1/s)', minimum=0.0, maximum=1e3),
+    )
 
     @classmethod
     def check_params(cls, params):

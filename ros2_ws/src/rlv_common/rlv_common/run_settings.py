@@ -1,0 +1,93 @@
+"""One resolved run: what every node of a run is started with (no rclpy).
+
+``rlv_sil.scenario.resolve_run`` builds a ``RunSettings`` once, from the
+parameter tables' defaults, the scenario and the command-line overrides, and
+validates it there. The runner writes every node's parameter file from it and
+``RUN_DIR/settings.json`` (``write``) before any node starts; the summary and
+the analysis read it back (``read``) and never re-derive a value from
+``params/``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+
+from rlv_common.files import write_atomic
+from rlv_common.torque_limit import TorqueLimits
+
+SETTINGS_FILE = 'settings.json'
+FORMAT_VERSION = 1
+
+
+class SettingsError(RuntimeError):
+    """A run directory whose settings.json is missing or unreadable."""
+
+
+@dataclass
+class RunSettings:
+    scenario: str
+    description: str
+    controller: str
+    mode: str
+    control_rate_hz: float
+    duration_s: float
+    realtime_factor: float
+    guidance: str
+    torque_limits: TorqueLimits                  # what the plant applies
+    law_torque_limit_Nm: float                   # the bound a saturation-aware law designs for
+    law_torque_limit_differs_from_plant: bool    # set so on purpose (law_torque_limit_Nm)
+    nodes: dict[str, dict] = field(default_factory=dict)   # node name -> its parameters
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+    @property
+    def label(self) -> str:
+        """How figures and tables name the run."""
+        return f'{self.controller.upper()} ({self.scenario})'
+
+    def summary_fields(self) -> dict:
+        """What summary.json says of the run's settings (one writer: the runner's)."""
+        return {'scenario': self.scenario, 'controller': self.controller, 'mode': self.mode,
+                'control_rate_hz': self.control_rate_hz, 'duration_s': self.duration_s,
+                'torque_limit': self.torque_limits.text,
+                'law_torque_limit_Nm': self.law_torque_limit_Nm,
+                'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant}
+
+    def to_document(self) -> dict:
+        return {'format_version': FORMAT_VERSION, 'scenario': self.scenario,
+                'description': self.description, 'controller': self.controller,
+                'mode': self.mode, 'control_rate_hz': self.control_rate_hz,
+                'duration_s': self.duration_s, 'realtime_factor': self.realtime_factor,
+                'guidance': self.guidance, 'torque_limits': self.torque_limits.to_document(),
+                'law_torque_limit_Nm': self.law_torque_limit_Nm,
+                'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant,
+                'nodes': self.nodes}
+
+    @classmethod
+    def from_document(cls, document: dict) -> 'RunSettings':
+        values = {key: value for key, value in document.items() if key != 'format_version'}
+        values['torque_limits'] = TorqueLimits.from_document(values['torque_limits'])
+        return cls(**values)
+
+    def write(self, run_dir: str) -> str:
+        path = os.path.join(run_dir, SETTINGS_FILE)
+        write_atomic(path, json.dumps(self.to_document(), indent=2) + '\n')
+        return path
+
+
+def read(run_dir: str) -> RunSettings:
+    """The settings a run was started with; SettingsError naming the file otherwise."""
+    path = os.path.join(run_dir, SETTINGS_FILE)
+    try:
+        with open(path, encoding='utf-8') as handle:
+            return RunSettings.from_document(json.load(handle))
+    except FileNotFoundError:
+        raise SettingsError(f'{path} not found: not a run directory of this bench (its '
+                            f'runner writes the resolved settings before the nodes start)'
+                            ) from None
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise SettingsError(f'{path}: cannot read the run settings ({error})') from None
