@@ -175,7 +175,8 @@ def test_shipped_tables_are_regenerated_identically(tmp_path):
         assert (tmp_path / name).read_text() == (DEFAULT_TABLE_DIRECTORY / name).read_text()
         assert 'source' in (DEFAULT_TABLE_DIRECTORY / name).read_text() or name.endswith('CY.csv')
     assert 'ASSUMPTION' in (DEFAULT_TABLE_DIRECTORY / 'default_CY.csv').read_text()
-    header = [line for line in (DEFAULT_TABLE_DIRECTORY / 'default_CL.csv').read_text().splitlines()
+    header = [line for line
+              in (DEFAULT_TABLE_DIRECTORY / 'default_CL.csv').read_text().splitlines()
               if not line.startswith('#')][0]
     assert header.split(',')[1:] == [f'{m:g}' for m in DEFAULT_MACH]
 

@@ -165,7 +165,8 @@ def test_mcap_records_are_laid_out_as_rosbag2_writes_them(run_dir):
     vector = next(schema.data.decode() for schema in summary.schemas.values()
                   if schema.name == 'geometry_msgs/msg/Vector3Stamped')
     assert re.findall(r'MSG: (\S+)', vector) == [
-        'geometry_msgs/Vector3', 'std_msgs/Header', 'builtin_interfaces/Time']   # sorted, depth first
+        'geometry_msgs/Vector3', 'std_msgs/Header',
+        'builtin_interfaces/Time']   # sorted, depth first
     assert '\n\n' + '=' * 80 + '\nMSG: geometry_msgs/Vector3\n' in vector
     assert all(message.sequence == 0 for _, _, message in messages)
     clock = [message.log_time for _, channel, message in messages if channel.topic == '/clock']

@@ -72,7 +72,8 @@ def test_radian_columns_are_accepted(tmp_path):
     (HEADER + '0,1,2\n', ':2: expected 4 values, got 3'),
     (HEADER + '1,1,2,3\n', 'first sample must be at time 0'),
     ('time_s,alpha_cmd_rad,beta_cmd_rad,sigma_cmd_rad\n0,10,0,20\n', 'degrees given in a _rad'),
-    ('time_s,alpha_cmd_deg,beta_cmd_deg,sigma_cmd_deg,speed\n0,1,2,3,4\n', "unknown column 'speed'"),
+    ('time_s,alpha_cmd_deg,beta_cmd_deg,sigma_cmd_deg,speed\n0,1,2,3,4\n',
+     "unknown column 'speed'"),
 ])
 def test_malformed_profiles_fail_with_file_and_line(tmp_path, text, message):
     path = write(tmp_path, text)

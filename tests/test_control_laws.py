@@ -162,9 +162,13 @@ def test_fast_terminal_manifold_reaches_zero_before_computed_time(channel):
 
     def integrate(terminal_gain, until_s, h=1e-4):
         e, t = np.array([e0]), 0.0
-        f = lambda x: terminal_attractor(x, np.array([l1]), np.array([terminal_gain]), q / pp)
+        def f(x):
+            return terminal_attractor(x, np.array([l1]), np.array([terminal_gain]), q / pp)
         while t < until_s:
-            k1 = f(e); k2 = f(e + 0.5 * h * k1); k3 = f(e + 0.5 * h * k2); k4 = f(e + h * k3)
+            k1 = f(e)
+            k2 = f(e + 0.5 * h * k1)
+            k3 = f(e + 0.5 * h * k2)
+            k4 = f(e + h * k3)
             e = e + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
             t += h
             if abs(e[0]) < 1e-6:

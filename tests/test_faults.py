@@ -85,7 +85,8 @@ def kill_node_mid_run(tmp_path, node_executable, scenario=None, kill_at_s=2.0, s
 def final_status(run_dir, recover=False):
     from rlv_analysis.run_data import read_topics
     from rlv_common import contract
-    statuses = read_topics(str(run_dir), [contract.PLANT_STATUS], recover)[contract.PLANT_STATUS.name]
+    statuses = read_topics(str(run_dir), [contract.PLANT_STATUS],
+                           recover)[contract.PLANT_STATUS.name]
     final = statuses[-1]
     return final, {item.key: item.value for item in final.values}
 
@@ -299,7 +300,8 @@ def test_bad_torque_messages_are_rejected_counted_and_never_integrated(ros_conte
 
 
 @pytest.mark.parametrize('plant,message', [
-    ({'vehicle_mass_kg': -1.0}, "parameter 'vehicle_mass_kg': value -1.0 is below the minimum 1.0"),
+    ({'vehicle_mass_kg': -1.0},
+     "parameter 'vehicle_mass_kg': value -1.0 is below the minimum 1.0"),
     ({'torque_limit_mode': 'soft'}, "parameter 'torque_limit_mode': 'soft' is not one of"),
     ({'initial_attitude_deg': [1.0, 2.0]}, "parameter 'initial_attitude_deg': expected 3 values"),
     ({'integration_substeps': 2.5}, "parameter 'integration_substeps': expected an integer"),
@@ -465,7 +467,7 @@ def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatc
 HANGING_TEARDOWN = """
 import time
 from rclpy.node import Node
-from rlv_common import node_runtime
+from rlv_common import linux_workarounds, node_runtime
 
 class HangsAtTeardown(Node):
     finished, exit_code = True, 0
@@ -480,7 +482,7 @@ class HangsAtTeardown(Node):
         while True:         # stands for Fast DDS deleting its participant: holds the GIL
             sum(range(10**6))
 
-node_runtime.TEARDOWN_LIMIT_S = 1.0
+linux_workarounds.TEARDOWN_LIMIT_S = 1.0
 node_runtime.hard_exit(node_runtime.run(HangsAtTeardown, name='plant'))
 """
 

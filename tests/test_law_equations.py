@@ -99,7 +99,8 @@ class Levant:
             e = self.z0 - f
             sat = np.clip(e / self.phi, -1.0, 1.0)
             self.z0, self.z1 = (
-                self.z0 + h * (-1.5 * math.sqrt(self.L) * np.sqrt(np.maximum(np.abs(e), self.phi)) * sat
+                self.z0 + h * (-1.5 * math.sqrt(self.L)
+                               * np.sqrt(np.maximum(np.abs(e), self.phi)) * sat
                                + self.z1),
                 self.z1 + h * (-1.1 * self.L * sat))
         return self.z1.copy()
@@ -158,7 +159,8 @@ def truth_abftsmc(p, samples):
         terminal = p['lambda21'] * e2 + p['lambda22'] * sig(e2, p['q2'] / p['p2'])
         s2 = e2_differentiator.period(e2) + terminal
         torque = np.cross(rate, J0 @ rate) + J0 @ (x2 - terminal) + u_n
-        u_n = u_n - T * J0 @ ((p['k2'] + rho2) * np.clip(s2 / p['switching_boundary_s2'], -1.0, 1.0))
+        u_n = u_n - T * J0 @ ((p['k2'] + rho2)
+                              * np.clip(s2 / p['switching_boundary_s2'], -1.0, 1.0))
         rho2 = adapted(rho2, s2, p['delta2'], p['gamma2'])
         outer.integrate(np.zeros(3, dtype=bool))
         yield torque, dict(s1=outer.s1, s2=s2, rate_error=e2, theta=np.ones(3),
@@ -235,7 +237,8 @@ def check_against_truth(name, case):
     p = dict(law.params)
     assert all(p[key] == value for key, value in OVERRIDES[name].items())
     if name != 'bosmc':          # the switches the truth above assumes (the shipped ones)
-        assert p['conditional_integration'] == (name == 'cabftsmc') == p['rate_command_limit_enabled']
+        assert (p['conditional_integration'] == (name == 'cabftsmc')
+                == p['rate_command_limit_enabled'])
     if name == 'cabftsmc':
         assert not p['inv_theta_bound_enabled'] and p['inv_theta_leakage_per_s'] > 0.0
     if name != 'bosmc':          # the truth divides by the boundary layers
@@ -254,7 +257,8 @@ def check_against_truth(name, case):
         close(diagnostics['rate_command'], loop.omega_c, f'{where}: rate_command')
         close(diagnostics['filtered_rate_command'], x1, f'{where}: filtered_rate_command')
         close(diagnostics['command_rate'], loop.command_rate, f'{where}: command_rate')
-        close(diagnostics['adaptive_estimates'], expected['estimates'], f'{where}: adaptive_estimates')
+        close(diagnostics['adaptive_estimates'], expected['estimates'],
+              f'{where}: adaptive_estimates')
         close(diagnostics['saturation_degree'], expected['theta'], f'{where}: saturation_degree')
         if k == 0:
             # Start-up, reasoned out: the command filter starts at rest at the command.

@@ -21,15 +21,16 @@ PD_LAW = '''
 """A PD law: u = -J0 (kp R^-1 (Omega - Omega_c) + kd omega)."""
 import numpy as np
 
-from rlv_controller.laws.base import ControlLaw, ControlOutput, ParameterSpec, kinematics_matrix_inverse
+from rlv_controller.laws.base import (ControlLaw, ControlOutput, ParameterSpec,
+                                      kinematics_matrix_inverse, table)
 
 
 class PDLaw(ControlLaw):
     NAME = 'pd_test'
-    PARAMETERS = {
-        'kp': ParameterSpec(1.0, 0.0, 100.0, 'attitude gain (1/s^2)'),
-        'kd': ParameterSpec(2.0, 0.0, 100.0, 'rate gain (1/s)'),
-    }
+    PARAMETERS = table(
+        ParameterSpec('kp', 1.0, 'attitude gain (1/s^2)', minimum=0.0, maximum=100.0),
+        ParameterSpec('kd', 2.0, 'rate gain (1/s)', minimum=0.0, maximum=100.0),
+    )
 
     def reset(self):
         pass
@@ -112,8 +113,8 @@ def test_registered_law_runs_in_the_graph(pd_law, domain_id):
 
 
 def test_controller_node_without_a_params_file_runs_the_tuned_default(ros_context):
-    """No parameter file: CABFTSMC with its PARAMETERS defaults (= the tuned set, which
-    config/cabftsmc.yaml repeats as an example) and the reference vehicle's J0."""
+    """No parameter file: CABFTSMC with its PARAMETERS defaults (the tuned set) and the
+    reference vehicle's J0."""
     from rlv_controller.controller_node import ControllerNode
     node = ControllerNode(context=ros_context)
     try:

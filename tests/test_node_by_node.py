@@ -94,7 +94,8 @@ def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
     [bag] = os.listdir(work)
     assert re.fullmatch(r'rlv_\d{8}T\d{6}Z', bag)
     assert sorted(os.listdir(work / bag)) == ['metadata.yaml', f'{bag}_0.mcap']
-    info = yaml.safe_load((work / bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    info = yaml.safe_load((work / bag / 'metadata.yaml')
+                          .read_text())['rosbag2_bagfile_information']
     assert info['custom_data'] == {'rlv.joined': 'before_start', 'rlv.recording': 'complete',
                                    'rlv.first_clock_ns': '0'}
     counts = {}

@@ -1,4 +1,5 @@
-"""The plant parameters campaigns disperse: inertia perturbation, aero scales, disturbance phase."""
+"""The plant parameters campaigns disperse: inertia perturbation, aero scales,
+disturbance phase."""
 
 from __future__ import annotations
 

@@ -45,7 +45,8 @@ def test_attitude_only_derivative_matches_the_vector_form():
     torque = np.array([1e5, -2e5, 3e4])
     omega = state[9:]
     expected = np.concatenate((kinematics_matrix(0.1, 0.05) @ omega,
-                               np.linalg.solve(1.2 * J0, torque - np.cross(omega, 1.2 * J0 @ omega))))
+                               np.linalg.solve(1.2 * J0,
+                                               torque - np.cross(omega, 1.2 * J0 @ omega))))
     np.testing.assert_allclose(dynamics.derivative(state, torque)[6:], expected, rtol=1e-12,
                                atol=1e-15)
     assert not dynamics.derivative(state, torque)[:6].any()
@@ -96,7 +97,8 @@ def test_symmetric_and_asymmetric_limits():
 def test_reference_disturbance_values_and_bound():
     disturbance = ReferenceSinusoidDisturbance()
     np.testing.assert_allclose(disturbance.torque_Nm(0.0), [1e4] * 3)
-    np.testing.assert_allclose(disturbance.torque_Nm(62.5), [1e4 * (2 + math.sin(math.pi / 4))] * 3)
+    np.testing.assert_allclose(disturbance.torque_Nm(62.5),
+                               [1e4 * (2 + math.sin(math.pi / 4))] * 3)
     samples = np.array([disturbance.torque_Nm(t)[0] for t in np.linspace(0, 500, 5001)])
     assert samples.max() <= 3e4 and samples.min() >= -1e4 - 1e-6
     step = StepDisturbance([1.0, 2.0, 3.0], 5.0)

@@ -442,7 +442,8 @@ def test_a_peer_death_told_by_the_runner_is_acted_on_at_once_in_lockstep(policy)
     answer(stepper)                              # the plant now waits for step 2's torque
     stepper.peer_died('controller', 'controller process ended (killed by SIGKILL)', START_S)
     assert stepper.counters['steps_before_loss_acted'] == 0
-    assert stepper.counters['peers_lost'] == 1 and output.statuses[-1][2]['lost_peer'] == 'controller'
+    assert (stepper.counters['peers_lost'] == 1
+            and output.statuses[-1][2]['lost_peer'] == 'controller')
     if policy == 'abort':
         assert stepper.finished and stepper.exit_code == 1 and stepper.step == 2
         assert stepper.end_reason == 'peer lost: controller process ended (killed by SIGKILL)'

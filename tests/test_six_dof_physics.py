@@ -142,7 +142,8 @@ def cartesian_initial_state(spherical):
     v_ned = speed * np.array([math.cos(gamma) * math.cos(chi), math.cos(gamma) * math.sin(chi),
                               -math.sin(gamma)])
     velocity = c_ne.T @ v_ned + np.cross([0.0, 0.0, OMEGA], position)
-    c_bi = body_from_velocity_frame(alpha, beta, sigma) @ velocity_frame_from_ned(gamma, chi) @ c_ne
+    c_bi = (body_from_velocity_frame(alpha, beta, sigma) @ velocity_frame_from_ned(gamma, chi)
+            @ c_ne)
     return np.concatenate((position, velocity, dcm_to_quaternion(c_bi)))
 
 

@@ -43,7 +43,8 @@ def synthetic(settled=True):
     torque = np.stack([slow + 1500.0 * np.sin(2 * np.pi * 4.2 * t),
                        slow + 300.0 * np.sin(2 * np.pi * 6.0 * t), slow], axis=1)
     torque[(t > 11.0) & (t < 11.2)] += 1e5
-    return RunSeries(t, attitude, command, torque, np.clip(torque, -3e5, 3e5), np.zeros_like(torque))
+    return RunSeries(t, attitude, command, torque, np.clip(torque, -3e5, 3e5),
+                     np.zeros_like(torque))
 
 
 def test_oscillation_metric_recovers_a_known_amplitude_and_frequency():
@@ -69,7 +70,8 @@ def test_oscillation_metric_needs_a_settled_run_and_a_limit_for_the_share():
     assert all(unsettled['torque'][a]['steady_oscillation_pp_Nm'] is None for a in AXES)
     unlimited = compute_metrics(synthetic(), None)
     assert unlimited['torque']['roll']['steady_oscillation_percent_of_limit'] is None
-    assert unlimited['torque']['roll']['steady_oscillation_pp_Nm'] == pytest.approx(3000.0, rel=0.05)
+    assert (unlimited['torque']['roll']['steady_oscillation_pp_Nm']
+            == pytest.approx(3000.0, rel=0.05))
     series = synthetic()
     # Settled at 8.5 s: less than OSCILLATION_MIN_WINDOW_S before the maneuver, no first window.
     assert len(steady_windows(series.time_s, series.command_rad, 8.5)) == 1

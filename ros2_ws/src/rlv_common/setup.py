@@ -15,7 +15,8 @@ setup(
     zip_safe=True,
     maintainer='RLV SIL team',
     maintainer_email='gnc-sil@example.com',
-    description='Topic contract, QoS profiles, parameters and lockstep handshake shared by the RLV SIL nodes.',
+    description='Topic contract, QoS profiles, parameters and lockstep handshake shared by the '
+                'RLV SIL nodes.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

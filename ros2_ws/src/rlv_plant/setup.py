@@ -17,7 +17,8 @@ setup(
     zip_safe=True,
     maintainer='RLV SIL team',
     maintainer_email='gnc-sil@example.com',
-    description='Reentry vehicle plant for the RLV SIL bench: dynamics, saturation, disturbance, inertia error.',
+    description='Reentry vehicle plant for the RLV SIL bench: dynamics, saturation, disturbance, '
+                'inertia error.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

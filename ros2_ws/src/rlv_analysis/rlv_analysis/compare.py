@@ -51,7 +51,8 @@ METRIC_ROWS = (
     [(f'settling time {name} [s]',
       lambda m, n=name: settling_text(m['channels'][n]['settling_time_s'])) for name in CHANNELS]
     + [(f'max |e| {name} after 8 s [deg]',
-        lambda m, n=name: fmt(m['channels'][n]['max_abs_error_after_8s_deg'])) for name in CHANNELS]
+        lambda m, n=name: fmt(m['channels'][n]['max_abs_error_after_8s_deg']))
+       for name in CHANNELS]
     + [(f'max |e| {name} after 8 s, outside maneuvers [deg]',
         lambda m, n=name: fmt(m['channels'][n]['max_abs_error_after_8s_outside_maneuvers_deg']))
        for name in CHANNELS]

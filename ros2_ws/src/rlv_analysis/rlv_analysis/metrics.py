@@ -208,7 +208,8 @@ def compute_metrics(series: RunSeries, torque_limit_Nm: np.ndarray | None = None
             } for axis, axis_name in enumerate(AXES)},
         'steady_oscillation': {'cutoff_Hz': OSCILLATION_CUTOFF_HZ,
                                'windows_s': [list(w) for w in windows]},
-        'torque_limit_Nm': None if torque_limit_Nm is None else [float(v) for v in torque_limit_Nm],
+        'torque_limit_Nm': (None if torque_limit_Nm is None
+                            else [float(v) for v in torque_limit_Nm]),
         'control_energy_N2m2s': energy,
         'tracking': {
             'bound_deg': TRACKING_BOUND_DEG,

@@ -71,7 +71,8 @@ def plot_attitude(plt, run: RunRecord):
     rows = [(CHANNEL_SYMBOLS[name],
              [(np.degrees(s.attitude_rad[:, i]), {'color': 'C0', 'label': CHANNEL_SYMBOLS[name]}),
               (np.degrees(s.command_rad[:, i]),
-               {'color': 'C3', 'linestyle': '--', 'label': f'{CHANNEL_SYMBOLS[name]}c (command)'})])
+               {'color': 'C3', 'linestyle': '--',
+                'label': f'{CHANNEL_SYMBOLS[name]}c (command)'})])
             for i, name in enumerate(CHANNELS)]
     return _paired_figure(plt, s.time_s, rows, f'(a) attitude vs command: {run.settings.label}',
                           'deg')

@@ -76,7 +76,8 @@ _BODY_VECTOR = cdr.StampedCodec(BODY_FRAME_ID)
 _PATH_VECTOR = cdr.StampedCodec(FLIGHT_PATH_FRAME_ID)
 _BODY_TORQUE = cdr.StampedCodec(BODY_FRAME_ID, torque=True)
 
-CLOCK = Topic('/clock', Clock, CONTROL_LOOP_QOS, 'simulation time, once per control step', codec=_CLOCK_CODEC)
+CLOCK = Topic('/clock', Clock, CONTROL_LOOP_QOS, 'simulation time, once per control step',
+              codec=_CLOCK_CODEC)
 ATTITUDE = Topic('/rlv/attitude', Vector3Stamped, CONTROL_LOOP_QOS,
                  'x=alpha, y=beta, z=sigma (rad)', codec=_BODY_VECTOR)
 BODY_RATE = Topic('/rlv/body_rate', Vector3Stamped, CONTROL_LOOP_QOS,
@@ -100,11 +101,14 @@ CONTROLLER_SLIDING_OUTER = Topic('/rlv/controller/s1', Vector3Stamped, CONTROL_L
 CONTROLLER_SLIDING_INNER = Topic('/rlv/controller/s2', Vector3Stamped, CONTROL_LOOP_QOS,
                                  'inner-loop sliding variable s2', codec=_BODY_VECTOR)
 CONTROLLER_RATE_COMMAND = Topic('/rlv/controller/rate_command', Vector3Stamped,
-                                CONTROL_LOOP_QOS, 'virtual rate command omega_c (rad/s)', codec=_BODY_VECTOR)
+                                CONTROL_LOOP_QOS, 'virtual rate command omega_c (rad/s)',
+                                codec=_BODY_VECTOR)
 CONTROLLER_ADAPTIVE = Topic('/rlv/controller/adaptive_estimates', Vector3Stamped,
-                            CONTROL_LOOP_QOS, 'adaptive bound estimates (law-specific)', codec=_BODY_VECTOR)
+                            CONTROL_LOOP_QOS, 'adaptive bound estimates (law-specific)',
+                            codec=_BODY_VECTOR)
 CONTROLLER_SATURATION = Topic('/rlv/controller/saturation_degree', Vector3Stamped,
-                              CONTROL_LOOP_QOS, 'saturation degree estimate per axis', codec=_BODY_VECTOR)
+                              CONTROL_LOOP_QOS, 'saturation degree estimate per axis',
+                              codec=_BODY_VECTOR)
 PLANT_STATUS = Topic('/rlv/plant/status', DiagnosticStatus, LATCHED_QOS,
                      'run state: running / finished / aborted, with reason and counters')
 LOCKSTEP_READY = Topic('/rlv/lockstep/ready', String, LATCHED_QOS,

@@ -7,15 +7,13 @@ code 2, never a traceback; SIGINT / SIGTERM shut the node down cleanly (its
 ``close()`` runs, so a recorder finalises its file). ``STACK_DUMP_SIGNAL`` prints every
 thread's Python stack to stderr (the node's log) and the node goes on. Once the run's
 work is done and reported (``exit_code`` in the status file), a DDS teardown that hangs
-ends the process after ``TEARDOWN_LIMIT_S`` with its stacks in the log and the run's exit
-code (``TeardownWatch``).
+ends the process after ``linux_workarounds.TEARDOWN_LIMIT_S`` with its stacks in the log and
+the run's exit code (``linux_workarounds.TeardownWatch``).
 """
 
 from __future__ import annotations
 
-import ctypes
 import faulthandler
-import os
 import resource
 import signal
 import sys
@@ -27,10 +25,9 @@ from rclpy.signals import SignalHandlerOptions
 
 from rlv_common import status_file
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from rlv_common.linux_workarounds import TeardownWatch, hard_exit
 from rlv_common.params import EXECUTOR, ConfigurationError
 from rlv_common.protocol import STACK_DUMP_SIGNAL
-
-TEARDOWN_LIMIT_S = 5.0
 
 
 def make_executor(context=None, kind: str = 'events'):
@@ -167,69 +164,6 @@ def run_composed(nodes_to_run, args=None) -> int:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
     return exit_code
-
-
-class _SigVal(ctypes.Union):
-    _fields_ = [('sival_int', ctypes.c_int), ('sival_ptr', ctypes.c_void_p)]
-
-
-class _SigEvent(ctypes.Structure):      # glibc's struct sigevent (64 bytes)
-    _fields_ = [('sigev_value', _SigVal), ('sigev_signo', ctypes.c_int),
-                ('sigev_notify', ctypes.c_int), ('sigev_notify_function', ctypes.c_void_p),
-                ('sigev_notify_attributes', ctypes.c_void_p), ('_pad', ctypes.c_int * 8)]
-
-
-class _TimeSpec(ctypes.Structure):
-    _fields_ = [('tv_sec', ctypes.c_long), ('tv_nsec', ctypes.c_long)]
-
-
-class _ITimerSpec(ctypes.Structure):
-    _fields_ = [('it_interval', _TimeSpec), ('it_value', _TimeSpec)]
-
-
-class TeardownWatch:
-    """Ends the process with the run's ``exit_code`` if the ROS teardown hangs.
-
-    The run's work is done and reported when it starts. Destroying a node (Fast DDS 2.14
-    deleting its participant while a peer's endpoints are removed) deadlocked in about 1
-    of 40 node-by-node processes, inside a native call that holds the GIL, so no Python
-    thread can act: faulthandler's own thread prints the stacks after TEARDOWN_LIMIT_S,
-    and a POSIX timer whose glibc thread calls ``_exit(exit_code)`` ends the process half
-    a second later.
-    """
-
-    SIGEV_THREAD, CLOCK_MONOTONIC = 2, 1
-
-    def __init__(self, exit_code: int):
-        sys.stdout.flush()
-        sys.stderr.flush()
-        self.libc = ctypes.CDLL(None, use_errno=True)
-        self.libc.fflush(None)
-        faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S, exit=False)
-        event = _SigEvent(sigev_notify=self.SIGEV_THREAD)
-        event.sigev_value.sival_int = exit_code
-        event.sigev_notify_function = ctypes.cast(self.libc._exit, ctypes.c_void_p)
-        self.timer = ctypes.c_void_p()
-        if self.libc.timer_create(self.CLOCK_MONOTONIC, ctypes.byref(event),
-                                  ctypes.byref(self.timer)) != 0:
-            self.timer = None       # then only the stacks: nothing else can end the process
-            return
-        limit_s = TEARDOWN_LIMIT_S + 0.5
-        expiry = _ITimerSpec(it_value=_TimeSpec(int(limit_s), int(limit_s % 1 * 1e9)))
-        self.libc.timer_settime(self.timer, 0, ctypes.byref(expiry), None)
-
-    def cancel(self) -> None:
-        faulthandler.cancel_dump_traceback_later()
-        if self.timer is not None:
-            self.libc.timer_delete(self.timer)
-
-
-def hard_exit(exit_code: int) -> None:
-    """Flush every stream (Python's and C's) and end the process without finalisers."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    ctypes.CDLL(None).fflush(None)
-    os._exit(exit_code)
 
 
 def main_for(node_class, name: str):

@@ -57,7 +57,8 @@ def resolve_profile_path(name_or_path: str) -> str:
     try:
         directory = os.path.join(get_package_share_directory('rlv_guidance'), 'profiles')
     except PackageNotFoundError:
-        raise ProfileError('package rlv_guidance is not installed (source scripts/env.sh)') from None
+        raise ProfileError('package rlv_guidance is not installed '
+                           '(source scripts/env.sh)') from None
     path = os.path.join(directory, f'{name_or_path}.csv')
     if not os.path.exists(path):
         shipped = sorted(name[:-4] for name in os.listdir(directory) if name.endswith('.csv'))

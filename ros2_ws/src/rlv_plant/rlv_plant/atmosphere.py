@@ -294,7 +294,8 @@ def _build_upper_grid():
                      _UPPER_GRID_STEP_M / _HYDROSTATIC_SUBSTEPS)
     temperature = np.array([upper_kinetic_temperature_K(z) for z in fine])
     molar_mass = np.interp(fine, node_altitude, node_molar_mass)
-    gravity = STANDARD_GRAVITY_MPS2 * (EFFECTIVE_EARTH_RADIUS_M / (EFFECTIVE_EARTH_RADIUS_M + fine)) ** 2
+    gravity = STANDARD_GRAVITY_MPS2 * (EFFECTIVE_EARTH_RADIUS_M
+                                       / (EFFECTIVE_EARTH_RADIUS_M + fine)) ** 2
     inverse_scale_height = molar_mass * gravity / (GAS_CONSTANT_JPKMOLK * temperature)
     depth = np.concatenate(([0.0], np.cumsum(
         0.5 * (inverse_scale_height[1:] + inverse_scale_height[:-1]) * np.diff(fine))))

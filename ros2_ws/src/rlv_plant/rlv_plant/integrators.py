@@ -9,7 +9,8 @@ import numpy as np
 Derivative = Callable[[float, np.ndarray], np.ndarray]
 
 
-def rk4_step(derivative: Derivative, time_s: float, state: np.ndarray, step_s: float) -> np.ndarray:
+def rk4_step(derivative: Derivative, time_s: float, state: np.ndarray,
+             step_s: float) -> np.ndarray:
     """One classical fourth-order Runge-Kutta step of ``state`` from ``time_s``."""
     half = 0.5 * step_s
     k1 = derivative(time_s, state)

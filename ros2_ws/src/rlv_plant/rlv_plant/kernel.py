@@ -13,7 +13,8 @@ the caller then repeats it on the pure-Python path, which reports, raises and
 clamps exactly as before. A given segment therefore yields the same state on
 both paths (``tests/test_plant_kernel.py``).
 
-The plant parameter ``kernel: compiled`` (``PlantConfig.kernel``) selects this path (the default is pure Python: with one
+The plant parameter ``kernel: compiled`` (``PlantConfig.kernel``) selects this
+path (the default is pure Python: with one
 sub-step per period the plant step is ~0.2 ms, less than numba's import and cache load at
 every process start cost a 20 s run); numba's cache lives
 in ``NUMBA_CACHE_DIR`` (default: the user cache directory, outside the source

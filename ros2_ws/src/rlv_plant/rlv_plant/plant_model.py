@@ -175,7 +175,8 @@ class PlantModel:
                 raise InvalidStateError(f'altitude {self.altitude_m:.0f} m is below 0')
             if self.altitude_m > self.config.atmosphere_top_m:
                 raise InvalidStateError(f'altitude {self.altitude_m:.0f} m is above the '
-                                        f'atmosphere model top {self.config.atmosphere_top_m:.0f} m')
+                                        f'atmosphere model top '
+                                        f'{self.config.atmosphere_top_m:.0f} m')
             if state[six_dof.SPEED] <= 1.0:
                 raise InvalidStateError(f'speed {state[six_dof.SPEED]:.2f} m/s is not positive')
             if abs(state[six_dof.GAMMA]) >= MAX_ABS_FLIGHT_PATH_RAD:

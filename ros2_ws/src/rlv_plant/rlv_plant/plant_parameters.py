@@ -72,8 +72,8 @@ PARAMETERS = (
                   'pitch, yaw), N m (one value: every axis)', minimum=0.0, maximum=1.0e9, length=3,
                   broadcast=True),
     ParameterSpec('torque_limit_lower_Nm', [-TORQUE_LIMIT_NM] * 3, 'asymmetric mode: per-axis '
-                  'lower limit, N m (one value: every axis)', minimum=-1.0e9, maximum=0.0, length=3,
-                  broadcast=True),
+                  'lower limit, N m (one value: every axis)', minimum=-1.0e9, maximum=0.0,
+                  length=3, broadcast=True),
     ParameterSpec('torque_rate_limit_Nmps', 0.0, 'actuator slew-rate limit per axis, N m/s '
                   '(0: none)', minimum=0.0, maximum=1.0e12),
     ParameterSpec('disturbance_model', 'reference_sinusoid', 'external disturbance torque model',
@@ -98,8 +98,10 @@ PARAMETERS = (
                   minimum=-1000.0, maximum=1000.0, length=3),
     ParameterSpec('initial_altitude_m', 40_000.0, 'initial geometric altitude, m', minimum=0.0,
                   maximum=120_000.0),
-    ParameterSpec('initial_latitude_deg', 0.0, 'initial latitude, deg', minimum=-89.0, maximum=89.0),
-    ParameterSpec('initial_longitude_deg', 0.0, 'initial longitude, deg', minimum=-180.0, maximum=180.0),
+    ParameterSpec('initial_latitude_deg', 0.0, 'initial latitude, deg', minimum=-89.0,
+                  maximum=89.0),
+    ParameterSpec('initial_longitude_deg', 0.0, 'initial longitude, deg', minimum=-180.0,
+                  maximum=180.0),
     ParameterSpec('initial_speed_mps', 3000.0, 'initial Earth-relative speed V, m/s',
                   minimum=10.0, maximum=12_000.0),
     ParameterSpec('initial_flight_path_deg', -1.0, 'initial flight-path angle gamma, deg '
@@ -120,8 +122,10 @@ PARAMETERS = (
     ParameterSpec('aerodynamic_forces', True, 'lift, drag and side force act on the trajectory'),
     ParameterSpec('aerodynamic_moments', False, 'add aerodynamic moments to the control torque '
                   '(off: the control input is the total torque, as in the paper)'),
-    ParameterSpec('aero_lift_scale', 1.0, 'factor on the lift coefficient CL', minimum=0.1, maximum=10.0),
-    ParameterSpec('aero_drag_scale', 1.0, 'factor on the drag coefficient CD', minimum=0.1, maximum=10.0),
+    ParameterSpec('aero_lift_scale', 1.0, 'factor on the lift coefficient CL', minimum=0.1,
+                  maximum=10.0),
+    ParameterSpec('aero_drag_scale', 1.0, 'factor on the drag coefficient CD', minimum=0.1,
+                  maximum=10.0),
     ParameterSpec('aero_side_force_scale', 1.0, 'factor on the side-force coefficient CY',
                   minimum=0.1, maximum=10.0),
     ParameterSpec('aero_table_dir', '', 'directory of CL/CD/CY tables (empty: the shipped '
@@ -139,7 +143,8 @@ PARAMETERS = (
                   'torque (hold) or with zero torque (zero_torque), counting the steps',
                   choices=('abort', 'hold', 'zero_torque')),
     ParameterSpec('recorder_window_steps', 100, 'lockstep: how many steps the plant may run '
-                  'ahead of the recorder acknowledgement', minimum=1, maximum=protocol.CONTROL_LOOP_DEPTH // 2),
+                  'ahead of the recorder acknowledgement', minimum=1,
+                  maximum=protocol.CONTROL_LOOP_DEPTH // 2),
     ParameterSpec('max_abs_torque_Nm', 1.0e9, 'torque commands above this magnitude are '
                   'rejected as absurd, N m', minimum=1.0, maximum=1.0e15),
     ParameterSpec('auxiliary_every_steps', 1, 'publish geodetic, flight path and air data '

@@ -119,7 +119,8 @@ class BagWriter:
         if self.first_log_time_ns is None:
             start, duration = bag_format.UNSET_START_NS, 0
         else:
-            start, duration = self.first_log_time_ns, self.last_log_time_ns - self.first_log_time_ns
+            start, duration = (self.first_log_time_ns,
+                               self.last_log_time_ns - self.first_log_time_ns)
         topics = [{'name': topic.name, 'type': topic.type_name,
                    'offered_qos_profiles': topic.offered_qos_profiles,
                    'type_description_hash': topic.type_description_hash,

@@ -53,7 +53,8 @@ def echo_main() -> int:
     from rlv_common.node_runtime import make_executor
     rclpy.init()
     node = rclpy.create_node('bench_echo')
-    publisher = node.create_publisher(contract.ATTITUDE.msg_type, PONG_TOPIC, contract.ATTITUDE.qos)
+    publisher = node.create_publisher(contract.ATTITUDE.msg_type, PONG_TOPIC,
+                                      contract.ATTITUDE.qos)
     node.create_subscription(contract.ATTITUDE.msg_type, PING_TOPIC, publisher.publish,
                              contract.ATTITUDE.qos)
     executor = make_executor()
@@ -474,7 +475,8 @@ def format_table(figures: dict) -> str:
     for label in ('100hz', '1khz'):
         rows += [
             (f'lockstep cycle at {label}, median / p99', 'ms',
-             f"{figures[f'cycle_median_ms_{label}']:.3f} / {figures[f'cycle_p99_ms_{label}']:.3f}"),
+             f"{figures[f'cycle_median_ms_{label}']:.3f} / "
+             f"{figures[f'cycle_p99_ms_{label}']:.3f}"),
             (f'cycle / floor at {label}', '-', f"{figures[f'ratio_{label}']:.2f}"),
             (f'real-time factor (stepping) at {label}', '-', f"{figures[f'rtf_{label}']:.2f}"),
             (f'recorder recorded / published at {label}', 'msgs',
@@ -514,7 +516,8 @@ def format_table(figures: dict) -> str:
         rows.append(('scripts/sil.sh end to end (launch to exit, report included)', 's',
                      f"{figures['sil_wall_s']:.2f}"))
         rows.append(('report alone: figures on one process per core / one by one', 's',
-                     f"{figures['sil_report_s']:.2f} / {figures['sil_report_serial_figures_s']:.2f}"))
+                     f"{figures['sil_report_s']:.2f} / "
+                     f"{figures['sil_report_serial_figures_s']:.2f}"))
         rows.append(('  of which graph / start-up / stepping / report', 's',
                      f"{figures['sil_graph_wall_s']:.2f} / {figures['sil_startup_s']:.2f} / "
                      f"{figures['sil_stepping_s']:.2f} / {figures['sil_report_s']:.2f}"))

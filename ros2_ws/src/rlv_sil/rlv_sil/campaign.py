@@ -192,12 +192,14 @@ def parse_args(argv):
                     'on Dask; write DIR/results.parquet and the report DIR/campaign.md. '
                     'Format of SPEC: docs/campaigns.md.')
     parser.add_argument('spec', metavar='SPEC', help='campaign spec (YAML)')
-    parser.add_argument('--runs', type=int, metavar='N', help="number of runs (default: the spec's)")
+    parser.add_argument('--runs', type=int, metavar='N',
+                        help="number of runs (default: the spec's)")
     parser.add_argument('--workers', type=int, metavar='N',
                         help='local cluster: worker processes, one graph each (default: the '
                              'number of CPUs)')
     parser.add_argument('--scheduler', metavar='ADDRESS',
-                        help='use an existing Dask cluster (tcp://HOST:PORT) instead of a local one')
+                        help='use an existing Dask cluster (tcp://HOST:PORT) instead of a local '
+                             'one')
     parser.add_argument('--out', metavar='DIR',
                         help='campaign directory (default: campaigns/<name>-<UTC timestamp>/)')
     parser.add_argument('--resume', action='store_true',

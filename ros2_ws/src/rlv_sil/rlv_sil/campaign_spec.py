@@ -196,7 +196,8 @@ def parse_dispersion(path: str, entry, controller: str) -> Dispersion:
         values = arguments.get('values') if isinstance(arguments, dict) else arguments
         weights = arguments.get('weights') if isinstance(arguments, dict) else None
         if not isinstance(values, list) or not values:
-            raise ConfigurationError(f'dispersions.{path}: choice needs a non-empty list of values')
+            raise ConfigurationError(f'dispersions.{path}: choice needs a non-empty list of '
+                                     f'values')
         checked = [key.check(value) for value in values]
         if weights is not None:
             if (not isinstance(weights, list) or len(weights) != len(values) or not all(
@@ -401,7 +402,8 @@ def load_spec(path: str, runs: int | None = None) -> CampaignSpec:
         raise ConfigurationError(f'{path}: campaign spec not found') from None
     except yaml.YAMLError as error:
         raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
-    unknown = sorted(set(data or {}) - set(SPEC_KEYS) - set(scenarios.scenario_parameters())) if isinstance(
+    scenario_keys = set(scenarios.scenario_parameters())
+    unknown = sorted(set(data or {}) - set(SPEC_KEYS) - scenario_keys) if isinstance(
         data, dict) else []
     dotted = [key for key in unknown if '.' in str(key)]
     if sorted(set(unknown) - set(dotted)):

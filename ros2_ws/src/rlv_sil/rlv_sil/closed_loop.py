@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rlv_common.params import defaults
 from rlv_common.reference_vehicle import nominal_inertia_matrix
 from rlv_controller.laws import make_law
 from rlv_guidance.command_profile import GuidanceProfile, reference_profile
@@ -21,9 +22,10 @@ from rlv_plant.injections import (
     true_inertia,
 )
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
+from rlv_plant.plant_parameters import PARAMETERS
 
-INITIAL_ATTITUDE_DEG = (2.0, 1.0, 5.0)     # docs/design.md §5 (Reference scenario)
-INERTIA_ERROR_SCALE = 0.2
+# The reference scenario's plant (docs/design.md §5): the plant table's defaults.
+REFERENCE_PLANT = defaults(PARAMETERS)
 
 
 def simulate(law_name: str, limit_Nm: float | None = None, period_s: float = 0.01,
@@ -40,8 +42,8 @@ def simulate(law_name: str, limit_Nm: float | None = None, period_s: float = 0.0
     J0 = nominal_inertia_matrix()
     profile = profile or reference_profile()
     config = PlantConfig(
-        inertia_kgm2=J0 if nominal else true_inertia(J0, INERTIA_ERROR_SCALE),
-        initial_attitude_rad=np.radians(INITIAL_ATTITUDE_DEG),
+        inertia_kgm2=J0 if nominal else true_inertia(J0, REFERENCE_PLANT['inertia_error_scale']),
+        initial_attitude_rad=np.radians(REFERENCE_PLANT['initial_attitude_deg']),
         torque_limit=TorqueLimit.symmetric(limit_Nm),
         disturbance=NoDisturbance() if nominal else ReferenceSinusoidDisturbance(),
         integration_substeps=max(1, int(round(period_s / 1e-3))),

@@ -57,7 +57,8 @@ PARAMETERS = PEER_PARAMETERS + (
     ParameterSpec('compression', 'none', "MCAP chunk compression ('none' as rosbag2's default)",
                   choices=tuple(COMPRESSIONS)),
     ParameterSpec('chunk_size_bytes', DEFAULT_CHUNK_SIZE_BYTES, 'MCAP chunk size (rosbag2: '
-                  '768 KiB); a kill -9 loses at most the open chunk', minimum=1024, maximum=64 * 1024 * 1024),
+                  '768 KiB); a kill -9 loses at most the open chunk', minimum=1024,
+                  maximum=64 * 1024 * 1024),
     ParameterSpec('ack_every_steps', 10, 'acknowledge progress to the plant every N steps',
                   minimum=1, maximum=contract.CONTROL_LOOP_DEPTH // 4),
     # Batches: one wake of rclpy's single-threaded executor per read, not one per message

@@ -28,6 +28,7 @@ from rlv_common import status_file
 from rlv_common.domain import DomainUnavailable, acquire_domain_id
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rlv_common.files import write_atomic
+from rlv_common.linux_workarounds import die_with_parent
 from rlv_common.params import ConfigurationError
 from rlv_common.protocol import STACK_DUMP_SIGNAL
 from rlv_common.resolve import ExecutableNotFound, executable_path
@@ -74,23 +75,6 @@ class RunOutcome:
     settings: RunSettings | None = None   # what every node was started with
 
 
-def _die_with_parent(niceness: int = 0) -> None:
-    """In the child: get SIGTERM when the runner dies, so no node outlives its run.
-
-    The nodes run in their own sessions (a terminal's Ctrl-C reaches only the
-    runner, which then stops them in order); without this a killed runner would
-    leave orphans on its ROS domain.
-    """
-    try:
-        import ctypes
-        libc = ctypes.CDLL('libc.so.6', use_errno=True)
-        libc.prctl(1, signal.SIGTERM)     # PR_SET_PDEATHSIG
-    except OSError:
-        pass
-    if niceness:
-        os.nice(niceness)
-
-
 class NodeProcess:
     """One node of the graph as a child process, its output in a log file.
 
@@ -106,7 +90,7 @@ class NodeProcess:
             self.process = subprocess.Popen(command, env=env, stdout=log,
                                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                             start_new_session=True,
-                                            preexec_fn=lambda: _die_with_parent(niceness),
+                                            preexec_fn=lambda: die_with_parent(niceness),
                                             pass_fds=tuple(keep_fds))
 
     def poll(self):
@@ -388,7 +372,8 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                  guidance_replay: str | None = None, recorder_params=(), report: bool = True,
                  composed: bool = False, on_start=None, on_nodes=None, on_progress=None,
                  on_summary=None, log=None) -> RunOutcome:
-    """Fly ``scenario`` through the four-process graph (``composed``: one process) into ``run_dir``.
+    """Fly ``scenario`` through the four-process graph (``composed``: one process) into
+    ``run_dir``.
 
     ``on_start(domain_id)`` runs once the graph is about to start,
     ``on_nodes({role: pid})`` once every node process is started (the soak

@@ -125,7 +125,8 @@ def format_summary(summary: dict) -> str:
                      f"{'max|e| >8s':>11s} {'>8s quiet':>10s}")
         for name, channel in metrics['channels'].items():
             settle = channel['settling_time_s']
-            lines.append(f"{name:8s} {('%.2f' % settle) if settle is not None else 'not settled':>12s} "
+            settle_text = ('%.2f' % settle) if settle is not None else 'not settled'
+            lines.append(f"{name:8s} {settle_text:>12s} "
                          f"{channel['max_abs_error_deg']:13.3f} "
                          f"{channel['max_abs_error_after_8s_deg'] or 0.0:11.3f} "
                          f"{channel['max_abs_error_after_8s_outside_maneuvers_deg'] or 0.0:10.3f}")
@@ -135,7 +136,8 @@ def format_summary(summary: dict) -> str:
             oscillation, share = (torque.get('steady_oscillation_pp_Nm'),
                                   torque.get('steady_oscillation_percent_of_limit'))
             lines.append(f"{axis:8s} {torque['peak_command_Nm']:15.4g} "
-                         f"{torque['peak_applied_Nm']:13.4g} {torque['time_in_saturation_s']:14.2f} "
+                         f"{torque['peak_applied_Nm']:13.4g} "
+                         f"{torque['time_in_saturation_s']:14.2f} "
                          + (f"{'—':>18s}" if oscillation is None else f"{oscillation:18.4g}")
                          + ('' if share is None else f" ({share:.2f} % of limit)"))
         tracking = metrics['tracking']

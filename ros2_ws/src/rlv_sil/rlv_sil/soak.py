@@ -192,7 +192,8 @@ def evaluate(samples: list[dict], counts: dict[str, tuple[int, int]], period_s: 
         figures['mcap_r2'] = r2
         figures['mcap_rate_change'] = float(second / first - 1) if first else float('inf')
         targets['mcap_size_linear'] = bool(r2 >= SIZE_R2_MIN and
-                                           abs(figures['mcap_rate_change']) <= SIZE_RATE_CHANGE_MAX)
+                                           abs(figures['mcap_rate_change']) <=
+                                           SIZE_RATE_CHANGE_MAX)
     else:
         targets['mcap_size_linear'] = False
     return {'figures': figures, 'targets': targets}
@@ -215,10 +216,12 @@ def format_result(result: dict) -> str:
                  + (f' (machine probe {figures["probe_ms_mean"]:.3f} ms, change '
                     f'{figures["probe_change"] * 100:+.1f} %)' if 'probe_ms_mean' in figures
                     else ''))
-    lines.append(f'recorder queue (steps ahead of its ack) max {figures["recorder_queue_steps_max"]}'
+    lines.append(f'recorder queue (steps ahead of its ack) max '
+                 f'{figures["recorder_queue_steps_max"]}'
                  f', mean {figures["recorder_queue_steps_mean"]:.1f}')
     lines.append(f'recorded / published {figures["recorded"]} / {figures["published"]}'
-                 f'{"" if not figures["topics_with_loss"] else " loss " + str(figures["topics_with_loss"])}')
+                 + ('' if not figures['topics_with_loss']
+                    else ' loss ' + str(figures['topics_with_loss'])))
     if 'mcap_r2' in figures:
         lines.append(f'MCAP {figures["mcap_bytes_per_sim_s"] / 1024:.1f} KiB per simulated s, '
                      f'R^2 {figures["mcap_r2"]:.5f}, rate change 2nd vs 1st half '

@@ -169,7 +169,8 @@ def saturation_table(rows: list[dict]) -> list[str]:
                    'PASS' if row['tracking_outside_maneuvers'] else 'FAIL')
         beta = row['beta_hat'] or {}
         lines.append(
-            f"| {SATURATION_VARIANTS[row['value']][0]} | {verdict} | {triple(row['settling_s'])} | "
+            f"| {SATURATION_VARIANTS[row['value']][0]} | {verdict} | "
+            f"{triple(row['settling_s'])} | "
             f"{row['time_in_saturation_s']:.2f} | {f2(row['last_saturated_s'], '.2f', 'never')} | "
             f"{f2(beta.get('max'))} ({f2(beta.get('at_s'))}) | {f2(beta.get('end'), '.3f')} | "
             f"{triple(row['steady_oscillation_percent_of_limit'], '.2f', '—')} | `{row['run']}` |")
@@ -396,7 +397,8 @@ def runs_section(report: Report) -> list[str]:
     lines += [call_text(run.request) for run in report.results]
     lines += ['```', '',
               'Inspect any run with `scripts/report.sh RUN_DIR` (per-run report and figures) or '
-              '`scripts/compare.sh RUN_A RUN_B`; open `RUN_DIR/bag/bag_0.mcap` in Foxglove Studio with '
+              '`scripts/compare.sh RUN_A RUN_B`; open `RUN_DIR/bag/bag_0.mcap` in '
+              'Foxglove Studio with '
               '`docs/foxglove-layout.json`.', '']
     if report.dropped:
         lines += ['**Missing sweep points** (no usable recording after retries): '
@@ -438,7 +440,8 @@ def run_data(run: RunResult) -> dict:
 
 
 def results_data(report: Report) -> dict:
-    return {'command': ['scripts/reproduce.sh', *shown_argv(report.argv)], 'date_utc': report.started,
+    return {'command': ['scripts/reproduce.sh', *shown_argv(report.argv)],
+            'date_utc': report.started,
             'total_wall_s': report.total_s, 'machine': machine_text(), 'source': git_text(),
             'quick': report.quick, 'claims': report.claims, 'sensitivity': report.rows,
             'missing': report.dropped,

@@ -89,48 +89,73 @@ def fast_terminal_manifold(loop: int, name: str, unit: str, per: str, linear, te
     """lambda<loop>1, lambda<loop>2, q<loop>, p<loop>, k<loop> of the manifold s<loop>."""
     s, a = f's{loop}', f'q{loop}/p{loop}'
     return table(
-        ParameterSpec(f'lambda{loop}1', linear, f'linear gain of the {name} manifold {s} {per} (1/s)', minimum=1e-3, maximum=maximum, length=3, broadcast=True),
-        ParameterSpec(f'lambda{loop}2', terminal, f'terminal gain of the {name} manifold {s} ({unit}^(1-{a})/s)', minimum=1e-4, maximum=maximum, length=3, broadcast=True),
-        ParameterSpec(f'q{loop}', 5, f'numerator of the {name} terminal exponent {a} (odd)', minimum=1, maximum=99),
-        ParameterSpec(f'p{loop}', 7, f'denominator of the {name} terminal exponent {a} (odd)', minimum=1, maximum=99),
+        ParameterSpec(f'lambda{loop}1', linear,
+                      f'linear gain of the {name} manifold {s} {per} (1/s)', minimum=1e-3,
+                      maximum=maximum, length=3, broadcast=True),
+        ParameterSpec(f'lambda{loop}2', terminal,
+                      f'terminal gain of the {name} manifold {s} ({unit}^(1-{a})/s)',
+                      minimum=1e-4, maximum=maximum, length=3, broadcast=True),
+        ParameterSpec(f'q{loop}', 5, f'numerator of the {name} terminal exponent {a} (odd)',
+                      minimum=1, maximum=99),
+        ParameterSpec(f'p{loop}', 7, f'denominator of the {name} terminal exponent {a} (odd)',
+                      minimum=1, maximum=99),
         ParameterSpec(f'k{loop}', switching, f'fixed switching gain of '
-                                  f'{"omega_n" if loop == 1 else "u_n"} {per}{normalised} ({switching_unit})', minimum=0.0, maximum=maximum, length=3, broadcast=True),
+                                  f'{"omega_n" if loop == 1 else "u_n"} {per}{normalised} '
+                                  f'({switching_unit})',
+                      minimum=0.0, maximum=maximum, length=3, broadcast=True),
     )
 
 
 # Shared by ABFTSMC and CABFTSMC: command processing and the attitude loop.
 OUTER_PARAMETERS: dict[str, ParameterSpec] = table(
-    *fast_terminal_manifold(1, 'attitude', 'rad', 'per channel', [1.1, 0.5, 1.1], [0.55, 0.2, 0.55],
+    *fast_terminal_manifold(1, 'attitude', 'rad', 'per channel', [1.1, 0.5, 1.1],
+                             [0.55, 0.2, 0.55],
                              100.0, [0.005, 0.005, 0.005], 'rad/s^2').values(),
-    ParameterSpec('switching_boundary_s1', 0.002, 'boundary layer phi1 of the omega_n switching term, sat(s1/phi1); '
-        '0 = sign (rad/s)', minimum=0.0, maximum=10.0),
+    ParameterSpec('switching_boundary_s1', 0.002, 'boundary layer phi1 of the omega_n switching '
+                  'term, sat(s1/phi1); 0 = sign (rad/s)', minimum=0.0, maximum=10.0),
     ParameterSpec('gamma1', 0.05, 'adaptation rate of rho1_hat (1/s^2)', minimum=0.0, maximum=1e4),
     ParameterSpec('rho1_initial', 0.0, 'initial rho1_hat (rad/s^2)', minimum=0.0, maximum=100.0),
-    ParameterSpec('delta1', 0.005, 'dead zone of the rho1_hat law on |s1| (rad/s)', minimum=0.0, maximum=10.0),
-    ParameterSpec('command_filter_natural_frequency_radps', 100.0, 'natural frequency of the filter giving Omega_c\' from the command (rad/s)', minimum=0.1, maximum=1e4),
-    ParameterSpec('command_filter_damping', 0.8, 'damping ratio of the command filter (-)', minimum=0.05, maximum=10.0),
-    ParameterSpec('rate_filter_natural_frequency_radps', 50.0, 'natural frequency of the second-order filter on omega_c (rad/s)', minimum=0.1, maximum=1e4),
-    ParameterSpec('rate_filter_damping', 0.8, 'damping ratio of the filter on omega_c (-)', minimum=0.05, maximum=10.0),
-    ParameterSpec('attitude_differentiator_lipschitz', 5.0, 'Levant differentiator constant L for e1, bound on |e1\'\'| (rad/s^2)', minimum=1e-6, maximum=1e6),
-    ParameterSpec('attitude_differentiator_boundary', 1e-3, 'saturation width phi of the e1 differentiator (rad)', minimum=1e-9, maximum=1.0),
-    ParameterSpec('internal_substep_s', 1e-3, 'longest internal Euler step of the Levant differentiators (s)', minimum=1e-5, maximum=0.1),
-    ParameterSpec('rate_command_limit_enabled', False, 'OUR addition: limit the corrective part of omega_c to rate_command_limit_radps'),
-    ParameterSpec('rate_command_limit_radps', [0.12, 0.12, 0.12], 'magnitude limit of the corrective part of omega_c per body axis (rad/s)', minimum=1e-3, maximum=10.0, length=3, broadcast=True),
-    ParameterSpec('conditional_integration', False, 'OUR addition: freeze integrators and adaptive laws while the '
-        'command exceeds torque_limit_Nm'),
-    ParameterSpec('torque_limit_Nm', TORQUE_LIMIT_NM, "controller's knowledge of the actuator limit u_max (N m)", minimum=1.0, maximum=1e9),
+    ParameterSpec('delta1', 0.005, 'dead zone of the rho1_hat law on |s1| (rad/s)', minimum=0.0,
+                  maximum=10.0),
+    ParameterSpec('command_filter_natural_frequency_radps', 100.0, "natural frequency of the "
+                  "filter giving Omega_c' from the command (rad/s)", minimum=0.1, maximum=1e4),
+    ParameterSpec('command_filter_damping', 0.8, 'damping ratio of the command filter (-)',
+                  minimum=0.05, maximum=10.0),
+    ParameterSpec('rate_filter_natural_frequency_radps', 50.0, 'natural frequency of the '
+                  'second-order filter on omega_c (rad/s)', minimum=0.1, maximum=1e4),
+    ParameterSpec('rate_filter_damping', 0.8, 'damping ratio of the filter on omega_c (-)',
+                  minimum=0.05, maximum=10.0),
+    ParameterSpec('attitude_differentiator_lipschitz', 5.0, "Levant differentiator constant L "
+                  "for e1, bound on |e1''| (rad/s^2)", minimum=1e-6, maximum=1e6),
+    ParameterSpec('attitude_differentiator_boundary', 1e-3, 'saturation width phi of the e1 '
+                  'differentiator (rad)', minimum=1e-9, maximum=1.0),
+    ParameterSpec('internal_substep_s', 1e-3, 'longest internal Euler step of the Levant '
+                  'differentiators (s)', minimum=1e-5, maximum=0.1),
+    ParameterSpec('rate_command_limit_enabled', False, 'OUR addition: limit the corrective part '
+                  'of omega_c to rate_command_limit_radps'),
+    ParameterSpec('rate_command_limit_radps', [0.12, 0.12, 0.12], 'magnitude limit of the '
+                  'corrective part of omega_c per body axis (rad/s)', minimum=1e-3, maximum=10.0,
+                  length=3, broadcast=True),
+    ParameterSpec('conditional_integration', False, 'OUR addition: freeze integrators and '
+                  'adaptive laws while the command exceeds torque_limit_Nm'),
+    ParameterSpec('torque_limit_Nm', TORQUE_LIMIT_NM, "controller's knowledge of the actuator "
+                  "limit u_max (N m)", minimum=1.0, maximum=1e9),
 )
 
 INNER_FTSMC_PARAMETERS: dict[str, ParameterSpec] = table(
     *fast_terminal_manifold(2, 'rate', '(rad/s)', 'per axis', [15.0, 15.0, 15.0], [2.0, 2.0, 2.0],
-                             1000.0, [0.2, 0.2, 0.2], 'rad/s^3', normalised=', J0-normalised').values(),
-    ParameterSpec('switching_boundary_s2', 0.02, 'boundary layer phi2 of the u_n switching term, sat(s2/phi2); '
-        '0 = sign (rad/s^2)', minimum=0.0, maximum=100.0),
+                             1000.0, [0.2, 0.2, 0.2], 'rad/s^3',
+                             normalised=', J0-normalised').values(),
+    ParameterSpec('switching_boundary_s2', 0.02, 'boundary layer phi2 of the u_n switching term, '
+                  'sat(s2/phi2); 0 = sign (rad/s^2)', minimum=0.0, maximum=100.0),
     ParameterSpec('gamma2', 1.0, 'adaptation rate of rho2_hat (1/s^2)', minimum=0.0, maximum=1e4),
     ParameterSpec('rho2_initial', 0.0, 'initial rho2_hat (rad/s^3)', minimum=0.0, maximum=1000.0),
-    ParameterSpec('delta2', 0.02, 'dead zone of the rho2_hat law on |s2| (rad/s^2)', minimum=0.0, maximum=100.0),
-    ParameterSpec('rate_differentiator_lipschitz', 50.0, 'Levant differentiator constant L for e2, bound on |e2\'\'| (rad/s^3)', minimum=1e-6, maximum=1e7),
-    ParameterSpec('rate_differentiator_boundary', 0.01, 'saturation width phi of the e2 differentiator (rad/s)', minimum=1e-9, maximum=10.0),
+    ParameterSpec('delta2', 0.02, 'dead zone of the rho2_hat law on |s2| (rad/s^2)', minimum=0.0,
+                  maximum=100.0),
+    ParameterSpec('rate_differentiator_lipschitz', 50.0, "Levant differentiator constant L for "
+                  "e2, bound on |e2''| (rad/s^3)", minimum=1e-6, maximum=1e7),
+    ParameterSpec('rate_differentiator_boundary', 0.01, 'saturation width phi of the e2 '
+                  'differentiator (rad/s)', minimum=1e-9, maximum=10.0),
 )
 
 
@@ -149,7 +174,8 @@ class FtsmcAttitudeLoop:
                                              params['rate_filter_damping'], period_s)
         self.differentiator = LevantDifferentiator(params['attitude_differentiator_lipschitz'],
                                                    params['attitude_differentiator_boundary'],
-                                                   period_s, max_substep_s=params['internal_substep_s'])
+                                                   period_s,
+                                                   max_substep_s=params['internal_substep_s'])
         self.reset()
 
     def reset(self) -> None:

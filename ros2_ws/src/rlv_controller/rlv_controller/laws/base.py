@@ -155,7 +155,8 @@ class ControlLaw(abc.ABC):
                  control_period_s: float):
         inertia = np.asarray(nominal_inertia_kgm2, dtype=float)
         if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
-            raise ValueError(f'nominal inertia must be a finite 3x3 matrix, got shape {inertia.shape}')
+            raise ValueError(f'nominal inertia must be a finite 3x3 matrix, got shape '
+                             f'{inertia.shape}')
         if not np.allclose(inertia, inertia.T) or np.min(np.linalg.eigvalsh(inertia)) <= 0.0:
             raise ValueError('nominal inertia must be symmetric positive definite')
         if not (math.isfinite(control_period_s) and 0.0 < control_period_s <= 1.0):

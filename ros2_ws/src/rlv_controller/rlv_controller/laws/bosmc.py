@@ -41,10 +41,14 @@ class BOSMC(ControlLaw):
 
     NAME = 'bosmc'
     PARAMETERS = table(
-        ParameterSpec('c1', [1.0, 1.0, 1.0], 'linear attitude gain per channel (1/s)', minimum=1e-3, maximum=100.0, length=3, broadcast=True),
-        ParameterSpec('eta1', [0.01, 0.01, 0.01], 'attitude switching gain per channel (rad/s)', minimum=0.0, maximum=10.0, length=3, broadcast=True),
-        ParameterSpec('c2', [15.0, 15.0, 15.0], 'linear rate gain per axis (1/s)', minimum=1e-3, maximum=1000.0, length=3, broadcast=True),
-        ParameterSpec('eta2', [0.1, 0.1, 0.1], 'rate switching gain per axis, J0-normalised (rad/s^2)', minimum=0.0, maximum=100.0, length=3, broadcast=True),
+        ParameterSpec('c1', [1.0, 1.0, 1.0], 'linear attitude gain per channel (1/s)',
+                      minimum=1e-3, maximum=100.0, length=3, broadcast=True),
+        ParameterSpec('eta1', [0.01, 0.01, 0.01], 'attitude switching gain per channel (rad/s)',
+                      minimum=0.0, maximum=10.0, length=3, broadcast=True),
+        ParameterSpec('c2', [15.0, 15.0, 15.0], 'linear rate gain per axis (1/s)', minimum=1e-3,
+                      maximum=1000.0, length=3, broadcast=True),
+        ParameterSpec('eta2', [0.1, 0.1, 0.1], 'rate switching gain per axis, J0-normalised '
+                      '(rad/s^2)', minimum=0.0, maximum=100.0, length=3, broadcast=True),
         *(OUTER_PARAMETERS[name] for name in _SHARED),
     )
 

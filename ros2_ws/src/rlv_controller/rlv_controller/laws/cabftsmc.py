@@ -35,7 +35,8 @@ saturates (the rate error it cannot remove drives it) and leaks back to 1 at
 the rate ``inv_theta_leakage_per_s`` (sigma4) once no axis saturates, so the
 loop gain returns to its nominal value after a saturated transient (our reading
 of "adaptive compensation of the saturation degree": the seed's law, only
-rising, left beta_hat at its peak for the rest of the run). The ``s2`` diagnostic is e2 (the sliding variable of this inner loop);
+rising, left beta_hat at its peak for the rest of the run). The ``s2`` diagnostic
+is e2 (the sliding variable of this inner loop);
 ``saturation_degree`` is theta_i computed from the law's own command and its
 knowledge ``torque_limit_Nm`` of the actuator; ``adaptive_estimates`` is
 [rho1_hat (rad/s^2), rho3_hat (rad/s^2), beta_hat = estimate of 1/theta_min (-)].
@@ -77,28 +78,46 @@ class CABFTSMC(FtsmcLaw):
     PARAMETERS = table(
         *(replace(spec, default=True) if spec.name in ON_IN_CABFTSMC else spec
           for spec in OUTER_PARAMETERS.values()),
-        ParameterSpec('lambda21', [15.0, 15.0, 15.0], 'linear gain on the rate error e2 per axis (1/s)', minimum=1e-3, maximum=1000.0, length=3, broadcast=True),
-        ParameterSpec('lambda22', [2.0, 2.0, 2.0], 'terminal gain on e2 ((rad/s)^(1-q2/p2)/s)', minimum=0.0, maximum=1000.0, length=3, broadcast=True),
-        ParameterSpec('q2', 5, 'numerator of the rate terminal exponent q2/p2 (odd)', minimum=1, maximum=99),
-        ParameterSpec('p2', 7, 'denominator of the rate terminal exponent q2/p2 (odd)', minimum=1, maximum=99),
-        ParameterSpec('k3', [0.02, 0.02, 0.02], 'fixed switching gain of the boundary-layer term, J0-normalised (rad/s^2)', minimum=0.0, maximum=1000.0, length=3, broadcast=True),
-        ParameterSpec('epsilon', 0.005, 'boundary-layer width on |e2| (rad/s)', minimum=1e-6, maximum=10.0),
-        ParameterSpec('gamma3', 0.5, 'adaptation rate of rho3_hat (1/s)', minimum=0.0, maximum=1e4),
-        ParameterSpec('rho3_initial', 0.0, 'initial rho3_hat (rad/s^2)', minimum=0.0, maximum=1000.0),
-        ParameterSpec('delta3', 0.002, 'dead zone of the rho3_hat law on |e2| (rad/s)', minimum=0.0, maximum=10.0),
-        ParameterSpec('gamma4', 1.0, 'adaptation rate of beta_hat = 1/theta_min estimate (s/rad)', minimum=0.0, maximum=1e4),
-        ParameterSpec('inv_theta_initial', 1.0, 'initial beta_hat (-)', minimum=1.0, maximum=1000.0),
-        ParameterSpec('delta4', 0.01, 'dead zone of the beta_hat law on |e2| (rad/s)', minimum=0.0, maximum=10.0),
-        ParameterSpec('inv_theta_bound_enabled', False, 'OUR addition: keep beta_hat <= inv_theta_max'),
-        ParameterSpec('inv_theta_max', 2.0, 'upper bound of beta_hat (-)', minimum=1.0, maximum=1000.0),
-        ParameterSpec('inv_theta_leakage_per_s', 1.0, 'rate sigma4 at which beta_hat returns to 1 while nothing saturates (1/s)', minimum=0.0, maximum=1e3),
+        ParameterSpec('lambda21', [15.0, 15.0, 15.0], 'linear gain on the rate error e2 per axis '
+                      '(1/s)', minimum=1e-3, maximum=1000.0, length=3, broadcast=True),
+        ParameterSpec('lambda22', [2.0, 2.0, 2.0], 'terminal gain on e2 ((rad/s)^(1-q2/p2)/s)',
+                      minimum=0.0, maximum=1000.0, length=3, broadcast=True),
+        ParameterSpec('q2', 5, 'numerator of the rate terminal exponent q2/p2 (odd)', minimum=1,
+                      maximum=99),
+        ParameterSpec('p2', 7, 'denominator of the rate terminal exponent q2/p2 (odd)', minimum=1,
+                      maximum=99),
+        ParameterSpec('k3', [0.02, 0.02, 0.02], 'fixed switching gain of the boundary-layer '
+                      'term, J0-normalised (rad/s^2)', minimum=0.0, maximum=1000.0, length=3,
+                      broadcast=True),
+        ParameterSpec('epsilon', 0.005, 'boundary-layer width on |e2| (rad/s)', minimum=1e-6,
+                      maximum=10.0),
+        ParameterSpec('gamma3', 0.5, 'adaptation rate of rho3_hat (1/s)', minimum=0.0,
+                      maximum=1e4),
+        ParameterSpec('rho3_initial', 0.0, 'initial rho3_hat (rad/s^2)', minimum=0.0,
+                      maximum=1000.0),
+        ParameterSpec('delta3', 0.002, 'dead zone of the rho3_hat law on |e2| (rad/s)',
+                      minimum=0.0, maximum=10.0),
+        ParameterSpec('gamma4', 1.0, 'adaptation rate of beta_hat = 1/theta_min estimate (s/rad)',
+                      minimum=0.0, maximum=1e4),
+        ParameterSpec('inv_theta_initial', 1.0, 'initial beta_hat (-)', minimum=1.0,
+                      maximum=1000.0),
+        ParameterSpec('delta4', 0.01, 'dead zone of the beta_hat law on |e2| (rad/s)', minimum=0.0,
+                      maximum=10.0),
+        ParameterSpec('inv_theta_bound_enabled', False, 'OUR addition: keep beta_hat <= '
+                      'inv_theta_max'),
+        ParameterSpec('inv_theta_max', 2.0, 'upper bound of beta_hat (-)', minimum=1.0,
+                      maximum=1000.0),
+        ParameterSpec('inv_theta_leakage_per_s', 1.0, 'rate sigma4 at which beta_hat returns to '
+                      '1 while nothing saturates (1/s)', minimum=0.0, maximum=1e3),
     )
 
     @classmethod
     def check_params(cls, params):
         super().check_params(params)
-        if params['inv_theta_initial'] > params['inv_theta_max'] and params['inv_theta_bound_enabled']:
-            raise ValueError(f"parameter 'inv_theta_initial' = {params['inv_theta_initial']} must not "
+        if (params['inv_theta_initial'] > params['inv_theta_max']
+                and params['inv_theta_bound_enabled']):
+            raise ValueError(f"parameter 'inv_theta_initial' = "
+                             f"{params['inv_theta_initial']} must not "
                              f"exceed 'inv_theta_max' = {params['inv_theta_max']}")
 
     def reset_inner(self) -> None:

@@ -60,7 +60,8 @@ class SecondOrderFilter:
 
     def reset(self, x1, x2=None) -> None:
         self.x1 = np.array(x1, dtype=float).reshape(self.size)
-        self.x2 = np.zeros(self.size) if x2 is None else np.array(x2, dtype=float).reshape(self.size)
+        self.x2 = (np.zeros(self.size) if x2 is None
+                   else np.array(x2, dtype=float).reshape(self.size))
         self.x1_mean = self.x1.copy()
         self.x2_mean = self.x2.copy()
 
@@ -167,7 +168,8 @@ class LevantDifferentiator:
         for _ in range(self.substeps):
             e = z0 - f
             s = saturation(e, self.phi)
-            z0 = z0 + h * (-self.lambda0 * root_l * np.sqrt(np.maximum(np.abs(e), self.phi)) * s + z1)
+            z0 = z0 + h * (-self.lambda0 * root_l * np.sqrt(np.maximum(np.abs(e), self.phi)) * s
+                           + z1)
             z1 = z1 + h * (-self.lambda1 * self.L * s)
         self.z0, self.z1 = z0, z1
         return z1.copy()
