@@ -5,4 +5,4 @@
 #   scripts/bench.sh --quick      short runs (smoke test)
 #   scripts/bench.sh --levers     also measure the optimisation levers
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
-rlv_exec rlv_sil bench "$@"
+rlv_exec rlv_experiments bench "$@"

@@ -3,4 +3,4 @@
 #   scripts/campaign.sh campaigns/envelope.yaml --out campaigns/envelope-run
 #   scripts/campaign.sh SPEC --scheduler tcp://127.0.0.1:8786 --out DIR --resume
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
-rlv_exec rlv_sil campaign "$@"
+rlv_exec rlv_experiments campaign "$@"

@@ -4,4 +4,4 @@
 #   scripts/repeat.sh --runs 3 --duration 1
 # Prints one line per run and the count; exit 0 when every run passed with one state digest.
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
-rlv_exec rlv_sil repeat "$@"
+rlv_exec rlv_experiments repeat "$@"

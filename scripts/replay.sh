@@ -4,4 +4,4 @@
 #   --follow-clock [--role guidance]                    as a lockstep peer of a live plant
 #   --drive-controller                                  open-loop regression of a controller
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
-rlv_exec rlv_sil replay "$@"
+rlv_exec rlv_recording replay "$@"

@@ -14,4 +14,4 @@ case " $* " in
     *" --work-dir "*|*" --work-dir="*) ;;
     *) defaults+=(--work-dir "$RLV_ROOT/runs/reproduction-$(date -u +%Y%m%dT%H%M%SZ)") ;;
 esac
-rlv_exec rlv_sil reproduce "${defaults[@]}" "$@"
+rlv_exec rlv_experiments reproduce "${defaults[@]}" "$@"

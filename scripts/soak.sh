@@ -5,4 +5,4 @@
 #   scripts/soak.sh --rate 1000       the 1 kHz variant
 # Prints the slopes and pass/fail per target; exit 0 when every target is met.
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
-rlv_exec rlv_sil soak "$@"
+rlv_exec rlv_experiments soak "$@"

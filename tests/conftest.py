@@ -20,6 +20,8 @@ def pytest_addoption(parser):
 
 def pytest_configure(config):
     config.addinivalue_line('markers', 'slow: long run, skipped unless --run-slow')
+    config.addinivalue_line('markers', 'unit: no ROS graph and no rclpy, seconds in all '
+                                       '(scripts/test.sh -m unit)')
 
 
 def pytest_collection_modifyitems(config, items):
@@ -29,6 +31,25 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if 'slow' in item.keywords:
             item.add_marker(skip)
+
+
+# The recorded reference run every reading test shares: Case 2, long enough for the
+# steady-state measures (t >= 4 s).
+REFERENCE_DURATION_S = 6.0
+REFERENCE_STEPS = int(REFERENCE_DURATION_S * 100) + 1
+
+
+@pytest.fixture(scope='session')
+def reference_run(tmp_path_factory):
+    """One Case 2 run through ``scripts/sil.sh`` (with its report), flown once per session
+    and shared, read-only, by the report, recording, replay and bag-client tests."""
+    import subprocess
+    out = tmp_path_factory.mktemp('reference') / 'run'
+    result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'sil.sh'), '--duration',
+                             str(REFERENCE_DURATION_S), '--out', str(out)],
+                            capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return out
 
 
 @pytest.fixture

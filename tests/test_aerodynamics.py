@@ -19,6 +19,9 @@ from rlv_plant.aerodynamics import (
     write_default_tables,
 )
 
+pytestmark = pytest.mark.unit     # no ROS graph, no rclpy: scripts/test.sh -m unit
+
+
 ALPHAS_DEG = (-5.0, 0.0, 10.0, 30.0)
 MACHS = (2.0, 6.0, 10.0)
 BETAS_DEG = (-5.0, 0.0, 5.0)

@@ -10,10 +10,13 @@ from conftest import REPO_ROOT
 
 from rlv_common.resolve import ExecutableNotFound, executable_path
 
-PACKAGES = ('rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller', 'rlv_sil')
+PACKAGES = ('rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller', 'rlv_recording',
+            'rlv_sil', 'rlv_experiments', 'rlv_analysis')
 EXECUTABLES = [('rlv_plant', 'plant_node'), ('rlv_guidance', 'guidance_node'),
-               ('rlv_controller', 'controller_node'), ('rlv_sil', 'recorder'),
-               ('rlv_sil', 'sil')]
+               ('rlv_controller', 'controller_node'), ('rlv_recording', 'recorder'),
+               ('rlv_recording', 'replay'), ('rlv_sil', 'sil'), ('rlv_sil', 'composed'),
+               ('rlv_experiments', 'campaign'), ('rlv_experiments', 'reproduce'),
+               ('rlv_analysis', 'report')]
 
 
 @pytest.mark.parametrize('package,executable', EXECUTABLES)

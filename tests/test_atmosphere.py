@@ -22,6 +22,9 @@ from rlv_plant.atmosphere import (
     geopotential_from_geometric_m,
 )
 
+pytestmark = pytest.mark.unit     # no ROS graph, no rclpy: scripts/test.sh -m unit
+
+
 FOUR_SIGNIFICANT_DIGITS = 5e-4
 
 # Table I, geometric km: (T K, P Pa, rho kg/m^3, speed of sound m/s or None).

@@ -20,13 +20,11 @@ import subprocess
 
 import pytest
 import yaml
-from conftest import REPO_ROOT
+from conftest import REFERENCE_STEPS, REPO_ROOT
 from mcap.reader import make_reader
 
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 CLIENTS = os.path.join(REPO_ROOT, 'tests', 'clients')
-DURATION_S = 2.0
-STEPS = 201
+STEPS = REFERENCE_STEPS
 RIHS01 = re.compile(r'^RIHS01_[0-9a-f]{64}$')
 QOS_STRINGS = {   # rmw's *_to_str spellings, as rosbag2 v9 writes and reads them
     'history': {'system_default', 'keep_last', 'keep_all', 'unknown'},
@@ -37,14 +35,9 @@ QOS_STRINGS = {   # rmw's *_to_str spellings, as rosbag2 v9 writes and reads the
 }
 
 
-@pytest.fixture(scope='module')
-def run_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp('bag_clients') / 'run'
-    result = subprocess.run([SIL, '--duration', str(DURATION_S), '--out', str(out),
-                             '--no-report'], capture_output=True, text=True, timeout=300,
-                            stdin=subprocess.DEVNULL)
-    assert result.returncode == 0, result.stdout + result.stderr
-    return out
+@pytest.fixture
+def run_dir(reference_run):
+    return reference_run
 
 
 def published_counts(run_dir) -> dict[str, int]:
@@ -138,7 +131,7 @@ def test_metadata_yaml_follows_rosbag2_v9_reading_rules(run_dir):
 
 
 def test_mcap_records_are_laid_out_as_rosbag2_writes_them(run_dir):
-    from rlv_sil.message_definitions import type_description_hash
+    from rlv_recording.message_definitions import type_description_hash
     metadata_text = (run_dir / 'bag' / 'metadata.yaml').read_text()
     with open(run_dir / 'bag' / 'bag_0.mcap', 'rb') as stream:
         reader = make_reader(stream)

@@ -14,9 +14,9 @@ import time
 import numpy as np
 import pytest
 import yaml
+from rlv_experiments import campaign_spec
 
 from rlv_common.params import ConfigurationError
-from rlv_sil import campaign_spec
 
 SHORT = {'name': 'short', 'base': 'case2', 'runs': 4, 'seed': 11, 'duration_s': 2.0,
          'dispersions': {'plant.inertia_error_scale': {'uniform': [-0.2, 0.4]},
@@ -33,8 +33,9 @@ def write_spec(tmp_path, **changes) -> str:
 
 
 def campaign(*args, timeout=240, **kwargs):
-    return subprocess.run([sys.executable, '-m', 'rlv_sil.campaign', *args], capture_output=True,
-                          text=True, timeout=timeout, stdin=subprocess.DEVNULL, **kwargs)
+    return subprocess.run([sys.executable, '-m', 'rlv_experiments.campaign', *args],
+                          capture_output=True, text=True, timeout=timeout,
+                          stdin=subprocess.DEVNULL, **kwargs)
 
 
 def rows_of(out_dir) -> dict[int, dict]:
@@ -136,7 +137,7 @@ def test_local_campaign_end_to_end_and_rerun_digest(tmp_path):
         kept = (out / 'runs' / f'{run:04d}' / 'bag').is_dir()
         assert kept == (not table['passed'][run])
     rerun = tmp_path / 'rerun'
-    result = subprocess.run([sys.executable, '-m', 'rlv_sil.sil_runner', '--scenario',
+    result = subprocess.run([sys.executable, '-m', 'rlv_sil.sil_command', '--scenario',
                              str(out / 'runs' / '0001' / 'scenario.yaml'), '--out', str(rerun),
                              '--no-report'], capture_output=True, text=True, timeout=120,
                             stdin=subprocess.DEVNULL)
@@ -148,7 +149,7 @@ def test_local_campaign_end_to_end_and_rerun_digest(tmp_path):
 def test_interrupted_campaign_resumes(tmp_path):
     out = tmp_path / 'out'
     spec = write_spec(tmp_path, runs=3)
-    process = subprocess.Popen([sys.executable, '-m', 'rlv_sil.campaign', spec, '--out',
+    process = subprocess.Popen([sys.executable, '-m', 'rlv_experiments.campaign', spec, '--out',
                                 str(out), '--workers', '1'], stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
     try:
@@ -194,9 +195,10 @@ def test_external_scheduler_two_workers_and_a_killed_worker(tmp_path):
                  '--host', '127.0.0.1'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         out = tmp_path / 'out'
         spec = write_spec(tmp_path, runs=3, duration_s=3.0)
-        process = subprocess.Popen([sys.executable, '-m', 'rlv_sil.campaign', spec, '--out',
-                                    str(out), '--scheduler', address], stdout=subprocess.PIPE,
-                                   stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+        process = subprocess.Popen([sys.executable, '-m', 'rlv_experiments.campaign', spec,
+                                    '--out', str(out), '--scheduler', address],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                   stdin=subprocess.DEVNULL)
         status = out / 'runs' / '0000' / 'status' / 'plant.json'
         deadline = time.monotonic() + 120
         while not status.exists() or json.loads(status.read_text() or '{}').get(
@@ -246,7 +248,7 @@ class InlineClient:
 
 
 def test_an_infrastructure_failure_runs_again_and_is_kept_apart(tmp_path, monkeypatch):
-    from rlv_sil import campaign as campaign_module
+    from rlv_experiments import campaign as campaign_module
     calls = []
 
     def fake_run_task(task):
@@ -275,7 +277,8 @@ def test_an_infrastructure_failure_runs_again_and_is_kept_apart(tmp_path, monkey
 
 
 def test_run_task_keeps_a_bench_failure_out_of_the_results(tmp_path, monkeypatch):
-    from rlv_sil import campaign as campaign_module
+    from rlv_experiments import campaign as campaign_module
+
     from rlv_sil import runner
 
     def fake_run_scenario(scenario, run_dir, **kwargs):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -14,6 +15,9 @@ from rlv_guidance.command_profile import (
     reference_profile,
     resolve_profile_path,
 )
+
+pytestmark = pytest.mark.unit     # no ROS graph, no rclpy: scripts/test.sh -m unit
+
 
 HEADER = 'time_s,alpha_cmd_deg,beta_cmd_deg,sigma_cmd_deg\n'
 
@@ -88,3 +92,11 @@ def test_missing_file_and_unknown_shipped_name():
         load_profile('/no/such/profile.csv')
     with pytest.raises(ProfileError, match="no shipped guidance profile 'nope'.*reference"):
         resolve_profile_path('nope')
+
+
+def test_the_shipped_profiles_are_what_their_generators_write(tmp_path):
+    from rlv_guidance.command_profile import SHIPPED_PROFILES, write_shipped_profiles
+    written = write_shipped_profiles(tmp_path)
+    assert [path.stem for path in written] == list(SHIPPED_PROFILES)
+    for path in written:
+        assert path.read_bytes() == pathlib.Path(resolve_profile_path(path.stem)).read_bytes()

@@ -1,7 +1,7 @@
 """Control laws (rlv_controller.laws): interface, filters, finite-time behaviour and
 closed-loop targets on the reference scenario (docs/design.md sections 5-7). No ROS.
 
-The closed loop is rlv_sil.closed_loop.simulate: the plant's pure model
+The closed loop is rlv_experiments.closed_loop.simulate: the plant's pure model
 (rlv_plant.plant_model.PlantModel) exactly as the plant node uses it.
 """
 
@@ -16,11 +16,13 @@ import numpy as np
 import pytest
 
 _SRC = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src'
-for _package in ('rlv_plant', 'rlv_guidance', 'rlv_controller', 'rlv_sil'):
+for _package in ('rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller', 'rlv_experiments'):
     try:
         __import__(_package)
     except ImportError:
         sys.path.insert(0, str(_SRC / _package))
+
+from rlv_experiments.closed_loop import simulate  # noqa: E402
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix  # noqa: E402
 from rlv_controller.laws import (  # noqa: E402
@@ -38,7 +40,6 @@ from rlv_controller.laws.base import (  # noqa: E402
 )
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter  # noqa: E402
 from rlv_guidance.command_profile import transitions_profile  # noqa: E402
-from rlv_sil.closed_loop import simulate  # noqa: E402
 
 J0 = nominal_inertia_matrix()
 U_MAX = TORQUE_LIMIT_NM
@@ -83,6 +84,7 @@ def total_variation_per_s(run):
 
 # ----------------------------------------------------------------- interface
 
+@pytest.mark.unit
 def test_registry_lists_its_laws_and_rejects_unknown_names():
     names = law_names()
     assert names == tuple(REGISTRY) == tuple(LAWS) and DEFAULT_LAW in names
@@ -95,6 +97,7 @@ def test_registry_lists_its_laws_and_rejects_unknown_names():
     assert "'pid'" in message and all(name in message for name in names)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize('name', sorted(LAWS))
 def test_parameter_specs_are_complete_and_defaults_valid(name):
     law_class = LAWS[name]
@@ -112,6 +115,7 @@ def test_parameter_specs_are_complete_and_defaults_valid(name):
     assert set(validated) == set(law_class.PARAMETERS)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize('name', sorted(LAWS))
 def test_validate_params_rejects_out_of_range_with_name_and_range(name):
     law_class = LAWS[name]
@@ -128,6 +132,7 @@ def test_validate_params_rejects_out_of_range_with_name_and_range(name):
         make_law(name, {pname: bad}, J0, 0.01)
 
 
+@pytest.mark.unit
 def test_validate_params_rejects_negative_scalar_and_even_exponents():
     with pytest.raises(ValueError) as info:
         validate_params(LAWS['cabftsmc'], {'torque_limit_Nm': -1.0})
@@ -138,6 +143,7 @@ def test_validate_params_rejects_negative_scalar_and_even_exponents():
         validate_params(LAWS['cabftsmc'], {'q2': 9, 'p2': 7})
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize('name', sorted(LAWS))
 def test_step_outputs_torque_and_required_diagnostics(name):
     law = make_law(name, {}, J0, 0.01)
@@ -236,6 +242,7 @@ def test_adaptive_estimates_stay_bounded_with_dead_zone():
 
 # ----------------------------------------------------------------- filters
 
+@pytest.mark.unit
 def test_command_filter_tracks_sinusoid_with_second_order_gain_and_phase():
     period, wf, zeta, w = 1e-3, 20.0, 0.7, 8.0
     flt = SecondOrderFilter(wf, zeta, period, size=1)
@@ -254,6 +261,7 @@ def test_command_filter_tracks_sinusoid_with_second_order_gain_and_phase():
     assert phase < -0.5          # a real lag (about -0.66 rad here), not a pass-through
 
 
+@pytest.mark.unit
 def test_command_filter_period_mean_rate_is_unbiased_on_a_staircase_ramp():
     flt = SecondOrderFilter(150.0, 0.8, 0.01, size=1)
     flt.reset([0.0])
@@ -263,6 +271,7 @@ def test_command_filter_period_mean_rate_is_unbiased_on_a_staircase_ramp():
     assert flt.x2[0] < 0.9               # the end-of-period value is biased by the ripple
 
 
+@pytest.mark.unit
 def test_differentiator_recovers_derivative_of_noisy_sine():
     rng = np.random.default_rng(7)        # fixed seed: deterministic test data
     period = 1e-3

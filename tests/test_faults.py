@@ -257,7 +257,7 @@ def test_bad_torque_messages_are_rejected_counted_and_never_integrated(ros_conte
     from rclpy.executors import SingleThreadedExecutor
 
     from rlv_plant.plant_node import PlantNode
-    from rlv_sil.inprocess import ProbeNode, overrides
+    from rlv_sil.composed import ProbeNode, overrides
     context = ros_context
     nodes = []
     try:
@@ -337,6 +337,15 @@ def test_bad_scenario_files_fail_in_one_line(tmp_path, content, message):
     assert not (tmp_path / 'run').exists(), 'nothing started, nothing left behind'
 
 
+def process_ended(pid: int) -> bool:
+    """The process is gone or a zombie (its parent, the runner, has not reaped it yet)."""
+    try:
+        with open(f'/proc/{pid}/stat', encoding='ascii') as handle:
+            return handle.read().rsplit(')', 1)[1].split()[0] in ('Z', 'X')
+    except FileNotFoundError:
+        return True
+
+
 def node_reached_sim_time(pids: dict, role: str, status_dir: str, sim_time_s: float,
                           deadline: float) -> bool:
     """Wait until ``role``'s process is started (``pids`` filled by on_nodes) and the plant's
@@ -356,14 +365,13 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     import threading
 
     from rlv_analysis.run_data import published_and_recorded
-    from rlv_common import status_file
     from rlv_sil import runner
     from rlv_sil import scenario as scenarios
     scenario = scenarios.load_scenario(write_scenario(
         tmp_path, scenario={'duration_s': 2.0}, recorder_window_steps=400,
         progress_period_s=0.1))
     status_dir = str(tmp_path / 'run' / 'status')
-    pids, paused = {}, threading.Event()
+    pids, paused, plant_waited = {}, threading.Event(), threading.Event()
 
     def pause_the_recorder_over_the_end():
         deadline = time.monotonic() + 60
@@ -372,11 +380,14 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
         os.kill(pids['recorder'], signal.SIGSTOP)
         paused.set()
         try:        # the plant flies to the end (the window is wider than the rest)
-            while (status_file.read(status_dir, 'plant') or {}).get('state') != 'finished':
+            # Until the guidance and the controller have left (they go once they hold the
+            # final status): a plant that did not wait for the recorder would be gone too.
+            while not all(process_ended(pids[role]) for role in ('guidance', 'controller')):
                 if time.monotonic() > deadline:
                     return
                 time.sleep(0.05)
-            time.sleep(2.0)     # longer than the plant's 1 s exit flush
+            if not process_ended(pids['plant']):
+                plant_waited.set()
         finally:
             os.kill(pids['recorder'], signal.SIGCONT)
     pauser = threading.Thread(target=pause_the_recorder_over_the_end, daemon=True)
@@ -384,7 +395,7 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     outcome = runner.run_scenario(scenario, str(tmp_path / 'run'), report=False,
                                   on_nodes=pids.update)
     pauser.join(timeout=60)
-    assert paused.is_set()
+    assert paused.is_set() and plant_waited.is_set()
     assert outcome.failure is None, outcome.failure
     counts = published_and_recorded(str(tmp_path / 'run'))
     assert counts['/clock'] == (201, 201)

@@ -7,7 +7,7 @@ import pytest
 from conftest import every_step_has_a_torque_or_a_miss
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
-from rlv_sil.inprocess import run_graph
+from rlv_sil.composed import run_graph
 
 
 def law(name: str) -> dict:
@@ -71,7 +71,7 @@ def test_startup_fails_clearly_without_peers(ros_context):
     from rclpy.executors import SingleThreadedExecutor
 
     from rlv_plant.plant_node import PlantNode
-    from rlv_sil.inprocess import overrides
+    from rlv_sil.composed import overrides
     plant = PlantNode(context=ros_context, parameter_overrides=overrides(
         {'startup_timeout_s': 0.5}))
     try:

@@ -97,7 +97,7 @@ def test_registration_is_undone_after_the_test():
 
 
 def test_registered_law_runs_in_the_graph(pd_law, domain_id):
-    from rlv_sil.inprocess import run_graph
+    from rlv_sil.composed import run_graph
     kp, kd = 1.5, 3.0
     plant, data = run_graph(domain_id, plant={'duration_s': 2.0},
                             controller={'controller': pd_law, 'kp': kp, 'kd': kd})

@@ -26,7 +26,7 @@ def readme_commands() -> dict[str, list[str]]:
         words = shlex.split(line)
         assert words[:2] == ['ros2', 'run'], line
         commands[words[2]] = [RUN_NODE] + words[2:]
-    assert set(commands) == {'rlv_sil', 'rlv_plant', 'rlv_controller', 'rlv_guidance'}
+    assert set(commands) == {'rlv_recording', 'rlv_plant', 'rlv_controller', 'rlv_guidance'}
     return commands
 
 
@@ -52,6 +52,17 @@ def run_all(processes: dict, timeout_s: float = 180.0) -> dict[str, tuple[int, s
     return results
 
 
+def wait_until_up(status_dir, role: str, process, timeout_s: float = 60.0) -> None:
+    """Wait until ``role``'s node is constructed (its status file names its pid), as
+    launch_testing waits on a process's event rather than on time."""
+    from rlv_common import status_file
+    deadline = time.monotonic() + timeout_s
+    while 'pid' not in (status_file.read(str(status_dir), role) or {}):
+        assert process.poll() is None, f'{role} ended before it was up'
+        assert time.monotonic() < deadline, f'{role} not up within {timeout_s} s'
+        time.sleep(0.05)
+
+
 def plant_status(status_dir) -> dict:
     from rlv_common import status_file
     return status_file.read(str(status_dir), 'plant')
@@ -60,9 +71,10 @@ def plant_status(status_dir) -> dict:
 def test_three_nodes_with_their_defaults_run_in_any_order(tmp_path, domain_id):
     commands = readme_commands()
     processes = {}
-    for package in ('rlv_guidance', 'rlv_plant', 'rlv_controller'):   # not the README's order
+    roles = {'rlv_guidance': 'guidance', 'rlv_plant': 'plant', 'rlv_controller': 'controller'}
+    for package, role in roles.items():   # not the README's order, each one up first
         processes[package] = start(commands[package], REPO_ROOT, domain_id, tmp_path)
-        time.sleep(0.5)
+        wait_until_up(tmp_path, role, processes[package])
     results = run_all(processes)
     for package, (code, output) in results.items():
         assert code == 0, f'{package}: {output[-2000:]}'
@@ -76,14 +88,11 @@ def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
     commands = readme_commands()
     work = tmp_path / 'work'
     work.mkdir()
-    processes = {'rlv_sil': start(commands['rlv_sil'], work, domain_id, tmp_path)}
-    # Started first, as one starts `ros2 bag record` first: its bag directory exists
-    # once the node is up (then discovery takes a moment).
-    deadline = time.monotonic() + 60
-    while not any(work.iterdir()):
-        assert time.monotonic() < deadline and processes['rlv_sil'].poll() is None
-        time.sleep(0.05)
-    time.sleep(1.0)
+    processes = {'rlv_recording': start(commands['rlv_recording'], work, domain_id, tmp_path)}
+    # Started first, as one starts `ros2 bag record` first; the plant then waits for a
+    # recorder it sees in the graph (its discovery settle covers the announcement period).
+    wait_until_up(tmp_path, 'recorder', processes['rlv_recording'])
+    assert any(work.iterdir()), 'the bag directory exists once the recorder is up'
     for package in ('rlv_controller', 'rlv_plant', 'rlv_guidance'):
         processes[package] = start(commands[package], REPO_ROOT, domain_id, tmp_path)
     results = run_all(processes)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from rotational import angular_momentum_norm, kinematics_matrix, rotational_energy_J
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix
 from rlv_plant.injections import (
@@ -16,13 +17,7 @@ from rlv_plant.injections import (
     true_inertia,
 )
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
-from rlv_plant.rotational import (
-    angular_momentum_norm,
-    kinematics_matrix,
-    rotational_energy_J,
-    validate_inertia,
-)
-from rlv_plant.six_dof import STATE_NAMES, SixDofModel, VehicleProperties
+from rlv_plant.six_dof import STATE_NAMES, SixDofModel, VehicleProperties, validate_inertia
 
 J0 = nominal_inertia_matrix()
 

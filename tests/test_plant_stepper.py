@@ -19,6 +19,9 @@ from rlv_plant.stepper import (
     format_value,
 )
 
+pytestmark = pytest.mark.unit     # no ROS graph, no rclpy: scripts/test.sh -m unit
+
+
 PERIOD_NS = 10_000_000
 CREATED_S = 100.0
 START_S = 100.5

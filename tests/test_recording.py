@@ -11,25 +11,18 @@ import time
 import numpy as np
 import pytest
 import yaml
-from conftest import REPO_ROOT
+from conftest import REFERENCE_STEPS
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from rlv_analysis.run_data import find_mcap
 
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
-DURATION_S = 3.0
-STEPS = int(DURATION_S * 100) + 1
+STEPS = REFERENCE_STEPS
 
 
-@pytest.fixture(scope='module')
-def recorded_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp('recorded') / 'run'
-    result = subprocess.run([SIL, '--duration', str(DURATION_S), '--out', str(out)],
-                            capture_output=True, text=True, timeout=300,
-                            stdin=subprocess.DEVNULL)
-    assert result.returncode == 0, result.stdout + result.stderr
-    return out
+@pytest.fixture
+def recorded_run(reference_run):
+    return reference_run
 
 
 def plant_published_counts(run_dir) -> dict[str, int]:
@@ -142,7 +135,7 @@ def start_recorder(out_dir, domain_id, *extra):
     from rlv_common.resolve import executable_path
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     return subprocess.Popen(
-        [executable_path('rlv_sil', 'recorder'), '--ros-args', '-p',
+        [executable_path('rlv_recording', 'recorder'), '--ros-args', '-p',
          f'output_dir:={out_dir}/bag',
          '-p', 'chunk_size_bytes:=4096', '-p', 'compression:=none',
          '-p', 'graph_roles:=[recorder]', '-p', 'plant_timeout_s:=600.0', *extra],

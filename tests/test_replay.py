@@ -7,7 +7,7 @@ import os
 import subprocess
 
 import pytest
-from conftest import REPO_ROOT
+from conftest import REFERENCE_DURATION_S, REFERENCE_STEPS, REPO_ROOT
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPLAY = os.path.join(REPO_ROOT, 'scripts', 'replay.sh')
@@ -18,13 +18,9 @@ def sil(*args):
                           stdin=subprocess.DEVNULL)
 
 
-@pytest.fixture(scope='module')
-def first_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp('replay') / 'first'
-    result = sil('--duration', '2', '--guidance', 'long_reversals', '--out', str(out),
-                 '--no-report')
-    assert result.returncode == 0, result.stdout + result.stderr
-    return out
+@pytest.fixture
+def first_run(reference_run):
+    return reference_run
 
 
 def streams(run_dir):
@@ -35,12 +31,12 @@ def streams(run_dir):
 
 def test_recorded_guidance_drives_a_live_graph(first_run, tmp_path):
     out = tmp_path / 'replayed'
-    result = sil('--duration', '2', '--guidance-replay', str(first_run), '--out', str(out),
-                 '--no-report')
+    result = sil('--duration', str(REFERENCE_DURATION_S), '--guidance-replay', str(first_run),
+                 '--out', str(out), '--no-report')
     assert result.returncode == 0, result.stdout + result.stderr
     assert 'replay' in (out / 'logs' / 'guidance.log').read_text()
     first, second = streams(first_run), streams(out)
-    assert first.time_s.size == second.time_s.size == 201
+    assert first.time_s.size == second.time_s.size == REFERENCE_STEPS
     # The same commands, so the same deterministic closed loop, bit for bit.
     assert first.command_rad.tobytes() == second.command_rad.tobytes()
     assert first.attitude_rad.tobytes() == second.attitude_rad.tobytes()

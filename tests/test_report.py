@@ -217,14 +217,10 @@ class FakeOutcome:
         self.exit_code, self.failure, self.wall_s, self.run_dir = exit_code, failure, 0.5, run_dir
 
 
-@pytest.fixture(scope='module')
-def case2_run(tmp_path_factory):
+@pytest.fixture
+def case2_run(reference_run):
     """A real Case 2 recording long enough for the steady-state measures (t >= 4 s)."""
-    run_dir = tmp_path_factory.mktemp('repro_source') / 'run'
-    result = run_script(SIL, '--scenario', 'case2', '--duration', '6', '--out', str(run_dir),
-                        '--no-report')
-    assert result.returncode == 0, result.stdout + result.stderr
-    return run_dir
+    return reference_run
 
 
 def fake_runner(source, calls, fail_first=(), invalid=()):
@@ -248,12 +244,13 @@ def fake_runner(source, calls, fail_first=(), invalid=()):
 
 
 def test_reproduction_through_an_injected_runner(case2_run, tmp_path):
-    from rlv_analysis.reproduction import cli
+    from rlv_experiments import reproduction
+
     from rlv_analysis.reproduction.plan import limit_text
     out, work, calls = tmp_path / 'out', tmp_path / 'work', []
     runner = fake_runner(case2_run, calls, fail_first=('case1_bosmc',), invalid=('case1c',))
-    assert cli.main(['--quick', '--out', str(out), '--work-dir', str(work)],
-                    run_scenario=runner) == 0
+    assert reproduction.main(['--quick', '--out', str(out), '--work-dir', str(work)],
+                             run_scenario=runner) == 0
     bases = [c['base'] for c in calls]
     assert bases.count('case1_bosmc') == 2 and bases.count('case1c') == 1
     assert (work / 'case1_bosmc.failed-1').is_dir()
@@ -274,20 +271,20 @@ def test_reproduction_through_an_injected_runner(case2_run, tmp_path):
     assert sorted(r['law_torque_limit_Nm'] is not None for r in rows) == [False, False, True]
     # --reuse: every run is read back, none is run again.
     calls.clear()
-    assert cli.main(['--quick', '--reuse', '--out', str(out), '--work-dir', str(work)],
-                    run_scenario=runner) == 0
+    assert reproduction.main(['--quick', '--reuse', '--out', str(out), '--work-dir',
+                              str(work)], run_scenario=runner) == 0
     assert calls == []
 
 
 def test_reproduction_stops_when_a_run_is_interrupted(tmp_path, capsys):
-    from rlv_analysis.reproduction import cli
+    from rlv_experiments import reproduction
     calls = []
 
     def interrupted(base, run_dir, **kwargs):
         calls.append(base)
         return FakeOutcome(130, None, run_dir)
-    assert cli.main(['--skip-sweep', '--out', str(tmp_path / 'out'), '--work-dir',
-                     str(tmp_path / 'work')], run_scenario=interrupted) == 130
+    assert reproduction.main(['--skip-sweep', '--out', str(tmp_path / 'out'), '--work-dir',
+                              str(tmp_path / 'work')], run_scenario=interrupted) == 130
     assert calls == ['case1'] and 'interrupted' in capsys.readouterr().err
     assert not (tmp_path / 'out' / 'README.md').exists()
 

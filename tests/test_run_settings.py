@@ -23,6 +23,7 @@ SRC = pathlib.Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src'
 
 # ------------------------------------------------------------------ the schema
 
+@pytest.mark.unit
 def test_bounds_are_keyword_only():
     with pytest.raises(TypeError):
         ParameterSpec('substeps', 1, 'RK4 sub-steps', 1, 10000)     # noqa - the old form
@@ -36,6 +37,7 @@ def test_bounds_are_keyword_only():
         validate_value(spec, True)
 
 
+@pytest.mark.unit
 def test_a_per_axis_vector_takes_one_value_for_every_axis():
     spec = ParameterSpec('gain', [1.0, 2.0, 3.0], 'per axis', minimum=0.0, length=3,
                          broadcast=True)
@@ -50,6 +52,7 @@ def test_a_per_axis_vector_takes_one_value_for_every_axis():
         validate_value(strict, 1.0)
 
 
+@pytest.mark.unit
 def test_not_set_is_a_value_only_where_the_default_is_none():
     optional = ParameterSpec('bound', None, 'optional', kind=params.DOUBLE, minimum=1.0)
     assert validate_value(optional, None) is None and validate_value(optional, 2) == 2.0
@@ -61,6 +64,7 @@ def test_not_set_is_a_value_only_where_the_default_is_none():
         validate_value(ParameterSpec('x', 1.0, 'required'), None)
 
 
+@pytest.mark.unit
 def test_validate_values_fills_defaults_and_names_an_unknown_key():
     rows = params.table(ParameterSpec('a', 1.0, 'a'), ParameterSpec('b', 'x', 'b',
                                                                        choices=('x', 'y')))
@@ -73,6 +77,7 @@ def test_validate_values_fills_defaults_and_names_an_unknown_key():
         params.table(ParameterSpec('a', 1.0, 'a'), ParameterSpec('a', 2.0, 'again'))
 
 
+@pytest.mark.unit
 def test_the_schema_class_is_defined_once_and_no_switch_bypasses_the_tables():
     sources = {path: path.read_text() for path in SRC.rglob('*.py')
                if 'build' not in path.parts and 'install' not in path.parts}
@@ -87,6 +92,7 @@ def test_the_schema_class_is_defined_once_and_no_switch_bypasses_the_tables():
 
 # ------------------------------------------------------------ the torque limit
 
+@pytest.mark.unit
 @pytest.mark.parametrize('mode, upper, lower, expected_bound', [
     ('symmetric', [3e5, 2e5, 4e5], None, 2e5),
     ('asymmetric', [3e5, 3e5, 3e5], [-1e5, -3e5, -3e5], 1e5),
@@ -104,6 +110,7 @@ def test_what_a_limit_setting_means(mode, upper, lower, expected_bound):
     assert torque_limit.TorqueLimits.from_document(limits.to_document()) == limits
 
 
+@pytest.mark.unit
 def test_a_limit_without_both_signs_is_refused():
     with pytest.raises(ValueError, match='lower < 0 < upper'):
         torque_limit.resolve('symmetric', [0.0, 1.0, 1.0])
@@ -186,6 +193,7 @@ def test_settings_and_parameter_files_say_the_same(tmp_path):
             json.loads(json.dumps(settings.nodes[node]))
 
 
+@pytest.mark.unit
 def test_a_run_directory_without_settings_is_named(tmp_path):
     with pytest.raises(run_settings.SettingsError, match='settings.json not found'):
         run_settings.read(str(tmp_path))
@@ -194,6 +202,7 @@ def test_a_run_directory_without_settings_is_named(tmp_path):
         run_settings.read(str(tmp_path))
 
 
+@pytest.mark.unit
 def test_a_scenario_file_states_only_what_differs(tmp_path):
     case1 = scenarios.load_scenario('case1')
     assert case1.controller == 'abftsmc' and case1.plant == {'torque_limit_mode': 'none'}

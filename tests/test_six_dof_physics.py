@@ -17,10 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from rlv_common.reference_vehicle import nominal_inertia_matrix
-from rlv_plant import six_dof
-from rlv_plant.frames import (
+from frames import (
     aerodynamic_angles_from_body_and_velocity,
     body_from_velocity_frame,
     dcm_to_quaternion,
@@ -32,6 +29,9 @@ from rlv_plant.frames import (
     rot_z,
     velocity_frame_from_ned,
 )
+
+from rlv_common.reference_vehicle import nominal_inertia_matrix
+from rlv_plant import six_dof
 from rlv_plant.integrators import rk4_step
 from rlv_plant.six_dof import SixDofModel, VehicleProperties
 
@@ -186,7 +186,7 @@ def test_kinematics_agree_with_an_independent_quaternion_integration():
 
 def test_control_oriented_kinematics_are_the_limit_without_translation():
     """With omega_V/I = 0 the full kinematics are exactly R(alpha, beta) omega."""
-    from rlv_plant.rotational import kinematics_matrix
+    from rotational import kinematics_matrix
     alpha, beta = 0.3, -0.2
     inverse = np.array([[0.0, math.sin(alpha), math.cos(alpha) * math.cos(beta)],
                         [1.0, 0.0, math.sin(beta)],

@@ -8,8 +8,7 @@ import subprocess
 
 import pytest
 from conftest import REPO_ROOT
-
-from rlv_sil.soak import evaluate, fitted_change, linear_fit, step_times_ms
+from rlv_experiments.soak import evaluate, fitted_change, linear_fit, step_times_ms
 
 PERIOD_S = 0.01
 COUNTS = {'/clock': (1000, 1000), '/rlv/torque_command': (1000, 1000)}

@@ -3,7 +3,7 @@
 <package format="3">
   <name>rlv_sil</name>
   <version>0.1.0</version>
-  <description>SIL harness for the RLV bench: recorder, scenario runner, replay and reports.</description>
+  <description>Run orchestration of the RLV bench: scenarios, the run resolved once, the runner behind scripts/sil.sh and the composed (one-process) graph.</description>
   <maintainer email="gnc-sil@example.com">RLV SIL team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
@@ -11,6 +11,7 @@
   <exec_depend>rlv_plant</exec_depend>
   <exec_depend>rlv_guidance</exec_depend>
   <exec_depend>rlv_controller</exec_depend>
+  <exec_depend>rlv_recording</exec_depend>
   <exec_depend>rlv_analysis</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -17,20 +17,13 @@ setup(
     zip_safe=True,
     maintainer='RLV SIL team',
     maintainer_email='gnc-sil@example.com',
-    description='SIL harness for the RLV bench: recorder, scenario runner, replay and reports.',
+    description='Run orchestration of the RLV bench: scenarios, the run resolved once, the '
+                'runner behind scripts/sil.sh and the composed (one-process) graph.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'recorder = rlv_sil.recorder_node:main',
-            'sil = rlv_sil.sil_runner:main',
-            'replay = rlv_sil.replay_node:main',
-            'reproduce = rlv_sil.reproduce_cli:main',
-            'bench = rlv_sil.bench:main',
-            'composed = rlv_sil.inprocess:composed_main',
-            'campaign = rlv_sil.campaign:main',
-            'soak = rlv_sil.soak:main',
-            'repeat = rlv_sil.repeat:main',
-            'law_study = rlv_sil.law_study:main',
+            'sil = rlv_sil.sil_command:main',
+            'composed = rlv_sil.composed:composed_main',
         ],
     },
 )

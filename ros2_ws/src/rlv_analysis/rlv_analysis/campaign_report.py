@@ -1,6 +1,6 @@
 """A campaign's results table and its report ``DIR/campaign.md`` with figures.
 
-Reads ``DIR/results.parquet`` (one row per run, written by ``rlv_sil.campaign``)
+Reads ``DIR/results.parquet`` (one row per run, written by ``rlv_experiments.campaign``)
 and ``DIR/campaign.json`` (spec summary and sessions); writes the pass rate
 with its 95 % Wilson interval, histograms of the key metrics, each key metric
 against each dispersed parameter with failures marked, the worst runs with

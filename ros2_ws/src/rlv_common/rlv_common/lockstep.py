@@ -72,10 +72,6 @@ class ReadyRoster:
         return sorted(self.expected - self.ready)
 
 
-def step_time_ns(step: int, period_ns: int) -> int:
-    return step * period_ns
-
-
 def period_ns_from_rate(rate_hz: float) -> int:
     """Control period in integer ns; the rate must divide 1 s into whole ns."""
     period_ns = round(1e9 / rate_hz)

@@ -14,6 +14,7 @@ the run's exit code (``linux_workarounds.TeardownWatch``).
 from __future__ import annotations
 
 import faulthandler
+import os
 import resource
 import signal
 import sys
@@ -107,6 +108,8 @@ def run_composed(nodes_to_run, args=None) -> int:
     try:
         for label, node_class in nodes_to_run:
             nodes[label] = node_class()
+            # The node is up (its endpoints exist): what a test or a tool can wait on.
+            status_file.update(label, pid=os.getpid())
         executor = make_executor(kind=executor_kind(nodes.values()))
         for node in nodes.values():
             executor.add_node(node)

@@ -45,7 +45,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from rlv_common import reference_vehicle
-from rlv_plant.rotational import validate_inertia
 
 EARTH_MU_M3PS2 = 3.986004418e14       # WGS-84 gravitational parameter
 EARTH_RADIUS_M = 6_371_000.0          # spherical Earth, mean radius
@@ -73,6 +72,20 @@ class AirData:
     dynamic_pressure_Pa: float
     density_kgpm3: float
     altitude_m: float
+
+
+def validate_inertia(inertia_kgm2: np.ndarray, name: str = 'inertia') -> np.ndarray:
+    """Return the inertia as a float 3x3 array or raise ValueError with the reason."""
+    matrix = np.asarray(inertia_kgm2, dtype=float)
+    if matrix.shape != (3, 3):
+        raise ValueError(f'{name} must be 3x3, got shape {matrix.shape}')
+    if not np.all(np.isfinite(matrix)):
+        raise ValueError(f'{name} has non-finite entries')
+    if not np.allclose(matrix, matrix.T, rtol=1e-12, atol=1e-9):
+        raise ValueError(f'{name} must be symmetric')
+    if np.min(np.linalg.eigvalsh(matrix)) <= 0.0:
+        raise ValueError(f'{name} must be positive definite')
+    return matrix
 
 
 class SixDofModel:

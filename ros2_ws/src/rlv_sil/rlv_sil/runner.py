@@ -3,10 +3,10 @@
 Starts recorder, controller, guidance and plant as separate processes (the
 executables ``ros2 run`` would start) - or, with ``composed=True``, all four
 nodes in one process under one executor (the ``composed`` executable of
-``rlv_sil.inprocess``; same topics, same recorded file) - waits for the plant to finish the
+``rlv_sil.composed``; same topics, same recorded file) - waits for the plant to finish the
 scenario, stops every process it started (SIGINT, then SIGTERM, then SIGKILL
 after grace periods), then summarises the recording. ``scripts/sil.sh`` (the
-``sil`` executable, ``rlv_sil.sil_runner``) and the reproduction call
+``sil`` executable, ``rlv_sil.sil_command``) and the reproduction call
 ``run_scenario``. What the nodes report comes from their status files
 (``rlv_common.status_file``), never from their log text.
 """
@@ -37,7 +37,7 @@ from rlv_sil import scenario as scenarios
 from rlv_sil.scenario import GRAPH_ROLES
 
 EXECUTABLES = {
-    'recorder': ('rlv_sil', 'recorder'),
+    'recorder': ('rlv_recording', 'recorder'),
     'controller': ('rlv_controller', 'controller_node'),
     'guidance': ('rlv_guidance', 'guidance_node'),
     'plant': ('rlv_plant', 'plant_node'),
@@ -302,7 +302,7 @@ def node_commands(param_files: dict, guidance_replay: str | None) -> dict[str, l
         if not os.path.exists(guidance_replay):
             raise ConfigurationError(f'--guidance-replay: {guidance_replay} not found')
         commands['guidance'] = [
-            executable_path('rlv_sil', 'replay'), os.path.abspath(guidance_replay),
+            executable_path('rlv_recording', 'replay'), os.path.abspath(guidance_replay),
             '--follow-clock', '--role', 'guidance', '--topics', '/rlv/guidance/command',
             '--graph-roles', ','.join(GRAPH_ROLES)]
     return commands

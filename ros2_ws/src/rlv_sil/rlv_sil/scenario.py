@@ -201,11 +201,12 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
 
 def node_tables(controller: str) -> dict[str, dict[str, ParameterSpec]]:
     """Every node's parameter table (the nodes' own, imported where they live)."""
+    from rlv_recording.recorder_node import PARAMETERS as RECORDER
+
     from rlv_controller.controller_node import node_parameters
     from rlv_controller.laws import law_class
     from rlv_guidance.guidance_node import PARAMETERS as GUIDANCE
     from rlv_plant.plant_parameters import PARAMETERS as PLANT
-    from rlv_sil.recorder_node import PARAMETERS as RECORDER
     try:
         law = law_class(controller)
     except ValueError as error:
@@ -219,7 +220,8 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
                 recorder: dict | None = None) -> RunSettings:
     """Every node's parameters for ``scenario`` in ``run_dir``: defaults, the scenario,
     what the runner owns; validated here, once (ConfigurationError naming the key).
-    ``recorder``: the recorder's parameters over its defaults (``--recorder-param``)."""
+    ``recorder``: the recorder's parameters over its defaults and the run's bag directory
+    (``--recorder-param``; ``output_dir`` puts the bag elsewhere, e.g. on its own volume)."""
     from rlv_controller.laws import law_class, validate_params
     tables = node_tables(scenario.controller)
     run = {key: getattr(scenario, key) for key in RUN_KEYS}
@@ -252,8 +254,8 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
     nodes = {protocol.PLANT: plant}
     for role, values in ((protocol.GUIDANCE, guidance_values),
                          (protocol.CONTROLLER, controller_values),
-                         (protocol.RECORDER, {**(recorder or {}), 'output_dir': os.path.abspath(
-                             bag_directory(run_dir))})):
+                         (protocol.RECORDER, {'output_dir': os.path.abspath(
+                             bag_directory(run_dir)), **(recorder or {})})):
         values = {**values, 'graph_roles': list(graph_roles)}
         if EXECUTOR.name in tables[role]:
             values[EXECUTOR.name] = scenario.executor

@@ -16,8 +16,8 @@ import numpy as np
 from rlv_analysis import metrics as metrics_mod
 from rlv_analysis import report as report_mod
 from rlv_analysis.metrics import AXES, CHANNELS
-from rlv_analysis.reproduction.execute import RunResult
 from rlv_analysis.reproduction.plan import LIMIT_NM, LIMIT_TEXT
+from rlv_analysis.reproduction.results import RunResult
 
 # The paper's own numbers (Wang, Zong, Tian 2014, section 5, Case 1).
 PAPER_CASE1_SETTLING_S = {'alpha': 2.2, 'beta': 3.2, 'sigma': 3.0}

@@ -9,13 +9,13 @@ import numpy as np
 from rlv_analysis import compare as compare_mod
 from rlv_analysis import report_figures as figures_mod
 from rlv_analysis.reproduction.claims import end_time, sci
-from rlv_analysis.reproduction.execute import RunResult
 from rlv_analysis.reproduction.plan import (
     LIMIT_TEXT,
     REFERENCE_INERTIA_ERROR,
     SATURATION_VARIANTS,
     limit_text,
 )
+from rlv_analysis.reproduction.results import RunResult
 
 FIGURE_DPI = 100
 CHATTER_ZOOM_S = 1.0              # width of the steady-state zoom of Fig. 2

@@ -2,8 +2,8 @@
 
 A run is a :class:`RunSpec`: a base scenario (a shipped name or a YAML path) with
 plant and controller-gain overrides merged over the scenario's own, the torque
-limit the control law designs for, and the simulated duration. The runner's
-``run_scenario`` executes it (:mod:`rlv_analysis.reproduction.execute`); no
+limit the control law designs for, and the simulated duration. The driver
+(``rlv_experiments.reproduction``) flies it through the SIL runner; no
 scenario file is generated. The reference scenario: docs/design.md §5
 (Reference scenario).
 """

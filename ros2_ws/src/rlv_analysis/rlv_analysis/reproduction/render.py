@@ -42,13 +42,13 @@ from rlv_analysis.reproduction.claims import (
     triple,
     worst,
 )
-from rlv_analysis.reproduction.execute import RunResult
 from rlv_analysis.reproduction.plan import (
     LIMIT_TEXT,
     REFERENCE_INERTIA_ERROR,
     SATURATION_VARIANTS,
     limit_text,
 )
+from rlv_analysis.reproduction.results import RunResult
 
 DESIGN_REFERENCE = 'docs/design.md §5 (Reference scenario)'
 CASE_SECTIONS = (('case1', 'Case 1: ABFTSMC without torque limit', 'case1'),

@@ -1,6 +1,6 @@
 """Recorder node: writes every contract topic of a run to a rosbag2 bag directory, losslessly.
 
-The bag is what ``ros2 bag record -s mcap --use-sim-time`` writes (``rlv_sil.bag_writer``,
+The bag is what ``ros2 bag record -s mcap --use-sim-time`` writes (``rlv_recording.bag_writer``,
 docs/design.md §9): log time = the latest ``/clock`` the recorder received (simulated time
 of receipt), publish time = the DDS source timestamp (the publisher's wall clock), QoS and
 type hashes as the graph reports the publishers.
@@ -42,14 +42,14 @@ from rlv_common.params import (
     reject_undeclared,
 )
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_sil import bag_format
-from rlv_sil.bag_writer import (
+from rlv_recording import bag_format
+from rlv_recording.bag_writer import (
     COMPRESSIONS,
     DEFAULT_CHUNK_SIZE_BYTES,
     BagWriteError,
     BagWriter,
 )
-from rlv_sil.message_definitions import type_description_hash
+from rlv_recording.message_definitions import type_description_hash
 
 PARAMETERS = PEER_PARAMETERS + (
     ParameterSpec('output_dir', '', 'bag directory to create (must not exist); default '

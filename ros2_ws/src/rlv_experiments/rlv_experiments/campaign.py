@@ -37,7 +37,7 @@ from rlv_common.exit_codes import (
 )
 from rlv_common.files import replaced_atomically, write_atomic
 from rlv_common.params import ConfigurationError
-from rlv_sil import campaign_spec
+from rlv_experiments import campaign_spec
 from rlv_sil.runner import FAILURE_INFRASTRUCTURE
 
 RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
@@ -461,7 +461,7 @@ def _append_session(out_dir: str, spec, session: dict) -> None:
 
 
 def main(argv=None) -> int:
-    from rlv_sil.sil_runner import cli_main
+    from rlv_sil.sil_command import cli_main
     return cli_main('campaign', parse_args, run, argv)
 
 if __name__ == '__main__':

@@ -1,4 +1,7 @@
-"""Rotational relations of the reentry vehicle (pure numpy, no ROS).
+"""Rotational relations of the reentry vehicle, for the tests (pure numpy, no ROS).
+
+An independent statement of what ``rlv_plant.six_dof`` integrates: the tests compare
+the plant with it.
 
 Angles alpha (attack), beta (sideslip), sigma (bank) in rad; p, q, r body
 rates in the FRD body frame (rad/s). The full dynamics live in ``six_dof``.
@@ -31,20 +34,6 @@ def kinematics_matrix(alpha_rad: float, beta_rad: float) -> np.ndarray:
         [sa, 0.0, -ca],
         [ca * secb, 0.0, sa * secb],
     ])
-
-
-def validate_inertia(inertia_kgm2: np.ndarray, name: str = 'inertia') -> np.ndarray:
-    """Return the inertia as a float 3x3 array or raise ValueError with the reason."""
-    matrix = np.asarray(inertia_kgm2, dtype=float)
-    if matrix.shape != (3, 3):
-        raise ValueError(f'{name} must be 3x3, got shape {matrix.shape}')
-    if not np.all(np.isfinite(matrix)):
-        raise ValueError(f'{name} has non-finite entries')
-    if not np.allclose(matrix, matrix.T, rtol=1e-12, atol=1e-9):
-        raise ValueError(f'{name} must be symmetric')
-    if np.min(np.linalg.eigvalsh(matrix)) <= 0.0:
-        raise ValueError(f'{name} must be positive definite')
-    return matrix
 
 
 def rotational_energy_J(inertia_kgm2: np.ndarray, body_rate_radps: np.ndarray) -> float:

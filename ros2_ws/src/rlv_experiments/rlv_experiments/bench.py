@@ -77,7 +77,7 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
     from rlv_common.messages import vector3_stamped
     from rlv_common.node_runtime import make_executor
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    echo = subprocess.Popen([sys.executable, '-m', 'rlv_sil.bench', '--echo'], env=env)
+    echo = subprocess.Popen([sys.executable, '-m', 'rlv_experiments.bench', '--echo'], env=env)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
     node = rclpy.create_node('bench_ping', context=context)
@@ -126,7 +126,7 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         read_topics,
     )
     from rlv_common import contract, status_file
-    command = [sys.executable, '-m', 'rlv_sil.sil_runner', '--rate', str(rate_hz), '--duration',
+    command = [sys.executable, '-m', 'rlv_sil.sil_command', '--rate', str(rate_hz), '--duration',
                str(duration_s), '--out', out_dir, '--no-report', *extra_args]
     started = time.time_ns()
     result = subprocess.run(command, capture_output=True, text=True, env=env,
@@ -194,7 +194,7 @@ def sil_end_to_end(out_dir: str) -> dict:
     # The script itself (bootstrap check and environment included) when the checkout is known.
     script = os.path.join(os.environ.get('RLV_ROOT', ''), 'scripts', 'sil.sh')
     command = ([script] if os.environ.get('RLV_ROOT') and os.path.isfile(script)
-               else [sys.executable, '-m', 'rlv_sil.sil_runner'])
+               else [sys.executable, '-m', 'rlv_sil.sil_command'])
     started = time.perf_counter()
     subprocess.run([*command, '--out', out_dir], capture_output=True, text=True, check=True,
                    stdin=subprocess.DEVNULL, timeout=3600)
@@ -280,8 +280,9 @@ def guidance_command_ms(repeats: int) -> float:
 
 def recorder_write_ms(repeats: int) -> float:
     """One message into the bag (the recorder's own work per message, no ROS)."""
+    from rlv_recording.bag_writer import BagWriter
+
     from rlv_common import contract
-    from rlv_sil.bag_writer import BagWriter
     data = contract.ATTITUDE.codec.encode(0, 1.0, 2.0, 3.0)
     with tempfile.TemporaryDirectory(prefix='rlv_bench_bag_') as work:
         bag = BagWriter(os.path.join(work, 'bag'), lambda name, type_name: ([], ''), 'jazzy')

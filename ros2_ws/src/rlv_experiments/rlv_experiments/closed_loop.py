@@ -3,7 +3,7 @@
 Exactly what the plant node and the controller node do per lockstep step
 (docs/design.md §4): the law sees attitude, rate and command of t_k, then
 applied = plant.applied_torque(u_cmd, dt) and plant.advance(t_k, dt, applied).
-Used by the law tests and the law study (:mod:`rlv_sil.law_study`), where many
+Used by the law tests and the law study (:mod:`rlv_experiments.law_study`), where many
 variants of a law must run in seconds; the recorded runs go through the runner.
 """
 

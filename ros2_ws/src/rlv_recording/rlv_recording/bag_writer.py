@@ -16,8 +16,8 @@ from typing import Callable
 
 from mcap.writer import CompressionType, IndexType, Writer
 
-from rlv_sil import bag_format
-from rlv_sil.message_definitions import ros2msg_schema
+from rlv_recording import bag_format
+from rlv_recording.message_definitions import ros2msg_schema
 
 COMPRESSIONS = {'none': CompressionType.NONE, 'zstd': CompressionType.ZSTD,
                 'lz4': CompressionType.LZ4}

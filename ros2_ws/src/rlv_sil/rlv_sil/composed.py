@@ -74,10 +74,11 @@ def overrides(values: dict) -> list[Parameter]:
 def graph_node_classes() -> list[tuple[str, type]]:
     """(role, node class) of the four-node graph, in the runner's start order."""
     # Imported here so importing this module does not need every package.
+    from rlv_recording.recorder_node import RecorderNode
+
     from rlv_controller.controller_node import ControllerNode
     from rlv_guidance.guidance_node import GuidanceNode
     from rlv_plant.plant_node import PlantNode
-    from rlv_sil.recorder_node import RecorderNode
     return [('plant', PlantNode), ('recorder', RecorderNode), ('controller', ControllerNode),
             ('guidance', GuidanceNode)]
 
@@ -116,7 +117,7 @@ def run_graph(domain_id: int, plant: dict | None = None, guidance: dict | None =
         nodes.append(ControllerNode(context=context, parameter_overrides=overrides(
             {'graph_roles': roles, **(controller or {})})))
         if recorder is not None:
-            from rlv_sil.recorder_node import RecorderNode
+            from rlv_recording.recorder_node import RecorderNode
             nodes.append(RecorderNode(context=context, parameter_overrides=overrides(
                 {'graph_roles': roles, **recorder})))
         executor = executor_factory(context=context)
