@@ -50,10 +50,11 @@ fi
 . scripts/env.sh
 build_stamp=ros2_ws/install/.rlv-build-stamp
 if [ "$force" = 1 ] || [ ! -f "$build_stamp" ] \
-        || [ -n "$(find ros2_ws/src -newer "$build_stamp" -print -quit)" ]; then
+        || [ -n "$(find ros2_ws/src examples -newer "$build_stamp" -print -quit)" ]; then
     echo "bootstrap: colcon build" >&2
     mkdir -p ros2_ws/log
-    (cd ros2_ws && colcon --log-base log build --base-paths src --build-base build \
+    # The workspace, and the examples (an external controller package: docs/interface.md).
+    (cd ros2_ws && colcon --log-base log build --base-paths src ../examples --build-base build \
         --install-base install \
         > log/rlv-build.log 2>&1) || {
         echo "bootstrap: colcon build failed; see ros2_ws/log/rlv-build.log" >&2

@@ -173,7 +173,8 @@ def test_killed_guidance_is_told_apart_from_the_controller(tmp_path):
 def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
     # 64 KiB chunks: at most the open chunk (a fraction of the 2 s flown) is lost.
     code, stdout, stderr, out = kill_node_mid_run(
-        tmp_path, 'rlv_sil/recorder', sil_args=('--recorder-param', 'chunk_size_bytes:=65536'),
+        tmp_path, 'rlv_recording/recorder',
+        sil_args=('--recorder-param', 'chunk_size_bytes:=65536'),
         **NOTICE_ONLY)
     assert code == 1
     assert 'recorder node died' in stderr
@@ -308,23 +309,25 @@ def test_bad_torque_messages_are_rejected_counted_and_never_integrated(ros_conte
     ({'no_such_parameter': 1.0}, 'unknown parameter(s): no_such_parameter'),
 ])
 def test_bad_plant_parameters_fail_in_one_line(tmp_path, plant, message):
+    """The run is resolved (and validated) once, before any node starts: a bad value is a
+    usage error naming it, and nothing is flown."""
     path = tmp_path / 'bad.yaml'
     path.write_text(yaml.safe_dump({'name': 'bad', 'duration_s': 1.0, 'plant': plant}))
     out = tmp_path / 'run'
     result = subprocess.run([SIL, '--scenario', str(path), '--out', str(out)],
                             capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
-    assert result.returncode != 0
-    failure_lines = [line for line in result.stderr.splitlines() if line.startswith('sil: FAILED')]
-    assert len(failure_lines) == 1 and message in failure_lines[0], result.stderr
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [f'sil: error: plant: {message}'] or (
+        len(result.stderr.strip().splitlines()) == 1 and message in result.stderr), result.stderr
     assert 'Traceback' not in result.stderr + result.stdout
-    assert (out / 'FAILED').exists() and not (out / 'summary.json').exists()
+    assert not out.exists(), 'nothing started, nothing left behind'
 
 
 @pytest.mark.parametrize('content,message', [
-    ('duration_s: [1, 2]\n', 'duration_s must be a number'),
-    ('mode: turbo\n', 'mode must be one of'),
+    ('duration_s: [1, 2]\n', "parameter 'duration_s': expected a number, got [1, 2]"),
+    ('mode: turbo\n', "parameter 'mode': 'turbo' is not one of lockstep, realtime"),
     ('colour: red\n', "unknown scenario key(s) ['colour']"),
-    ('plant: 3\n', 'plant must be a mapping'),
+    ('plant: 3\n', "parameter 'plant': expected a mapping of parameters, got 3"),
     (': : :\n', 'not valid YAML'),
 ])
 def test_bad_scenario_files_fail_in_one_line(tmp_path, content, message):
@@ -365,6 +368,7 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     import threading
 
     from rlv_analysis.run_data import published_and_recorded
+    from rlv_common import status_file
     from rlv_sil import runner
     from rlv_sil import scenario as scenarios
     scenario = scenarios.load_scenario(write_scenario(
@@ -380,9 +384,8 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
         os.kill(pids['recorder'], signal.SIGSTOP)
         paused.set()
         try:        # the plant flies to the end (the window is wider than the rest)
-            # Until the guidance and the controller have left (they go once they hold the
-            # final status): a plant that did not wait for the recorder would be gone too.
-            while not all(process_ended(pids[role]) for role in ('guidance', 'controller')):
+            # Until the plant, its end reported, says it holds for the recorder's confirmation.
+            while 'holding_for' not in (status_file.read(status_dir, 'plant') or {}):
                 if time.monotonic() > deadline:
                     return
                 time.sleep(0.05)

@@ -106,7 +106,7 @@ def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
     info = yaml.safe_load((work / bag / 'metadata.yaml')
                           .read_text())['rosbag2_bagfile_information']
     assert info['custom_data'] == {'rlv.joined': 'before_start', 'rlv.recording': 'complete',
-                                   'rlv.first_clock_ns': '0'}
+                                   'rlv.first_clock_ns': '0', 'rlv.interface_version': '1.0'}
     counts = {}
     for topic, _ in iter_raw_messages(find_mcap(str(work / bag))):
         counts[topic] = counts.get(topic, 0) + 1
@@ -120,7 +120,8 @@ def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
 
 def test_a_startup_timeout_names_only_the_peer_that_did_not_appear(tmp_path, domain_id):
     commands = readme_commands()
-    plant = commands['rlv_plant'] + ['-p', 'lockstep_peers:=[guidance, controller, recorder]',
+    plant = commands['rlv_plant'] + ['--ros-args', '-p',
+                                     'lockstep_peers:=[guidance, controller, recorder]',
                                      '-p', 'startup_timeout_s:=4.0']
     processes = {'rlv_plant': start(plant, REPO_ROOT, domain_id, tmp_path)}
     for package in ('rlv_controller', 'rlv_guidance'):
@@ -129,3 +130,27 @@ def test_a_startup_timeout_names_only_the_peer_that_did_not_appear(tmp_path, dom
     assert results['rlv_plant'][0] == 1
     message = plant_status(tmp_path)['message']
     assert 'peers that did not appear: recorder; appeared but not ready: none' in message
+
+
+def test_a_contract_only_controller_takes_the_seat_node_by_node(tmp_path, domain_id):
+    """The README's start with the example controller (docs/interface.md) in place of ours:
+    the plant seats it from the graph; it runs until it is stopped, as any node would."""
+    commands = readme_commands()
+    short = ['-p', 'duration_s:=2.0']
+    processes = {
+        'rlv_plant': start(commands['rlv_plant'] + ['--ros-args', *short], REPO_ROOT,
+                           domain_id, tmp_path),
+        'rlv_guidance': start(commands['rlv_guidance'] + short, REPO_ROOT, domain_id,
+                              tmp_path)}
+    example = start([RUN_NODE, 'rlv_example_controller', 'pd_controller', '--ros-args', '-p',
+                     'use_sim_time:=true'], REPO_ROOT, domain_id, tmp_path)
+    try:
+        results = run_all(processes)
+    finally:
+        example.terminate()
+        example.communicate(timeout=30)
+    for package, (code, output) in results.items():
+        assert code == 0, f'{package}: {output[-2000:]}'
+    status = plant_status(tmp_path)
+    assert status['state'] == 'finished' and status['steps'] == 201
+    assert status['torque_commands_received'] == 201

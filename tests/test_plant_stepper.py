@@ -403,8 +403,9 @@ def test_status_values_are_numbers_formatted_with_six_decimals_as_text():
     stepper, _ = started()
     values = stepper.status_values(101.0)
     assert isinstance(values['sim_time_s'], float) and isinstance(values['steps'], int)
-    assert list(values)[:10] == ['steps', 'deadline_misses', 'rejected_nonfinite',
-                                 'rejected_absurd', 'stale_or_duplicate', 'future_stamp',
+    assert list(values)[:11] == ['steps', 'deadline_misses', 'rejected_nonfinite',
+                                 'rejected_absurd', 'rejected_wrong_frame',
+                                 'stale_or_duplicate', 'future_stamp',
                                  'torque_commands_received', 'guidance_commands_received',
                                  'peers_lost', 'steps_without_controller']
     assert format_value(values['stepping_wall_s']) == '0.500000'

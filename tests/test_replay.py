@@ -63,7 +63,7 @@ def drive_controller(run_dir, domain_id, extra_params=()):
 def test_controller_alone_reproduces_the_recorded_torques(first_run, domain_id):
     replay = drive_controller(first_run, domain_id)
     assert replay.returncode == 0, replay.stdout + replay.stderr
-    assert 'replay: 201 steps driven' in replay.stdout
+    assert f'replay: {REFERENCE_STEPS} steps driven' in replay.stdout
     assert 'identical: True' in replay.stdout
 
 
@@ -138,9 +138,10 @@ def test_original_timing_rate_and_topic_filter(first_run, domain_id, ros_context
             process.kill()
     assert process.returncode == 0, output
     attitude = received['/rlv/attitude']
-    assert len(attitude) == 201 and not received['/rlv/body_rate'], 'only the chosen topic'
+    assert len(attitude) == REFERENCE_STEPS, 'every step of the chosen topic'
+    assert not received['/rlv/body_rate'], 'only the chosen topic'
     stamps = [msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec for _, msg in attitude]
-    assert stamps == [k * 10_000_000 for k in range(201)]
+    assert stamps == [k * 10_000_000 for k in range(REFERENCE_STEPS)]
     # Paced, not dumped: the replay takes at least half the recorded span / 4 (no ceiling:
     # a shared machine may be slow, and a slow replay is not wrong).
     span = attitude[-1][0] - attitude[0][0]
@@ -153,12 +154,13 @@ def test_loop_and_recorded_clock(first_run, domain_id, ros_context):
                              '--loop', '--rate', '20')
     try:
         received = collect_while(process, ros_context, ['/rlv/attitude', '/clock'],
-                                 stop_after=1000)
+                                 stop_after=3 * REFERENCE_STEPS)
     finally:
         process.terminate()
         process.communicate(timeout=30)
-    assert len(received['/rlv/attitude']) > 201, 'looped past the end of the recording'
+    assert len(received['/rlv/attitude']) > REFERENCE_STEPS, 'looped past the end of the recording'
     clock_stamps = {msg.clock.sec * 10**9 + msg.clock.nanosec for _, msg in received['/clock']}
     # The recorded clock (arrival order of a late-matched history is not guaranteed).
     assert {k * 10_000_000 for k in range(5)} <= clock_stamps
-    assert all(stamp % 10_000_000 == 0 and stamp <= 2_000_000_000 for stamp in clock_stamps)
+    assert all(stamp % 10_000_000 == 0 and stamp <= REFERENCE_DURATION_S * 1e9
+               for stamp in clock_stamps)

@@ -60,6 +60,14 @@ def unpack_stamp_ns(data: bytes) -> int:
     return sec * NS_PER_S + nanosec
 
 
+def has_frame_id(data: bytes, frame_id: str) -> bool:
+    """Whether a Header-first message carries ``frame_id`` (its CDR string, NUL-ended)."""
+    text = frame_id.encode('utf-8') + b'\x00'
+    return (len(data) >= 16 + len(text)
+            and struct.unpack_from('<I', data, 12)[0] == len(text)
+            and data[16:16 + len(text)] == text)
+
+
 def _payload_offset(data: bytes) -> int:
     length = struct.unpack_from('<I', data, 12)[0]
     end = 16 + length                           # 4 encapsulation + 12 header bytes + string

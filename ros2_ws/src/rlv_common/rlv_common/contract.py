@@ -26,6 +26,7 @@ from rlv_common.protocol import (  # noqa: F401
     CONTROLLER,
     FINAL_RUN_STATES,
     GUIDANCE,
+    INTERFACE_VERSION,
     PLANT,
     RECORDER,
     REQUIRED_BY_DEFAULT,
@@ -49,6 +50,13 @@ CONTROL_LOOP_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=CONTROL_LOOP_DEPTH,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+# What the bench's readers ask of a topic the controller under test publishes: reliable,
+# volatile (a controller on ROS defaults - reliable, volatile, keep-last 10 - is matched;
+# a transient-local request would refuse it). History as the loop's.
+CONTROLLER_OUTPUT_READER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=CONTROL_LOOP_DEPTH,
+    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
 # Latched: a node that joins late still sees the last status / readiness.
 LATCHED_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -62,6 +70,12 @@ class Topic:
     qos: QoSProfile
     description: str
     codec: object = None      # rlv_common.cdr codec for raw (bytes) publish / subscribe
+    reader_qos: QoSProfile | None = None    # what the bench's readers ask, where not qos
+
+    @property
+    def subscription_qos(self) -> QoSProfile:
+        """The QoS the bench's own subscriptions of this topic request."""
+        return self.reader_qos or self.qos
 
     @property
     def type_name(self) -> str:
@@ -85,7 +99,8 @@ BODY_RATE = Topic('/rlv/body_rate', Vector3Stamped, CONTROL_LOOP_QOS,
 GUIDANCE_COMMAND = Topic('/rlv/guidance/command', Vector3Stamped, CONTROL_LOOP_QOS,
                          'x=alpha_c, y=beta_c, z=sigma_c (rad)', codec=_BODY_VECTOR)
 TORQUE_COMMAND = Topic('/rlv/torque_command', WrenchStamped, CONTROL_LOOP_QOS,
-                       'commanded torque (L, M, N) in N m before saturation', codec=_BODY_TORQUE)
+                       'commanded torque (L, M, N) in N m before saturation', codec=_BODY_TORQUE,
+                       reader_qos=CONTROLLER_OUTPUT_READER_QOS)
 APPLIED_TORQUE = Topic('/rlv/applied_torque', WrenchStamped, CONTROL_LOOP_QOS,
                        'torque after saturation (N m)', codec=_BODY_TORQUE)
 DISTURBANCE_TORQUE = Topic('/rlv/disturbance_torque', WrenchStamped, CONTROL_LOOP_QOS,
@@ -164,7 +179,9 @@ TOPOLOGY: dict[Topic, tuple[str, tuple[str, ...]]] = {
     AIR_DATA: (PLANT, (RECORDER,)),
     GUIDANCE_COMMAND: (GUIDANCE, (CONTROLLER, RECORDER, PLANT)),
     TORQUE_COMMAND: (CONTROLLER, (PLANT, RECORDER)),
-    RECORDER_ACK: (RECORDER, (PLANT, GUIDANCE, CONTROLLER)),   # peers: to end after it
+    # Peers read it to end after the recorder; our controller does too, but a controller
+    # under test need not (docs/interface.md), so no one waits for its reader.
+    RECORDER_ACK: (RECORDER, (PLANT, GUIDANCE)),
     **{topic: (CONTROLLER, (RECORDER,)) for topic in CONTROLLER_DIAGNOSTICS.values()},
 }
 

@@ -5,6 +5,10 @@ its status, and process exit codes. ``contract`` and ``node_runtime``
 re-export them; pure modules (the plant's stepper) import them from here.
 """
 
+# The contract a controller under test speaks (docs/interface.md): bump it when a topic,
+# type, frame, unit, stamp rule or QoS of the controller seat changes.
+INTERFACE_VERSION = '1.0'
+
 PLANT, GUIDANCE, CONTROLLER, RECORDER = 'plant', 'guidance', 'controller', 'recorder'
 ALL_ROLES = (PLANT, GUIDANCE, CONTROLLER, RECORDER)
 # A graph started node by node: the recorder is optional (it joins if it is up first).

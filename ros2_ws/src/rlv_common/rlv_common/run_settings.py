@@ -15,6 +15,7 @@ import os
 from dataclasses import dataclass, field
 
 from rlv_common.files import write_atomic
+from rlv_common.protocol import INTERFACE_VERSION
 from rlv_common.torque_limit import TorqueLimits
 
 SETTINGS_FILE = 'settings.json'
@@ -39,6 +40,11 @@ class RunSettings:
     law_torque_limit_Nm: float                   # the bound a saturation-aware law designs for
     law_torque_limit_differs_from_plant: bool    # set so on purpose (law_torque_limit_Nm)
     nodes: dict[str, dict] = field(default_factory=dict)   # node name -> its parameters
+    controller_command: str = ''    # an external controller under test (docs/interface.md)
+
+    @property
+    def external_controller(self) -> bool:
+        return bool(self.controller_command)
 
     @property
     def period_s(self) -> float:
@@ -51,7 +57,10 @@ class RunSettings:
 
     def summary_fields(self) -> dict:
         """What summary.json says of the run's settings (one writer: the runner's)."""
-        return {'scenario': self.scenario, 'controller': self.controller, 'mode': self.mode,
+        controller = ({'external': True, 'command': self.controller_command}
+                      if self.external_controller else self.controller)
+        return {'scenario': self.scenario, 'controller': controller,
+                'interface_version': INTERFACE_VERSION, 'mode': self.mode,
                 'control_rate_hz': self.control_rate_hz, 'duration_s': self.duration_s,
                 'torque_limit': self.torque_limits.text,
                 'law_torque_limit_Nm': self.law_torque_limit_Nm,
@@ -65,7 +74,7 @@ class RunSettings:
                 'guidance': self.guidance, 'torque_limits': self.torque_limits.to_document(),
                 'law_torque_limit_Nm': self.law_torque_limit_Nm,
                 'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant,
-                'nodes': self.nodes}
+                'controller_command': self.controller_command, 'nodes': self.nodes}
 
     @classmethod
     def from_document(cls, document: dict) -> 'RunSettings':

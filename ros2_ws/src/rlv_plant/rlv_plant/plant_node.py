@@ -17,7 +17,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import String
 
-from rlv_common import contract, status_file
+from rlv_common import cdr, contract, status_file
+from rlv_common.controller_seat import SEAT_SETTLE_S, seat_nodes, seat_problems
 from rlv_common.lockstep import ReadyRoster, StartupGate, period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
@@ -67,9 +68,11 @@ class PlantNode(Node):
         self.status_publisher = self.create_publisher(
             contract.PLANT_STATUS.msg_type, contract.PLANT_STATUS.name, contract.PLANT_STATUS.qos)
         # Control-loop messages travel as CDR bytes, packed by the contract's codecs.
-        subscriptions = {contract.TORQUE_COMMAND: self.subscribe_raw(
+        self.torque_subscription = self.subscribe_raw(
             contract.TORQUE_COMMAND, lambda data, now: self.stepper.on_torque_command(
-                *contract.TORQUE_COMMAND.codec.decode(data), now))}
+                *contract.TORQUE_COMMAND.codec.decode(data), now,
+                frame_ok=cdr.has_frame_id(data, contract.BODY_FRAME_ID)))
+        subscriptions = {contract.TORQUE_COMMAND: self.torque_subscription}
         # Always: a recorder that is not required may still join before step 0.
         subscriptions[contract.RECORDER_ACK] = self.subscribe_raw(
             contract.RECORDER_ACK, lambda data, now: self.stepper.on_recorder_ack(
@@ -78,6 +81,8 @@ class PlantNode(Node):
             self.subscribe_raw(contract.GUIDANCE_COMMAND, lambda data, _: (
                 self.stepper.on_guidance_command(contract.GUIDANCE_COMMAND.codec.decode(data)[0])))
         self.roster = ReadyRoster(active_roles)
+        self.holding_reported = False
+        self.seat_ready_since_s = None
         self.create_subscription(String, contract.LOCKSTEP_READY.name, self.on_ready,
                                  contract.LOCKSTEP_READY.qos)
         self.gate = StartupGate(contract.PLANT, active_roles, self.publishers_by_topic,
@@ -105,7 +110,7 @@ class PlantNode(Node):
         """Subscribe to the CDR bytes of ``topic``; ``callback(data, wall_now_s)``."""
         return self.create_subscription(topic.msg_type, topic.name,
                                         lambda data: callback(data, time.monotonic()),
-                                        topic.qos, raw=True)
+                                        topic.subscription_qos, raw=True)
 
     def recorder_connected(self) -> bool:
         # Only a recorder reads the applied torque (docs/design.md, topic contract).
@@ -113,6 +118,10 @@ class PlantNode(Node):
 
     def on_watchdog(self) -> None:
         self.heartbeat.beat(time.monotonic())
+        if self.stepper.finished and not self.holding_reported and not self.finished:
+            # The end is reported; the process stays until the recorder holds the whole run.
+            self.holding_reported = True
+            status_file.update('plant', holding_for='the recorder to confirm the whole run')
         self.check_peer_notices()
         self.stepper.watchdog(time.monotonic(), self.pending_peers)
 
@@ -130,13 +139,36 @@ class PlantNode(Node):
                          or self.count_publishers(contract.RECORDER_ACK.name) > 0)
         required = self.roster.missing()
         age_s = time.monotonic() - self.created_wall_s
+        seat = []
+        if contract.CONTROLLER in required:
+            seat = self.contract_controller_seat()
+            if not seat:
+                required.remove(contract.CONTROLLER)
         waiting = list(required)
         if (contract.RECORDER not in self.roster.expected
                 and contract.RECORDER not in self.roster.ready
                 and (age_s < DISCOVERY_SETTLE_S
                      or (recorder_seen and age_s < OPTIONAL_RECORDER_WAIT_S))):
             waiting.append(contract.RECORDER)
-        return waiting, self.gate.unmatched(), [role for role in required if role not in names]
+        absent = [role for role in required if role not in names
+                  and not (role == contract.CONTROLLER and seat_nodes(self))]
+        return waiting, self.gate.unmatched() + seat, absent
+
+    def contract_controller_seat(self) -> list[str]:
+        """[] once a controller that does not announce itself has been ready in the graph
+        for SEAT_SETTLE_S, else what keeps it from the seat (docs/interface.md)."""
+        problems = seat_problems(self, {topic: self.publishers_by_topic[topic] for topic in
+                                        (contract.ATTITUDE, contract.BODY_RATE)},
+                                 self.torque_subscription)
+        now = time.monotonic()
+        if problems:
+            self.seat_ready_since_s = None
+            return [f'controller seat: {problem}' for problem in problems]
+        if self.seat_ready_since_s is None:
+            self.seat_ready_since_s = now
+        if now - self.seat_ready_since_s < SEAT_SETTLE_S:
+            return ['controller seat: settling']
+        return []
 
     def on_timer(self) -> None:
         self.check_peer_notices()

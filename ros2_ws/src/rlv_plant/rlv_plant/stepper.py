@@ -35,6 +35,7 @@ OK, WARN, ERROR = 0, 1, 2
 
 DEGRADED_STEP_PERIOD_S = 1e-4     # lockstep without a controller: step from a fast timer
 COUNTERS = ('steps', 'deadline_misses', 'rejected_nonfinite', 'rejected_absurd',
+            'rejected_wrong_frame',
             'stale_or_duplicate', 'future_stamp', 'torque_commands_received',
             'guidance_commands_received', 'peers_lost', 'steps_without_controller',
             'steps_before_loss_acted')
@@ -174,7 +175,18 @@ class LockstepStepper:
                 what = 'torque command' if role == CONTROLLER else 'guidance command'
             self.peer_lost(role, f'no {what} from the {role} for step {self.step} '
                                  f'(t={self.step * self.period_s:.3f} s) within '
-                                 f'{self.config.peer_timeout_s} s', now_s)
+                                 f'{self.config.peer_timeout_s} s{self.ignored_torques(role)}',
+                           now_s)
+
+    def ignored_torques(self, role: str) -> str:
+        """What a silent controller did send instead (the stamp rule: the state stamped t_k
+        is answered by one torque stamped t_k), as a clause of the loss reason."""
+        stale, future = self.counters['stale_or_duplicate'], self.counters['future_stamp']
+        if role != CONTROLLER or not stale + future:
+            return ''
+        return (f'; it sent {stale} torque(s) with a stale or repeated stamp and {future} with '
+                f'a future stamp (docs/interface.md: the state stamped t_k is answered by one '
+                f'torque stamped t_k)')
 
     def start(self, now_s: float) -> None:
         self.started = True
@@ -279,8 +291,10 @@ class LockstepStepper:
                                  self.step - self.last_recorder_ack_step)
 
     def on_torque_command(self, stamp_ns: int, torque_x: float, torque_y: float,
-                          torque_z: float, now_s: float) -> None:
-        """A torque command: for the awaited step or counted and dropped."""
+                          torque_z: float, now_s: float, frame_ok: bool = True) -> None:
+        """A torque command: for the awaited step or counted and dropped; one that is not
+        finite, absurd or in another frame than the body's answers its step with the last
+        valid torque (counted)."""
         if not self.started or self.finished:
             return
         self.counters['torque_commands_received'] += 1
@@ -292,7 +306,10 @@ class LockstepStepper:
             self.counters['stale_or_duplicate'] += 1
             return
         torque = np.array((torque_x, torque_y, torque_z))
-        if not np.all(np.isfinite(torque)):
+        if not frame_ok:
+            self.counters['rejected_wrong_frame'] += 1
+            torque = self.last_valid_torque_Nm
+        elif not np.all(np.isfinite(torque)):
             self.counters['rejected_nonfinite'] += 1
             torque = self.last_valid_torque_Nm
         elif np.max(np.abs(torque)) > self.config.max_abs_torque_Nm:

@@ -1,9 +1,11 @@
 """Recorder node: writes every contract topic of a run to a rosbag2 bag directory, losslessly.
 
 The bag is what ``ros2 bag record -s mcap --use-sim-time`` writes (``rlv_recording.bag_writer``,
-docs/design.md §9): log time = the latest ``/clock`` the recorder received (simulated time
-of receipt), publish time = the DDS source timestamp (the publisher's wall clock), QoS and
-type hashes as the graph reports the publishers.
+docs/design.md §9): log time = simulated time (for a stamped control-loop message its
+step's, the header stamp: in lockstep that is the time of receipt, and reading it off the
+``/clock`` topic would race it; for the rest the latest ``/clock`` received), publish time =
+the DDS source timestamp (the publisher's wall clock), QoS and type hashes as the graph
+reports the publishers.
 
 It is a lockstep peer: it announces readiness only when all its subscriptions
 are matched, and it acknowledges the applied-torque stamps it has written (the
@@ -84,6 +86,33 @@ POLL_TAKE_LIMIT = contract.CONTROL_LOOP_DEPTH   # messages of one topic per poll
 EXTRA_TOPIC_QOS = QoSProfile(depth=contract.CONTROL_LOOP_DEPTH,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.VOLATILE)
+# Topics the controller under test publishes: any controller node may sit in the seat
+# (docs/interface.md), so their readers take the offered QoS, as rosbag2's recorder does.
+CONTROLLER_TOPICS = tuple(topic for topic in contract.RECORDED_TOPICS
+                          if topic in contract.TOPOLOGY
+                          and contract.publisher_role(topic) == contract.CONTROLLER)
+
+
+def adapted_qos(offered) -> QoSProfile:
+    """The reader QoS every offered writer QoS matches, with the highest service: transient
+    local if every writer offers it (late samples still arrive), reliable if every one is."""
+    transient = all(qos.durability == DurabilityPolicy.TRANSIENT_LOCAL for qos in offered)
+    reliable = all(qos.reliability == ReliabilityPolicy.RELIABLE for qos in offered)
+    return QoSProfile(
+        depth=contract.CONTROL_LOOP_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
+                    else DurabilityPolicy.VOLATILE))
+
+
+class Unsubscribed:
+    """Stands for a controller topic's reader until a writer is discovered."""
+
+    def __init__(self, topic_name: str):
+        self.topic_name = topic_name
+
+    def get_publisher_count(self) -> int:
+        return 0
 
 
 
@@ -146,8 +175,13 @@ class RecorderNode(LockstepPeer, Node):
         subscriptions = {}
         self.polled = PolledCallbackGroup()
         self.polled_topics = []
+        self.awaiting_writers = {}
         for topic in contract.RECORDED_TOPICS:
             record = self.bag.add_topic(topic.name, topic.type_name)
+            if topic in CONTROLLER_TOPICS:
+                subscriptions[topic] = Unsubscribed(topic.name)
+                self.awaiting_writers[topic] = record
+                continue
             subscriptions[topic] = self.subscribe_polled(
                 topic.msg_type, topic.name, self.make_callback(topic, record), topic.qos)
         self.create_timer(values['poll_period_s'], self.take_pending,
@@ -163,6 +197,10 @@ class RecorderNode(LockstepPeer, Node):
                     if topic not in contract.CONTROLLER_DIAGNOSTICS.values()}
         self.setup_peer(contract.RECORDER, values, {contract.RECORDER_ACK: self.ack_publisher},
                         required)
+        self.required_subscriptions = required
+        self.adopt_controller_topics()
+        self.adoption_timer = self.create_timer(
+            0.02, self.adopt_controller_topics, clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.extra_patterns = [pattern.strip() for pattern in values['extra_topics'].split(',')
                                if pattern.strip()]
         self.extra_subscriptions = {}
@@ -171,6 +209,22 @@ class RecorderNode(LockstepPeer, Node):
             self.create_timer(1.0, self.discover_extra_topics,
                               clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(subscriptions)} topics to {self.bag.path}')
+
+    def adopt_controller_topics(self) -> None:
+        """Subscribe to each controller topic once its writers are discovered, with the QoS
+        they offer (adapted_qos); until then the start-up gate sees it unmatched."""
+        for topic, record in list(self.awaiting_writers.items()):
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic.name)]
+            if not offered:
+                continue
+            subscription = self.subscribe_polled(topic.msg_type, topic.name,
+                                                 self.make_callback(topic, record),
+                                                 adapted_qos(offered))
+            del self.awaiting_writers[topic]
+            if topic in self.required_subscriptions:
+                self.required_subscriptions[topic] = subscription
+        if not self.awaiting_writers and getattr(self, 'adoption_timer', None) is not None:
+            self.adoption_timer.cancel()
 
     def describe_topic(self, name: str, type_name: str) -> tuple[list, str]:
         """(offered QoS profiles, type hash) of ``name`` as the graph reports its publishers,
@@ -221,6 +275,7 @@ class RecorderNode(LockstepPeer, Node):
         """``topic`` is None for an extra topic (no lockstep role)."""
         is_clock = topic is contract.CLOCK
         is_step_end = topic is contract.APPLIED_TORQUE
+        stamped = topic is not None and isinstance(topic.codec, cdr.StampedCodec)
         plant_driven = topic in contract.TOPOLOGY and (
             contract.publisher_role(topic) == contract.PLANT)
         ack_every = self.values['ack_every_steps']
@@ -233,8 +288,9 @@ class RecorderNode(LockstepPeer, Node):
                 if self.first_clock_ns is None:
                     self.first_clock_ns = stamp_ns
                 self.sim_now_ns = max(self.sim_now_ns, stamp_ns)
+            log_time_ns = cdr.unpack_stamp_ns(data) if stamped else self.sim_now_ns
             try:
-                self.bag.write(record, data, self.sim_now_ns, info['source_timestamp'])
+                self.bag.write(record, data, log_time_ns, info['source_timestamp'])
             except BagWriteError as error:
                 self.disk_failed(error)
                 return
@@ -306,6 +362,7 @@ class RecorderNode(LockstepPeer, Node):
                 data['rlv.missing'] = self.missing_text(missing)
         if self.first_clock_ns is not None:
             data['rlv.first_clock_ns'] = str(self.first_clock_ns)
+        data['rlv.interface_version'] = contract.INTERFACE_VERSION
         return data
 
     def total(self) -> int:

@@ -36,6 +36,7 @@ from std_msgs.msg import String
 
 from rlv_analysis.run_data import RunDataError, find_mcap
 from rlv_common import cdr, contract
+from rlv_common.controller_seat import SEAT_SETTLE_S, seat_problems
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from rlv_common.messages import message_class, torque_array
 from rlv_common.node_runtime import make_executor
@@ -191,9 +192,11 @@ class ReplayNode(LockstepPeer, Node):
         self.replayed_torque = {}
         self.step_index = -1
         self.controller_ready = False
+        self.seat_ready_since_s = None
         self.step_wall = time.monotonic()
-        self.create_subscription(contract.TORQUE_COMMAND.msg_type, contract.TORQUE_COMMAND.name,
-                                 self.on_torque, contract.TORQUE_COMMAND.qos)
+        self.torque_subscription = self.create_subscription(
+            contract.TORQUE_COMMAND.msg_type, contract.TORQUE_COMMAND.name, self.on_torque,
+            contract.TORQUE_COMMAND.subscription_qos)
         self.create_subscription(String, contract.LOCKSTEP_READY.name, self.on_ready,
                                  contract.LOCKSTEP_READY.qos)
         self.create_timer(0.05, self.watch_drive)
@@ -202,10 +205,24 @@ class ReplayNode(LockstepPeer, Node):
         if msg.data == contract.CONTROLLER and not self.controller_ready:
             self.controller_ready = True
 
+    def seated(self) -> bool:
+        """Our controller announced itself, or a contract-only one is ready in the graph
+        (rlv_common.controller_seat) and has been for SEAT_SETTLE_S."""
+        if self.controller_ready:
+            return True
+        state = {topic: self.publishers_by_topic[topic.name]
+                 for topic in (contract.ATTITUDE, contract.BODY_RATE)}
+        if seat_problems(self, state, self.torque_subscription):
+            self.seat_ready_since_s = None
+            return False
+        if self.seat_ready_since_s is None:
+            self.seat_ready_since_s = time.monotonic()
+        return time.monotonic() - self.seat_ready_since_s >= SEAT_SETTLE_S
+
     def watch_drive(self) -> None:
         if self.finished:
             return
-        if self.step_index < 0 and self.controller_ready and all(
+        if self.step_index < 0 and self.seated() and all(
                 publisher.get_subscription_count() > 0 for name, publisher in
                 self.publishers_by_topic.items()):
             self.publish_step(0)

@@ -33,6 +33,7 @@ from rlv_common.params import ConfigurationError
 from rlv_common.protocol import STACK_DUMP_SIGNAL
 from rlv_common.resolve import ExecutableNotFound, executable_path
 from rlv_common.run_settings import RunSettings
+from rlv_sil import external_controller
 from rlv_sil import scenario as scenarios
 from rlv_sil.scenario import GRAPH_ROLES
 
@@ -83,11 +84,12 @@ class NodeProcess:
     """
 
     def __init__(self, role: str, command: list[str], env: dict, log_path: str,
-                 status_dir: str, keep_fds=(), niceness: int = 0):
+                 status_dir: str, keep_fds=(), niceness: int = 0, popen=subprocess.Popen):
         self.role = role
         self.status_dir = status_dir
+        self.log_path = log_path
         with open(log_path, 'w', encoding='utf-8') as log:
-            self.process = subprocess.Popen(command, env=env, stdout=log,
+            self.process = popen(command, env=env, stdout=log,
                                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                             start_new_session=True,
                                             preexec_fn=lambda: die_with_parent(niceness),
@@ -104,6 +106,9 @@ class NodeProcess:
         message = self.status().get('message')
         if message:
             return message
+        last_line = last_log_line(self.log_path)
+        if last_line:
+            return f'last log line: {last_line}'
         try:
             if shutil.disk_usage(self.status_dir).free < FULL_DISK_BYTES:
                 return f'no message: the disk of {self.status_dir} is full'
@@ -124,6 +129,19 @@ class NodeProcess:
                 self.process.wait(timeout=STOP_GRACE_S)
             except subprocess.TimeoutExpired:
                 continue
+
+
+def last_log_line(path: str, limit_bytes: int = 4096) -> str:
+    """The last non-empty line of a node's log (a node that writes no status file, as an
+    external controller, says why it stopped there)."""
+    try:
+        with open(path, 'rb') as handle:
+            handle.seek(0, os.SEEK_END)
+            handle.seek(max(0, handle.tell() - limit_bytes))
+            lines = handle.read().decode('utf-8', 'replace').splitlines()
+    except OSError:
+        return ''
+    return next((line.strip() for line in reversed(lines) if line.strip()), '')[:300]
 
 
 def describe_exit(code: int) -> str:
@@ -290,9 +308,13 @@ def recorder_overrides(assignments) -> dict:
     return values
 
 
-def node_commands(param_files: dict, guidance_replay: str | None) -> dict[str, list[str]]:
+def node_commands(param_files: dict, guidance_replay: str | None,
+                  controller_command: str = '') -> dict[str, list[str]]:
     commands = {}
     for role in START_ORDER:
+        if role == 'controller' and controller_command:
+            commands[role] = external_controller.command(controller_command)
+            continue
         try:
             path = executable_path(*EXECUTABLES[role])
         except ExecutableNotFound as error:
@@ -308,8 +330,12 @@ def node_commands(param_files: dict, guidance_replay: str | None) -> dict[str, l
     return commands
 
 
-def composed_command(param_files: dict, guidance_replay: str | None) -> list[str]:
+def composed_command(param_files: dict, guidance_replay: str | None,
+                     controller_command: str = '') -> list[str]:
     """The one process of a composed run: every node's parameter file, keyed by node name."""
+    if controller_command:
+        raise ConfigurationError('--composed runs our four nodes in one process; an external '
+                                 'controller (--controller-command) runs as its own process')
     if guidance_replay:
         raise ConfigurationError('--composed runs the guidance node; it does not take '
                                  '--guidance-replay (use the process graph)')
@@ -386,15 +412,17 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     log = log or (lambda line: None)
     if os.path.exists(bag_directory(run_dir)):
         raise ConfigurationError(f'{run_dir} already holds a run; choose another output')
+    # Resolved and validated before anything is made: a bad value leaves nothing behind.
+    settings = scenarios.resolve_run(scenario, run_dir, GRAPH_ROLES,
+                                     recorder_overrides(recorder_params))
     status_dir = os.path.join(run_dir, 'status')
     os.makedirs(os.path.join(run_dir, 'logs'), exist_ok=True)
     os.makedirs(status_dir, exist_ok=True)
-    settings = scenarios.resolve_run(scenario, run_dir, GRAPH_ROLES,
-                                     recorder_overrides(recorder_params))
     settings.write(run_dir)
     param_files = scenarios.write_parameter_files(settings, run_dir)
-    commands = (composed_command(param_files, guidance_replay) if composed
-                else node_commands(param_files, guidance_replay))
+    commands = (composed_command(param_files, guidance_replay, settings.controller_command)
+                if composed else
+                node_commands(param_files, guidance_replay, settings.controller_command))
     try:
         domain, domain_lock = acquire_domain_id(domain_id)
     except DomainUnavailable as error:
@@ -414,11 +442,13 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                                 'composed.log'), status_dir, keep_fds=(domain_lock.fileno(),))
             processes = {role: graph for role in START_ORDER}
         for role in () if composed else START_ORDER:
-            nice = settings.nodes[role].get('niceness', 0)
+            nice = settings.nodes.get(role, {}).get('niceness', 0)
+            external = role == 'controller' and settings.external_controller
             processes[role] = NodeProcess(role, commands[role], env,
                                           os.path.join(run_dir, 'logs', f'{role}.log'),
                                           status_dir, keep_fds=(domain_lock.fileno(),),
-                                          niceness=nice)
+                                          niceness=nice, popen=external_controller.RusagePopen
+                                          if external else subprocess.Popen)
         if on_nodes is not None:
             on_nodes({role: node.process.pid for role, node in processes.items()})
         failure, kind = supervise(processes, settings.nodes['plant']['peer_loss_policy'],
@@ -431,6 +461,9 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
             if role in processes:
                 processes[role].stop()
         domain_lock.close()
+        if settings.external_controller and 'controller' in processes:
+            external_controller.write_status(status_dir, processes['controller'].process,
+                                             settings.controller_command)
     wall_s = time.monotonic() - started_wall
     summary = series = None
     if os.path.isdir(bag_directory(run_dir)):

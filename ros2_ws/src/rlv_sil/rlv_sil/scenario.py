@@ -67,6 +67,9 @@ def scenario_parameters() -> dict[str, ParameterSpec]:
         *(plant[key] for key in RUN_KEYS),
         ParameterSpec('guidance', 'reference', 'guidance profile: a shipped name or a CSV path'),
         ParameterSpec('controller', DEFAULT_LAW, 'control law', choices=controllers()),
+        ParameterSpec('controller_command', '', 'an external controller under test, started '
+                      'in place of ours: a command line split as a shell would (no shell), '
+                      'given --ros-args -p use_sim_time:=true; it speaks docs/interface.md'),
         ParameterSpec('law_torque_limit_Nm', None, "the bound a saturation-aware law designs "
                       "for, when it must differ from the plant's limit on purpose (default: "
                       "the plant's)", kind=DOUBLE, minimum=1.0,
@@ -101,6 +104,7 @@ class Scenario:
     plant: dict
     controller_gains: dict
     executor: str                          # every node process's executor
+    controller_command: str = ''           # '': our controller_node flies the law
     source: str = ''
 
     def document(self) -> dict:
@@ -118,6 +122,9 @@ def validate(values: dict, where: str) -> Scenario:
                                  f'known: {sorted(rows)}')
     checked = validate_values(rows, {key: value for key, value in values.items()
                                      if key != 'source'}, where)
+    if checked['controller_command'] and checked['controller_gains']:
+        raise ConfigurationError(f'{where}: controller_gains: an external controller '
+                                 f'(controller_command) takes no gains of ours')
     for section, owned in RUNNER_OWNED.items():
         for key in owned:
             if key in checked[section]:
@@ -170,7 +177,7 @@ def load_scenario(name_or_file: str) -> Scenario:
 
 def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration_s=None,
                     rate_hz=None, torque_limit=None, mode=None, law_torque_limit=None,
-                    plant=None, controller_gains=None) -> Scenario:
+                    plant=None, controller_gains=None, controller_command=None) -> Scenario:
     """Command-line options (and derived runs' overrides) win over the scenario file.
 
     ``plant`` / ``controller_gains`` are merged over the scenario's own;
@@ -187,7 +194,7 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
         values['law_torque_limit_Nm'] = law_torque_limit
     for key, value in (('controller', controller), ('guidance', guidance),
                        ('duration_s', duration_s), ('control_rate_hz', rate_hz),
-                       ('mode', mode)):
+                       ('mode', mode), ('controller_command', controller_command)):
         if value is not None:
             values[key] = value
     if torque_limit is not None:
@@ -223,6 +230,9 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
     ``recorder``: the recorder's parameters over its defaults and the run's bag directory
     (``--recorder-param``; ``output_dir`` puts the bag elsewhere, e.g. on its own volume)."""
     from rlv_controller.laws import law_class, validate_params
+    external = bool(scenario.controller_command)
+    if external:
+        command_words(scenario.controller_command)     # a command that cannot start: now
     tables = node_tables(scenario.controller)
     run = {key: getattr(scenario, key) for key in RUN_KEYS}
     plant = validate_values(tables[protocol.PLANT], {
@@ -253,7 +263,7 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
         guidance_values['command_lead_steps'] = scenario.guidance_lead_steps
     nodes = {protocol.PLANT: plant}
     for role, values in ((protocol.GUIDANCE, guidance_values),
-                         (protocol.CONTROLLER, controller_values),
+                         *(() if external else ((protocol.CONTROLLER, controller_values),)),
                          (protocol.RECORDER, {'output_dir': os.path.abspath(
                              bag_directory(run_dir)), **(recorder or {})})):
         values = {**values, 'graph_roles': list(graph_roles)}
@@ -262,13 +272,31 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
         nodes[role] = {**validate_values(tables[role], values, role), 'use_sim_time': True}
     return RunSettings(
         scenario=scenario.name, description=scenario.description,
-        controller=scenario.controller, mode=scenario.mode,
+        controller='external' if external else scenario.controller, mode=scenario.mode,
         control_rate_hz=scenario.control_rate_hz, duration_s=scenario.duration_s,
         realtime_factor=scenario.realtime_factor, guidance=scenario.guidance,
         torque_limits=limits, law_torque_limit_Nm=float(law_bound),
         law_torque_limit_differs_from_plant=scenario.law_torque_limit_Nm is not None
         and law_bound != plant_bound,
-        nodes=nodes)
+        nodes=nodes, controller_command=scenario.controller_command)
+
+
+def command_words(command: str) -> list[str]:
+    """``controller_command`` split as a shell would (no shell runs it); ConfigurationError
+    for an empty command or a program that is not found."""
+    import shlex
+    import shutil
+    try:
+        words = shlex.split(command)
+    except ValueError as error:
+        raise ConfigurationError(f'controller_command: cannot split {command!r} ({error})'
+                                 ) from None
+    if not words:
+        raise ConfigurationError('controller_command: empty')
+    if shutil.which(words[0]) is None:
+        raise ConfigurationError(f'controller_command: {words[0]!r} is not an executable '
+                                 f'program (not found on PATH, or not executable)')
+    return words
 
 
 def write_parameter_files(settings: RunSettings, run_dir: str) -> dict[str, str]:

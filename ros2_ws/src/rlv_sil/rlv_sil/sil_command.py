@@ -57,12 +57,23 @@ def parse_args(argv):
                              '.mcap) instead of the guidance node')
     parser.add_argument('--recorder-param', action='append', default=[], metavar='NAME:=VALUE',
                         help='extra recorder parameter (e.g. compression:=none); repeatable')
+    parser.add_argument('--controller-command', metavar='"CMD ARGS"',
+                        help='fly an external controller under test in place of ours: CMD is '
+                             'split as a shell would and started with the run\'s ROS '
+                             'environment and --ros-args -p use_sim_time:=true; it speaks '
+                             'docs/interface.md (not with --controller or --composed)')
     parser.add_argument('--composed', action='store_true',
                         help='run the four nodes in one process under one executor (as a '
                              'component container would; same topics and recording)')
     parser.add_argument('--no-report', action='store_true',
                         help='skip report.md and the figures (summary.json is always written)')
     args = parser.parse_args(argv)
+    if args.controller_command is not None:
+        for flag, given in (('--controller', args.controller), ('--composed', args.composed)):
+            if given:
+                print(f'sil: error: --controller-command runs an external controller: it does '
+                      f'not take {flag}', file=sys.stderr)
+                raise SystemExit(EXIT_USAGE)
     if args.torque_limit is not None and args.torque_limit != 'none':
         try:
             limit = float(args.torque_limit)
@@ -113,7 +124,10 @@ class Progress:
 
 
 def format_summary(summary: dict) -> str:
-    lines = [f"scenario {summary['scenario']} ({summary['controller']}, "
+    controller = summary['controller']
+    if isinstance(controller, dict):
+        controller = f"external: {controller['command']}"
+    lines = [f"scenario {summary['scenario']} ({controller}, "
              f"{summary['mode']}, {summary['control_rate_hz']:g} Hz, "
              f"torque limit {summary['torque_limit']})"]
     if summary.get('law_torque_limit_differs_from_plant'):
@@ -167,7 +181,8 @@ def run(args) -> int:
     scenario = scenarios.apply_overrides(
         scenarios.load_scenario(args.scenario), controller=args.controller,
         guidance=args.guidance, duration_s=args.duration, rate_hz=args.rate,
-        torque_limit=args.torque_limit, mode=args.mode, law_torque_limit=args.law_torque_limit)
+        torque_limit=args.torque_limit, mode=args.mode, law_torque_limit=args.law_torque_limit,
+        controller_command=args.controller_command)
     try:
         profile = load_profile(resolve_profile_path(scenario.guidance))
     except ProfileError as error:

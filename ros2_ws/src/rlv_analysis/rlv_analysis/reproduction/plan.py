@@ -10,10 +10,7 @@ scenario file is generated. The reference scenario: docs/design.md §5
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
-
-import yaml
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 
@@ -134,11 +131,10 @@ def inertia_specs(inertias, sweep_s: float, case_s: float) -> list[RunSpec]:
 
 
 def shipped_abftsmc_gains() -> dict:
-    """``ros__parameters`` of rlv_controller's shipped ABFTSMC gain file."""
-    from ament_index_python.packages import get_package_share_directory
-    path = os.path.join(get_package_share_directory('rlv_controller'), 'config', 'abftsmc.yaml')
-    with open(path, encoding='utf-8') as handle:
-        return yaml.safe_load(handle)['controller']['ros__parameters']
+    """ABFTSMC's shipped gain set: the defaults of its PARAMETERS table."""
+    from rlv_common.params import defaults
+    from rlv_controller.laws import law_class
+    return defaults(law_class('abftsmc').PARAMETERS)
 
 
 def gain_specs(case_s: float) -> list[RunSpec]:

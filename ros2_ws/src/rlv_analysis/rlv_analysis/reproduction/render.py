@@ -271,8 +271,9 @@ def scenario_section(runs: dict[str, RunResult]) -> list[str]:
         '10–14 s (quintic); `long_reversals` (Case 2 long): 60 s, three bank reversals',
         f'- torque limit where applied: |u_i| ≤ {LIMIT_TEXT} N m per axis, at the plant (the '
         'controller only commands; a saturation-aware law designs for the plant\'s limit)',
-        '- gains: the shipped sets `rlv_controller/config/{abftsmc,bosmc,cabftsmc}.yaml` '
-        '(the paper\'s gains are unavailable), unchanged except in the Case 1c gain check', '',
+        '- gains: the shipped sets, the defaults of each law\'s `PARAMETERS` table '
+        '(`rlv_controller/laws/`; the paper\'s gains are unavailable), unchanged except in '
+        'the Case 1c gain check', '',
         'Metric definitions (rlv_analysis.metrics, docs/design.md §7 (Metrics)): settling time '
         f'= last exit from a ±{metrics_mod.SETTLING_BAND_DEG:g}° band before the first command '
         'maneuver; steady error = RMS / max after settling; chattering index = total variation '
