@@ -60,7 +60,7 @@ def test_a_contract_only_controller_flies_and_every_torque_is_recorded_bit_equal
     summary = json.loads((out / 'summary.json').read_text())
     assert summary['controller'] == {'external': True, 'command': client('none', '--log',
                                                                          str(log))}
-    assert summary['interface_version'] == '1.0' and summary['result'] == 'ok'
+    assert summary['interface_version'] == '1.1' and summary['result'] == 'ok'
     assert summary['recorded_equals_published']
     published = [line.split() for line in log.read_text().splitlines()]
     assert len(published) == 201
@@ -73,7 +73,7 @@ def test_a_contract_only_controller_flies_and_every_torque_is_recorded_bit_equal
     status = json.loads((out / 'status' / 'controller.json').read_text())
     assert status['external'] and status['exit_code'] == 0 and status['cpu_user_s'] > 0
     info = yaml.safe_load((out / 'bag' / 'metadata.yaml').read_text())
-    assert info['rosbag2_bagfile_information']['custom_data']['rlv.interface_version'] == '1.0'
+    assert info['rosbag2_bagfile_information']['custom_data']['rlv.interface_version'] == '1.1'
 
 
 @pytest.mark.parametrize('fault, code, expected', [

@@ -106,7 +106,7 @@ def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
     info = yaml.safe_load((work / bag / 'metadata.yaml')
                           .read_text())['rosbag2_bagfile_information']
     assert info['custom_data'] == {'rlv.joined': 'before_start', 'rlv.recording': 'complete',
-                                   'rlv.first_clock_ns': '0', 'rlv.interface_version': '1.0'}
+                                   'rlv.first_clock_ns': '0', 'rlv.interface_version': '1.1'}
     counts = {}
     for topic, _ in iter_raw_messages(find_mcap(str(work / bag))):
         counts[topic] = counts.get(topic, 0) + 1

@@ -319,7 +319,8 @@ def test_the_final_step_finishes_the_run():
     assert values['startup_wall_s'] == pytest.approx(0.5)
     assert values['published:/clock'] == 3
     assert output.logs[-1] == (OK, 'run finished: finished | steps=3 deadline_misses=0 '
-                                   'rejected_nonfinite=0 rejected_absurd=0 stale_or_duplicate=0 '
+                                   'rejected_nonfinite=0 rejected_absurd=0 '
+                                   'rejected_wrong_frame=0 torque_drops=0 stale_or_duplicate=0 '
                                    'future_stamp=0 torque_commands_received=3 '
                                    'guidance_commands_received=3 peers_lost=0 '
                                    'steps_without_controller=0 steps_before_loss_acted=0 '
@@ -403,8 +404,8 @@ def test_status_values_are_numbers_formatted_with_six_decimals_as_text():
     stepper, _ = started()
     values = stepper.status_values(101.0)
     assert isinstance(values['sim_time_s'], float) and isinstance(values['steps'], int)
-    assert list(values)[:11] == ['steps', 'deadline_misses', 'rejected_nonfinite',
-                                 'rejected_absurd', 'rejected_wrong_frame',
+    assert list(values)[:12] == ['steps', 'deadline_misses', 'rejected_nonfinite',
+                                 'rejected_absurd', 'rejected_wrong_frame', 'torque_drops',
                                  'stale_or_duplicate', 'future_stamp',
                                  'torque_commands_received', 'guidance_commands_received',
                                  'peers_lost', 'steps_without_controller']

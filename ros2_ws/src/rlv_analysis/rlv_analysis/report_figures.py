@@ -66,16 +66,27 @@ def _paired_figure(plt, time_s, rows, title, ylabel_unit, limits=None):
     return fig
 
 
+def _measured_curve(run: RunRecord, key: str, axis: int):
+    """What the controller saw of a signal (a sensor model was on), as a faint curve."""
+    measured = run.extras.get(key)
+    if measured is None:
+        return []
+    return [(np.degrees(measured[:, axis]), {'color': 'C7', 'linewidth': 0.6, 'alpha': 0.7,
+                                             'label': 'measured'})]
+
+
 def plot_attitude(plt, run: RunRecord):
     s = run.series
     rows = [(CHANNEL_SYMBOLS[name],
-             [(np.degrees(s.attitude_rad[:, i]), {'color': 'C0', 'label': CHANNEL_SYMBOLS[name]}),
+             [*_measured_curve(run, 'measured_attitude', i),
+              (np.degrees(s.attitude_rad[:, i]), {'color': 'C0', 'label': CHANNEL_SYMBOLS[name]}),
               (np.degrees(s.command_rad[:, i]),
                {'color': 'C3', 'linestyle': '--',
                 'label': f'{CHANNEL_SYMBOLS[name]}c (command)'})])
             for i, name in enumerate(CHANNELS)]
-    return _paired_figure(plt, s.time_s, rows, f'(a) attitude vs command: {run.settings.label}',
-                          'deg')
+    truth = ' (true; measured in grey)' if run.extras.get('measured_attitude') is not None else ''
+    return _paired_figure(plt, s.time_s, rows,
+                          f'(a) attitude{truth} vs command: {run.settings.label}', 'deg')
 
 
 def plot_rates(plt, run: RunRecord):
@@ -83,7 +94,8 @@ def plot_rates(plt, run: RunRecord):
     command = run.extras.get('rate_command')
     rows = []
     for i, name in enumerate(RATE_SYMBOLS):
-        curves = [(np.degrees(s.body_rate_radps[:, i]), {'color': 'C0', 'label': name})]
+        curves = [*_measured_curve(run, 'measured_body_rate', i),
+                  (np.degrees(s.body_rate_radps[:, i]), {'color': 'C0', 'label': name})]
         if command is not None:
             curves.append((np.degrees(command[:, i]), {'color': 'C3', 'linestyle': '--',
                                                         'label': f'ω_c,{name} (rate command)'}))

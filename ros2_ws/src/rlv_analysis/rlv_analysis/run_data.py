@@ -158,7 +158,8 @@ def read_stamped(path: str, topics, recover: bool = False, others=()
 
 
 SERIES_TOPICS = (contract.ATTITUDE, contract.BODY_RATE, contract.GUIDANCE_COMMAND,
-                 contract.TORQUE_COMMAND, contract.APPLIED_TORQUE)
+                 contract.TORQUE_COMMAND, contract.APPLIED_TORQUE, contract.TRUTH_ATTITUDE,
+                 contract.TRUTH_BODY_RATE)
 
 
 def load_series(path: str, recover: bool = False) -> tuple[RunSeries, list]:
@@ -168,8 +169,13 @@ def load_series(path: str, recover: bool = False) -> tuple[RunSeries, list]:
 
 
 def series_from(stamped: dict[str, dict[int, tuple]], path: str) -> RunSeries:
-    """The RunSeries of ``read_stamped``'s result (it must hold SERIES_TOPICS)."""
-    attitude, rate, command, torque, applied = (stamped[t.name] for t in SERIES_TOPICS)
+    """The RunSeries of ``read_stamped``'s result (it must hold SERIES_TOPICS): the true
+    state (the truth topics where a sensor model was on, else /rlv/attitude and
+    /rlv/body_rate, which then carry the truth)."""
+    measured_attitude, measured_rate, command, torque, applied, true_attitude, true_rate = (
+        stamped[t.name] for t in SERIES_TOPICS)
+    attitude = true_attitude or measured_attitude
+    rate = true_rate or measured_rate
     stamps = sorted(set(attitude) & set(rate) & set(command) & set(torque) & set(applied))
     if not stamps:
         raise RunDataError(f'{path}: the recording holds no complete control step')

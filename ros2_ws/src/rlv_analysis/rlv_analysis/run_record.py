@@ -88,6 +88,12 @@ def load_run(path: str, recover: bool = False) -> RunRecord:
     stamps_ns = np.round(series.time_s * 1e9).astype(np.int64)
     extras = {key: _aligned(stamped[topic.name], stamps_ns)
               for key, topic in EXTRA_TOPICS.items()}
+    # With a sensor model on, the series is the truth and these are what the controller saw.
+    measured = bool(stamped[contract.TRUTH_ATTITUDE.name])
+    extras['measured_attitude'] = (_aligned(stamped[contract.ATTITUDE.name], stamps_ns)
+                                   if measured else None)
+    extras['measured_body_rate'] = (_aligned(stamped[contract.BODY_RATE.name], stamps_ns)
+                                    if measured else None)
     run_metrics = run_summary.metrics_of(series, settings)
     return RunRecord(run_dir=run_dir, mcap=mcap, series=series, statuses=statuses,
                      settings=settings, summary=summary, extras=extras, metrics=run_metrics)

@@ -96,6 +96,13 @@ ATTITUDE = Topic('/rlv/attitude', Vector3Stamped, CONTROL_LOOP_QOS,
                  'x=alpha, y=beta, z=sigma (rad)', codec=_BODY_VECTOR)
 BODY_RATE = Topic('/rlv/body_rate', Vector3Stamped, CONTROL_LOOP_QOS,
                   'x=p, y=q, z=r (rad/s), body FRD', codec=_BODY_VECTOR)
+# With a sensor model on, /rlv/attitude and /rlv/body_rate carry the measurement and these
+# the truth of the same step (same types and stamps); for the recording and the analysis
+# only: a controller under test must not read them (docs/interface.md).
+TRUTH_ATTITUDE = Topic('/rlv/truth/attitude', Vector3Stamped, CONTROL_LOOP_QOS,
+                       'true x=alpha, y=beta, z=sigma (rad)', codec=_BODY_VECTOR)
+TRUTH_BODY_RATE = Topic('/rlv/truth/body_rate', Vector3Stamped, CONTROL_LOOP_QOS,
+                        'true x=p, y=q, z=r (rad/s), body FRD', codec=_BODY_VECTOR)
 GUIDANCE_COMMAND = Topic('/rlv/guidance/command', Vector3Stamped, CONTROL_LOOP_QOS,
                          'x=alpha_c, y=beta_c, z=sigma_c (rad)', codec=_BODY_VECTOR)
 TORQUE_COMMAND = Topic('/rlv/torque_command', WrenchStamped, CONTROL_LOOP_QOS,
@@ -140,7 +147,7 @@ CONTROLLER_DIAGNOSTICS = {
 }
 
 PLANT_OUTPUTS = (CLOCK, ATTITUDE, BODY_RATE, APPLIED_TORQUE, DISTURBANCE_TORQUE,
-                 GEODETIC, FLIGHT_PATH, AIR_DATA)
+                 GEODETIC, FLIGHT_PATH, AIR_DATA, TRUTH_ATTITUDE, TRUTH_BODY_RATE)
 
 # Everything the recorder writes by default.
 RECORDED_TOPICS = (PLANT_OUTPUTS + (GUIDANCE_COMMAND, TORQUE_COMMAND)
@@ -177,6 +184,8 @@ TOPOLOGY: dict[Topic, tuple[str, tuple[str, ...]]] = {
     GEODETIC: (PLANT, (RECORDER,)),
     FLIGHT_PATH: (PLANT, (RECORDER,)),
     AIR_DATA: (PLANT, (RECORDER,)),
+    TRUTH_ATTITUDE: (PLANT, (RECORDER,)),
+    TRUTH_BODY_RATE: (PLANT, (RECORDER,)),
     GUIDANCE_COMMAND: (GUIDANCE, (CONTROLLER, RECORDER, PLANT)),
     TORQUE_COMMAND: (CONTROLLER, (PLANT, RECORDER)),
     # Peers read it to end after the recorder; our controller does too, but a controller

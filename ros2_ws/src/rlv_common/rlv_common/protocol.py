@@ -7,7 +7,7 @@ re-export them; pure modules (the plant's stepper) import them from here.
 
 # The contract a controller under test speaks (docs/interface.md): bump it when a topic,
 # type, frame, unit, stamp rule or QoS of the controller seat changes.
-INTERFACE_VERSION = '1.0'
+INTERFACE_VERSION = '1.1'
 
 PLANT, GUIDANCE, CONTROLLER, RECORDER = 'plant', 'guidance', 'controller', 'recorder'
 ALL_ROLES = (PLANT, GUIDANCE, CONTROLLER, RECORDER)

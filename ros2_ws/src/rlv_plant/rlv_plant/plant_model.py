@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rlv_plant import kernel, six_dof
+from rlv_plant.actuators import ActuatorChain
 from rlv_plant.injections import (
     Disturbance,
     NoDisturbance,
@@ -19,6 +20,7 @@ from rlv_plant.injections import (
     TorqueRateLimit,
 )
 from rlv_plant.integrators import rk4_integrate, rk4_sample_times
+from rlv_plant.sensors import SensorModel
 from rlv_plant.six_dof import SixDofModel, VehicleProperties
 
 # Beyond these the equations are singular or meaningless: the run is void.
@@ -51,6 +53,10 @@ class PlantConfig:
     aerodynamics: object = None                # coefficients(alpha, beta, mach)
     atmosphere_top_m: float = math.inf
     kernel: str = 'python'                     # one of kernel.KERNELS: numerics of a step
+    # The actuator chain's other stages (rlv_plant.actuators; saturation and slew above) and
+    # the sensors (rlv_plant.sensors); the defaults are ideal.
+    actuator: dict = field(default_factory=dict)   # ActuatorChain keyword arguments
+    sensors: SensorModel | None = None
 
 
 class InvalidStateError(RuntimeError):
@@ -79,7 +85,8 @@ class PlantModel:
              config.initial_latitude_rad, config.initial_speed_mps,
              config.initial_flight_path_rad, config.initial_heading_rad],
             attitude, rate))
-        self.last_applied_Nm = np.zeros(3)
+        self.actuators = ActuatorChain(config.torque_limit, config.torque_rate_limit,
+                                       **config.actuator)
         self.check_state()
         self.compiled = kernel.CompiledStep.for_model(self.dynamics, self.state, config.kernel)
 
@@ -115,12 +122,23 @@ class PlantModel:
         finally:
             self.dynamics.atmosphere = saved
 
-    def applied_torque(self, commanded_Nm: np.ndarray, period_s: float) -> np.ndarray:
-        """What the actuators deliver for one step: magnitude, then slew-rate limited."""
-        target = self.config.torque_limit.apply(commanded_Nm)
-        applied = self.config.torque_rate_limit.apply(self.last_applied_Nm, target, period_s)
-        self.last_applied_Nm = applied
-        return applied
+    def applied_torque(self, commanded_Nm: np.ndarray, period_s: float,
+                       time_s: float = 0.0) -> np.ndarray:
+        """What the actuators deliver for the step that starts at ``time_s`` (the chain of
+        ``rlv_plant.actuators``: delay, lag, saturation, slew, quantization, effectiveness,
+        stuck axis; call once per step)."""
+        return self.actuators.apply(commanded_Nm, time_s, period_s)
+
+    @property
+    def last_applied_Nm(self) -> np.ndarray:
+        return self.actuators.last_applied_Nm
+
+    def measurement(self) -> tuple[np.ndarray, np.ndarray]:
+        """(attitude, body rate) the controller is sent for the current step: the sensors'
+        measurement (call once per step), or the truth without sensor models."""
+        if self.config.sensors is None:
+            return self.attitude_rad, self.body_rate_radps
+        return self.config.sensors.measure(self.attitude_rad, self.body_rate_radps)
 
     def disturbance_torque(self, time_s: float) -> np.ndarray:
         return self.config.disturbance.torque_Nm(time_s)

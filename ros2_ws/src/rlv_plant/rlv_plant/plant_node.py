@@ -188,8 +188,12 @@ class PlantNode(Node):
 
     def publish_state(self, time_ns: int, trajectory: bool) -> None:
         self.publish(contract.CLOCK, contract.CLOCK.codec.encode(time_ns))
-        self.publish_vector(contract.ATTITUDE, time_ns, self.model.attitude_rad)
-        self.publish_vector(contract.BODY_RATE, time_ns, self.model.body_rate_radps)
+        attitude, body_rate = self.model.measurement()
+        self.publish_vector(contract.ATTITUDE, time_ns, attitude)
+        self.publish_vector(contract.BODY_RATE, time_ns, body_rate)
+        if self.model.config.sensors is not None:
+            self.publish_vector(contract.TRUTH_ATTITUDE, time_ns, self.model.attitude_rad)
+            self.publish_vector(contract.TRUTH_BODY_RATE, time_ns, self.model.body_rate_radps)
         if not trajectory:
             return
         fix = NavSatFix()

@@ -42,6 +42,7 @@ from rlv_plant.injections import (
 )
 from rlv_plant.kernel import KERNELS
 from rlv_plant.plant_model import PlantConfig, PlantModel
+from rlv_plant.sensors import ChannelErrors, SensorModel
 from rlv_plant.six_dof import VehicleProperties
 
 PARAMETERS = (
@@ -158,6 +159,84 @@ PARAMETERS = (
 )
 
 
+def _per_axis(name: str, default: float, description: str, maximum: float,
+              minimum: float = 0.0) -> ParameterSpec:
+    return ParameterSpec(name, [default] * 3, f'{description} (per axis; one value: every '
+                         f'axis)', minimum=minimum, maximum=maximum, length=3, broadcast=True)
+
+
+# What the controller sees (rlv_plant.sensors): all off by default (the truth, as sent).
+SENSOR_PARAMETERS = (
+    _per_axis('attitude_noise_std_deg', 0.0, 'white noise on alpha, beta, sigma: standard '
+              'deviation, deg', 10.0),
+    _per_axis('body_rate_noise_std_degps', 0.0, 'white noise on p, q, r: standard deviation, '
+              'deg/s', 100.0),
+    _per_axis('attitude_bias_deg', 0.0, 'constant attitude bias, deg', 10.0, -10.0),
+    _per_axis('body_rate_bias_degps', 0.0, 'constant body-rate bias, deg/s', 100.0, -100.0),
+    _per_axis('attitude_bias_walk_deg_per_sqrt_s', 0.0, 'attitude bias random walk (a Wiener '
+              'process: its step over T has the standard deviation walk sqrt(T)), deg/sqrt(s)',
+              10.0),
+    _per_axis('body_rate_bias_walk_degps_per_sqrt_s', 0.0, 'body-rate bias random walk, '
+              'deg/s/sqrt(s)', 100.0),
+    _per_axis('attitude_quantum_deg', 0.0, 'attitude quantization step, deg (0: none)', 10.0),
+    _per_axis('body_rate_quantum_degps', 0.0, 'body-rate quantization step, deg/s (0: none)',
+              100.0),
+    ParameterSpec('measurement_delay_steps', 0, 'the state message stamped t_k carries the '
+                  'measurement of t_(k-N) (the first N steps carry the initial one)',
+                  minimum=0, maximum=protocol.CONTROL_LOOP_DEPTH // 4),
+    ParameterSpec('sensor_seed', 0, 'seed of every sensor draw (same seed, same '
+                  'measurements)', minimum=0, maximum=2**31 - 1),
+)
+
+# What acts on the body (rlv_plant.actuators): ideal by default but for saturation and slew.
+ACTUATOR_PARAMETERS = (
+    ParameterSpec('actuator_delay_steps', 0, 'the command of step k acts at step k+N (zero '
+                  'torque in the first N steps)', minimum=0,
+                  maximum=protocol.CONTROL_LOOP_DEPTH // 4),
+    _per_axis('actuator_bandwidth_hz', 0.0, 'first-order actuator lag: bandwidth, Hz (0: '
+              'ideal); y_k = a y_(k-1) + (1 - a) u_k, a = exp(-2 pi f T)', 1.0e4),
+    _per_axis('actuator_quantum_Nm', 0.0, 'actuator torque quantization step, N m (0: none)',
+              1.0e7),
+    _per_axis('actuator_effectiveness', 1.0, 'loss of effectiveness: the factor on the torque '
+              'from actuator_effectiveness_time_s on (1: none)', 1.0),
+    _per_axis('actuator_effectiveness_time_s', 0.0, 'when the loss of effectiveness begins, s',
+              1.0e5),
+    _per_axis('actuator_stuck_time_s', -1.0, 'from this time on the axis holds the torque it '
+              'delivered last, s (< 0: never)', 1.0e5, -1.0),
+    ParameterSpec('torque_drop_probability', 0.0, 'lockstep: probability that a torque '
+                  'message is dropped (the step then holds the last applied torque, or zero '
+                  'by torque_drop_policy; counted, not a lost peer)', minimum=0.0, maximum=1.0),
+    ParameterSpec('torque_drop_policy', 'hold', 'what a dropped torque step applies: the last '
+                  'applied torque (hold) or zero', choices=('hold', 'zero')),
+    ParameterSpec('torque_drop_seed', 0, 'seed of the torque drops', minimum=0,
+                  maximum=2**31 - 1),
+)
+
+PARAMETERS = PARAMETERS + SENSOR_PARAMETERS + ACTUATOR_PARAMETERS
+
+
+def sensor_model(values: dict, period_s: float):
+    """The sensors the parameters ask for, or None (the controller sees the truth)."""
+    attitude = ChannelErrors(*(np.radians(values[f'attitude_{name}']) for name in (
+        'noise_std_deg', 'bias_deg', 'bias_walk_deg_per_sqrt_s', 'quantum_deg')))
+    body_rate = ChannelErrors(*(np.radians(values[f'body_rate_{name}']) for name in (
+        'noise_std_degps', 'bias_degps', 'bias_walk_degps_per_sqrt_s', 'quantum_degps')))
+    model = SensorModel(attitude, body_rate, values['measurement_delay_steps'], period_s,
+                        values['sensor_seed'])
+    return model if model.active else None
+
+
+def actuator_settings(values: dict) -> dict:
+    """ActuatorChain's keyword arguments beyond saturation and slew."""
+    stuck = np.array(values['actuator_stuck_time_s'])
+    return {'delay_steps': values['actuator_delay_steps'],
+            'bandwidth_hz': np.array(values['actuator_bandwidth_hz']),
+            'quantum_Nm': np.array(values['actuator_quantum_Nm']),
+            'effectiveness': np.array(values['actuator_effectiveness']),
+            'effectiveness_time_s': np.array(values['actuator_effectiveness_time_s']),
+            'stuck_time_s': np.where(stuck < 0.0, math.inf, stuck)}
+
+
 def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
     """Translate validated parameters into the pure plant model."""
     nominal = np.array(values['nominal_inertia_kgm2']).reshape(3, 3)
@@ -197,7 +276,9 @@ def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
         aerodynamic_forces=values['aerodynamic_forces'],
         aerodynamic_moments=values['aerodynamic_moments'],
         atmosphere=atmosphere_model, aerodynamics=aerodynamics,
-        atmosphere_top_m=ATMOSPHERE_TOP_M, kernel=values['kernel'])
+        atmosphere_top_m=ATMOSPHERE_TOP_M, kernel=values['kernel'],
+        actuator=actuator_settings(values),
+        sensors=sensor_model(values, 1.0 / values['control_rate_hz']))
     return PlantModel(config)
 
 

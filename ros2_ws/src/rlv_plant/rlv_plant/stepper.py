@@ -35,7 +35,7 @@ OK, WARN, ERROR = 0, 1, 2
 
 DEGRADED_STEP_PERIOD_S = 1e-4     # lockstep without a controller: step from a fast timer
 COUNTERS = ('steps', 'deadline_misses', 'rejected_nonfinite', 'rejected_absurd',
-            'rejected_wrong_frame',
+            'rejected_wrong_frame', 'torque_drops',
             'stale_or_duplicate', 'future_stamp', 'torque_commands_received',
             'guidance_commands_received', 'peers_lost', 'steps_without_controller',
             'steps_before_loss_acted')
@@ -86,6 +86,9 @@ class StepperConfig:
     max_abs_torque_Nm: float
     auxiliary_every_steps: int
     progress_period_s: float
+    torque_drop_probability: float = 0.0
+    torque_drop_policy: str = 'hold'
+    torque_drop_seed: int = 0
 
     @classmethod
     def from_values(cls, values: dict) -> 'StepperConfig':
@@ -128,6 +131,10 @@ class LockstepStepper:
         self.last_recorder_ack_step = -1
         self.pending_torque_Nm: np.ndarray | None = None     # realtime: arrived before the tick
         self.last_valid_torque_Nm = np.zeros(3)
+        self.held_command_Nm = np.zeros(3)       # what the last step commanded (drops hold it)
+        self.drops = (np.random.default_rng(config.torque_drop_seed)
+                      if config.torque_drop_probability > 0.0 and self.mode == 'lockstep'
+                      else None)
         self.last_guidance_stamp_ns = -1
         self.consecutive_misses = 0
         self.lost_roles: set[str] = set()
@@ -306,7 +313,12 @@ class LockstepStepper:
             self.counters['stale_or_duplicate'] += 1
             return
         torque = np.array((torque_x, torque_y, torque_z))
-        if not frame_ok:
+        if self.drops is not None and self.drops.random() < self.config.torque_drop_probability:
+            # Lost on the way (a drawn drop): the step still completes, not a lost peer.
+            self.counters['torque_drops'] += 1
+            torque = (np.zeros(3) if self.config.torque_drop_policy == 'zero'
+                      else self.held_command_Nm)
+        elif not frame_ok:
             self.counters['rejected_wrong_frame'] += 1
             torque = self.last_valid_torque_Nm
         elif not np.all(np.isfinite(torque)):
@@ -315,7 +327,9 @@ class LockstepStepper:
         elif np.max(np.abs(torque)) > self.config.max_abs_torque_Nm:
             self.counters['rejected_absurd'] += 1
             torque = self.last_valid_torque_Nm
-        self.last_valid_torque_Nm = torque
+        else:
+            self.last_valid_torque_Nm = torque
+        self.held_command_Nm = torque
         if self.mode == 'lockstep':
             self.complete_step(torque, now_s)
         else:
@@ -373,7 +387,7 @@ class LockstepStepper:
         self.awaiting_torque = False
         time_ns = self.step * self.period_ns
         time_s = time_ns * 1e-9
-        applied = self.model.applied_torque(commanded_Nm, self.period_s)
+        applied = self.model.applied_torque(commanded_Nm, self.period_s, time_s)
         disturbance = self.model.disturbance_torque(time_s)
         self.counters['steps'] = self.step + 1
         if self.step >= self.final_step:
