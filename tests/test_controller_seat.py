@@ -26,10 +26,13 @@ def client(fault: str = 'none', *extra: str) -> str:
     return f'{sys.executable} {CLIENT} --fault {fault} ' + ' '.join(extra)
 
 
+# A broken controller is found lost sooner than the default 10 s.
+IMPATIENT = {'peer_timeout_s': 2.0, 'startup_timeout_s': 15.0}
+
+
 def fly(tmp_path, command: str, *args: str, name: str = 'run', **scenario):
     """scripts/sil.sh with ``command`` in the seat, on a short scenario of its own."""
-    document = {'name': 'seat', 'duration_s': 1.0,
-                'plant': {'peer_timeout_s': 2.0, 'startup_timeout_s': 15.0}}
+    document = {'name': 'seat', 'duration_s': 1.0, 'plant': {}}
     document.update(scenario)
     path = tmp_path / f'{name}.yaml'
     path.write_text(yaml.safe_dump(document))
@@ -90,9 +93,8 @@ def test_a_contract_only_controller_flies_and_every_torque_is_recorded_bit_equal
 ])
 def test_a_controller_that_breaks_the_contract_ends_the_run_with_one_line(tmp_path, fault,
                                                                           code, expected):
-    scenario = {'plant': {'peer_timeout_s': 2.0, 'startup_timeout_s': 6.0}} if (
-        fault == 'best_effort') else {}
-    result, _ = fly(tmp_path, client(fault), **scenario)
+    plant = dict(IMPATIENT, startup_timeout_s=6.0) if fault == 'best_effort' else IMPATIENT
+    result, _ = fly(tmp_path, client(fault), plant=plant)
     assert result.returncode == code, result.stdout + result.stderr
     assert expected in failed_line(result)
     assert 'Traceback' not in result.stdout + result.stderr

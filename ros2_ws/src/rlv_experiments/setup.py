@@ -25,6 +25,7 @@ setup(
             'bench = rlv_experiments.bench:main',
             'law_study = rlv_experiments.law_study:main',
             'reproduce = rlv_experiments.reproduction:main',
+            'robustness = rlv_experiments.robustness:main',
         ],
     },
 )

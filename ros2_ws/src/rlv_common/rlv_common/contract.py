@@ -188,17 +188,27 @@ TOPOLOGY: dict[Topic, tuple[str, tuple[str, ...]]] = {
     TRUTH_BODY_RATE: (PLANT, (RECORDER,)),
     GUIDANCE_COMMAND: (GUIDANCE, (CONTROLLER, RECORDER, PLANT)),
     TORQUE_COMMAND: (CONTROLLER, (PLANT, RECORDER)),
-    # Peers read it to end after the recorder; our controller does too, but a controller
-    # under test need not (docs/interface.md), so no one waits for its reader.
-    RECORDER_ACK: (RECORDER, (PLANT, GUIDANCE)),
+    RECORDER_ACK: (RECORDER, (PLANT, GUIDANCE, CONTROLLER)),   # peers: to end after it
     **{topic: (CONTROLLER, (RECORDER,)) for topic in CONTROLLER_DIAGNOSTICS.values()},
 }
+
+
+# Readers a writer does not wait for at start-up: our controller reads the recorder's
+# acknowledgement to end after it, a controller under test need not (docs/interface.md).
+OPTIONAL_READERS = {RECORDER_ACK: (CONTROLLER,)}
 
 
 def expected_subscribers(topic: Topic, active_roles) -> int:
     """How many of the active roles subscribe to ``topic``."""
     _, subscribers = TOPOLOGY[topic]
     return sum(1 for role in subscribers if role in active_roles)
+
+
+def awaited_subscribers(topic: Topic, active_roles) -> int:
+    """How many readers of ``topic`` a writer waits for before it announces itself."""
+    optional = OPTIONAL_READERS.get(topic, ())
+    return sum(1 for role in TOPOLOGY[topic][1] if role in active_roles
+               and role not in optional)
 
 
 def publisher_role(topic: Topic) -> str:

@@ -43,7 +43,7 @@ class StartupGate:
         for topic, publisher in self.publishers.items():
             if topic not in contract.TOPOLOGY:
                 continue
-            needed = contract.expected_subscribers(topic, self.writer_waits_for)
+            needed = contract.awaited_subscribers(topic, self.writer_waits_for)
             have = publisher.get_subscription_count()
             if have < needed:
                 waiting.append(f'{publisher.topic_name} has {have}/{needed} subscribers')

@@ -12,6 +12,10 @@ always sent, whatever the period.
 
 from __future__ import annotations
 
+import time
+
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 
 from rlv_common import contract
@@ -51,6 +55,10 @@ PARAMETERS = PEER_PARAMETERS + (
 )
 
 
+# Past this (wall time from the first clock), the first command goes out anyway.
+READER_SETTLE_LIMIT_S = 5.0
+
+
 class GuidanceNode(LockstepPeer, Node):
     def __init__(self, **node_kwargs):
         super().__init__('guidance', **node_kwargs)
@@ -67,6 +75,10 @@ class GuidanceNode(LockstepPeer, Node):
         self.lead_steps = values['command_lead_steps']
         self.last_step_ns = round(values['duration_s'] * 1e9 / self.period_ns) * self.period_ns
         self.sent_ahead_ns: set[int] = set()     # stamps later than the last clock, sent
+        self.settled = False                     # every reader of the command matched
+        self.first_clock_wall_s = None
+        self.deferred_clock = None
+        self.deferred_timer = None
         self.command_publisher = self.create_publisher(
             contract.GUIDANCE_COMMAND.msg_type, contract.GUIDANCE_COMMAND.name,
             contract.GUIDANCE_COMMAND.qos)
@@ -82,6 +94,9 @@ class GuidanceNode(LockstepPeer, Node):
 
     def on_clock(self, data: bytes) -> None:
         self.note_plant_alive()
+        if not self.readers_settled():
+            self.deferred_clock = data          # published once every reader is matched
+            return
         time_ns = contract.CLOCK.codec.decode(data)
         if time_ns not in self.sent_ahead_ns:
             self.publish_command(time_ns)
@@ -91,6 +106,36 @@ class GuidanceNode(LockstepPeer, Node):
             if stamp_ns <= self.last_step_ns and stamp_ns not in self.sent_ahead_ns:
                 self.publish_command(stamp_ns)
                 self.sent_ahead_ns.add(stamp_ns)
+
+    def readers_settled(self) -> bool:
+        """Before the first command: every reader of the run (the plant, the controller,
+        a recorder in graph_roles) and every reader the graph shows is matched. Our readers
+        get the commands from the writer's history anyway; a controller on ROS default QoS
+        (volatile, docs/interface.md) would lose what was written before it matched."""
+        if self.settled:
+            return True
+        needed = max(contract.expected_subscribers(contract.GUIDANCE_COMMAND,
+                                                   self.peer_values['graph_roles']),
+                     len(self.get_subscriptions_info_by_topic(
+                         contract.GUIDANCE_COMMAND.name)))
+        waited_s = time.monotonic() - (self.first_clock_wall_s or time.monotonic())
+        if self.first_clock_wall_s is None:
+            self.first_clock_wall_s = time.monotonic()
+        if self.command_publisher.get_subscription_count() >= needed or (
+                waited_s > READER_SETTLE_LIMIT_S):
+            self.settled = True
+            if self.deferred_timer is not None:
+                self.deferred_timer.cancel()
+            return True
+        if self.deferred_timer is None:
+            self.deferred_timer = self.create_timer(   # wall time: sim time waits for us
+                0.005, self.publish_deferred, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        return False
+
+    def publish_deferred(self) -> None:
+        if self.deferred_clock is not None and self.readers_settled():
+            data, self.deferred_clock = self.deferred_clock, None
+            self.on_clock(data)
 
     def publish_command(self, stamp_ns: int) -> None:
         command = self.profile.command_at(stamp_ns * 1e-9)

@@ -34,6 +34,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from rlv_common import cdr, contract, status_file
+from rlv_common.controller_seat import SEAT_SETTLE_S
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK
 from rlv_common.messages import message_class
 from rlv_common.node_runtime import main_for
@@ -113,6 +114,26 @@ class Unsubscribed:
 
     def get_publisher_count(self) -> int:
         return 0
+
+
+class Settling:
+    """A volatile reader of a writer we did not make, matched for the gate only once it has
+    been matched for SEAT_SETTLE_S: what the writer sends before its own side of the match
+    completes is lost (no history), and the writer's side is not visible from here."""
+
+    def __init__(self, subscription):
+        self.subscription = subscription
+        self.topic_name = subscription.topic_name
+        self.matched_since_s = None
+
+    def get_publisher_count(self) -> int:
+        count = self.subscription.get_publisher_count()
+        if count < 1:
+            self.matched_since_s = None
+            return 0
+        if self.matched_since_s is None:
+            self.matched_since_s = time.monotonic()
+        return count if time.monotonic() - self.matched_since_s >= SEAT_SETTLE_S else 0
 
 
 
@@ -217,12 +238,14 @@ class RecorderNode(LockstepPeer, Node):
             offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic.name)]
             if not offered:
                 continue
+            qos = adapted_qos(offered)
             subscription = self.subscribe_polled(topic.msg_type, topic.name,
-                                                 self.make_callback(topic, record),
-                                                 adapted_qos(offered))
+                                                 self.make_callback(topic, record), qos)
             del self.awaiting_writers[topic]
             if topic in self.required_subscriptions:
-                self.required_subscriptions[topic] = subscription
+                self.required_subscriptions[topic] = (
+                    subscription if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                    else Settling(subscription))
         if not self.awaiting_writers and getattr(self, 'adoption_timer', None) is not None:
             self.adoption_timer.cancel()
 
