@@ -146,11 +146,11 @@ def commit_of_tree() -> str:
     return head + (' with uncommitted changes' if dirty else '')
 
 
-def render(results: dict, command: str, flown: int, duration_s: float) -> str:
+def render(results: dict, command: str, flown: int, duration_s: float, commit: str,
+           date: str) -> str:
     lines = [
         '# Robustness margins: non-ideal sensors and actuators on Case 2', '',
-        f'Made by `{command}` at commit {commit_of_tree()} on '
-        f'{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d} ({flown} runs of '
+        f'Made by `{command}` at commit {commit} on {date} ({flown} runs of '
         f'{duration_s:g} s, each through the whole graph: plant, guidance, controller, '
         f'recorder). One non-ideality at a time; everything else is the reference scenario '
         f'(J = 1.2 J0, the reference disturbance, |u| <= 3e5 N m). "Tracks" is '
@@ -174,7 +174,8 @@ def render(results: dict, command: str, flown: int, duration_s: float) -> str:
     for law, margin in results.items():
         cells = []
         for level in NOISE_LEVELS:
-            values = margin['oscillation_vs_noise'][level]
+            values = {float(key): value for key, value in
+                      margin['oscillation_vs_noise'].items()}[level]
             cells.append(' / '.join('—' if v is None else f'{v:.3g}' for v in values)
                          if values else '—')
         lines.append(f'| {law.upper()} | ' + ' | '.join(cells) + ' |')
@@ -196,13 +197,25 @@ def meaning(results: dict) -> str:
                      f"{text(cab['effectiveness'])} of its torque.")
     failing = [law.upper() for law, margin in results.items() if margin['delay_steps'] is None]
     if failing:
-        parts.append(f"{', '.join(failing)} do(es) not track Case 2 even with ideal sensors "
-                     f"and actuators (the torque limit: the paper's Case 1c point), so no "
+        parts.append(f"{' and '.join(failing)} {'does' if len(failing) == 1 else 'do'} not "
+                     f"track Case 2 even with ideal sensors and actuators (the torque limit "
+                     f"clips a law that does not know it: the paper's Case 1c point), so no "
                      f"margin exists to measure.")
-    parts.append('The finite-time and saturation claims are about the ideal loop; these '
-                 'margins are the bench\'s, not the paper\'s, and the oscillation grows with '
-                 'the noise as a sliding-mode law\'s switching terms and Levant differentiators '
-                 'make it.')
+    oscillation = {law: {float(level): max((v for v in values if v is not None), default=None)
+                         for level, values in margin['oscillation_vs_noise'].items()}
+                   for law, margin in results.items()}
+    cab_osc, bo_osc = oscillation.get('cabftsmc', {}), oscillation.get('bosmc', {})
+    if cab_osc.get(0.0) and cab_osc.get(1.0):
+        parts.append(f"The paper's smoothness claim does not survive the sensors: CABFTSMC's "
+                     f"steady torque oscillation (largest axis) grows from {cab_osc[0.0]:.3g} "
+                     f"N m without noise to {cab_osc[1.0]:.3g} N m at the nominal noise "
+                     f"({cab_osc[1.0] / cab_osc[0.0]:.0f}×)"
+                     + (f", {cab_osc[1.0] / bo_osc[0.0]:.0%} of BOSMC's noise-free chattering "
+                        f"({bo_osc[0.0]:.3g} N m), the paper's example of a chattering law: "
+                        f"the Levant differentiators and the switching terms turn measurement "
+                        f"noise into torque; it still tracks." if bo_osc.get(0.0) else '.'))
+    parts.append('The finite-time and saturation claims are about the ideal loop; the margins '
+                 'above are the bench\'s measurement, not a claim of the paper.')
     return ' '.join(parts)
 
 
@@ -212,24 +225,33 @@ def main(argv=None) -> int:
     parser.add_argument('--out', default=os.path.join('docs', 'robustness.md'))
     parser.add_argument('--laws', default=','.join(LAWS))
     parser.add_argument('--duration', type=float, default=20.0, metavar='S')
+    parser.add_argument('--render-only', action='store_true',
+                        help="rewrite the report from OUT's JSON (the runs it holds), flying "
+                             "nothing")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
-    laws = [law for law in args.laws.split(',') if law]
-    work_dir = tempfile.mkdtemp(prefix='robustness-')
-    flights = Flights(work_dir, args.duration, lambda line: print(line, flush=True))
-    try:
-        results = {law: margins(flights, law) for law in laws}
-    finally:
-        shutil.rmtree(work_dir, ignore_errors=True)
-    command = 'scripts/robustness.sh' + ('' if argv is None and len(sys.argv) == 1 else
-                                         ' ' + ' '.join(sys.argv[1:] if argv is None
-                                                        else argv))
+    json_path = os.path.splitext(args.out)[0] + '.json'
+    if args.render_only:
+        with open(json_path, encoding='utf-8') as handle:
+            saved = json.load(handle)
+    else:
+        laws = [law for law in args.laws.split(',') if law]
+        work_dir = tempfile.mkdtemp(prefix='robustness-')
+        flights = Flights(work_dir, args.duration, lambda line: print(line, flush=True))
+        try:
+            results = {law: margins(flights, law) for law in laws}
+        finally:
+            shutil.rmtree(work_dir, ignore_errors=True)
+        words = sys.argv[1:] if argv is None else list(argv)
+        saved = {'command': ' '.join(['scripts/robustness.sh', *words]),
+                 'commit': commit_of_tree(), 'duration_s': args.duration,
+                 'date': f'{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d}',
+                 'margins': results, 'runs': flights.flown}
+        with open(json_path, 'w', encoding='utf-8') as handle:
+            json.dump(saved, handle, indent=1, default=str)
     with open(args.out, 'w', encoding='utf-8') as handle:
-        handle.write(render(results, command, len(flights.flown), args.duration))
-    with open(os.path.splitext(args.out)[0] + '.json', 'w', encoding='utf-8') as handle:
-        json.dump({'margins': {law: {k: v for k, v in margin.items()}
-                               for law, margin in results.items()},
-                   'runs': flights.flown}, handle, indent=1, default=str)
-    print(f'robustness: wrote {args.out} ({len(flights.flown)} runs)', flush=True)
+        handle.write(render(saved['margins'], saved['command'], len(saved['runs']),
+                            saved['duration_s'], saved['commit'], saved['date']))
+    print(f'robustness: wrote {args.out} ({len(saved["runs"])} runs)', flush=True)
     return 0
 
 
