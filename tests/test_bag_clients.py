@@ -203,8 +203,8 @@ def test_foxglove_decodes_every_message(run_dir):
     assert decoded['profile'] == 'ros2'
     assert [record['name'] for record in decoded['metadata']] == ['rosbag2', 'rosbag2']
     published = published_counts(run_dir)
-    for topic, count in published.items():
-        assert decoded['counts'][topic] == count, topic
+    for topic, count in published.items():     # a topic never published has no message
+        assert decoded['counts'].get(topic, 0) == count, topic
     assert decoded['counts']['/rlv/controller/s1'] == STEPS
     assert decoded['first']['/rlv/attitude']['header']['frame_id'] == 'rlv/body_frd'
     assert decoded['first']['/clock']['clock'] == {'sec': 0, 'nanosec': 0}

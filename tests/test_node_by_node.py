@@ -113,8 +113,8 @@ def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
     published = {key.split(':', 1)[1]: value for key, value in status.items()
                  if key.startswith('published:')}
     assert published['/clock'] == 2001
-    for topic, count in published.items():
-        assert counts[topic] == count, topic
+    for topic, count in published.items():     # the truth topics: 0 without sensors
+        assert counts.get(topic, 0) == count, topic
     assert counts['/rlv/torque_command'] == counts['/rlv/guidance/command'] == 2001
 
 

@@ -81,7 +81,7 @@ def test_recorded_counts_from_the_statistics_equal_the_messages_read(recorded_ru
         counted[topic] = counted.get(topic, 0) + 1
     counts = published_and_recorded(str(recorded_run))
     assert {topic: recorded for topic, (_, recorded) in counts.items()} == {
-        topic: counted[topic] for topic in counts}
+        topic: counted.get(topic, 0) for topic in counts}    # truth topics: 0 without sensors
     summary = json.loads((recorded_run / 'summary.json').read_text())
     assert summary['messages'] == {topic: {'published': published, 'recorded': recorded}
                                    for topic, (published, recorded) in counts.items()}
