@@ -350,12 +350,17 @@ def process_ended(pid: int) -> bool:
 
 
 def node_reached_sim_time(pids: dict, role: str, status_dir: str, sim_time_s: float,
-                          deadline: float) -> bool:
+                          deadline: float, recorded_period_s: float | None = None) -> bool:
     """Wait until ``role``'s process is started (``pids`` filled by on_nodes) and the plant's
-    status shows ``sim_time_s``; False at ``deadline``."""
+    status shows ``sim_time_s`` -- stepped, or with ``recorded_period_s`` (the control period)
+    acknowledged as written by the recorder; False at ``deadline``."""
     from rlv_common import status_file
-    while role not in pids or (status_file.read(status_dir, 'plant') or {}).get(
-            'sim_time_s', -1.0) < sim_time_s:
+
+    def reached() -> float:
+        status = status_file.read(status_dir, 'plant') or {}
+        lag_s = status.get('recorder_lag_steps', 0) * (recorded_period_s or 0.0)
+        return status.get('sim_time_s', -1.0) - lag_s
+    while role not in pids or reached() < sim_time_s - 1e-9:
         if time.monotonic() > deadline:
             return False
         time.sleep(0.01)
@@ -458,7 +463,10 @@ def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatc
     pids, stopped = {}, threading.Event()
 
     def stop_the_plant_after_half_a_second():
-        if node_reached_sim_time(pids, 'plant', status_dir, 0.5, time.monotonic() + 60):
+        # A sample the plant has published may still be in its DDS writer when it stops:
+        # stop it once the recorder has acknowledged writing 0.5 s.
+        if node_reached_sim_time(pids, 'plant', status_dir, 0.5, time.monotonic() + 60,
+                                 recorded_period_s=1.0 / scenario.control_rate_hz):
             os.kill(pids['plant'], signal.SIGSTOP)
             stopped.set()
     stopper = threading.Thread(target=stop_the_plant_after_half_a_second, daemon=True)
