@@ -1,7 +1,7 @@
 """Control laws (rlv_controller.laws): interface, filters, finite-time behaviour and
 closed-loop targets on the reference scenario (docs/design.md sections 5-7). No ROS.
 
-The closed loop is rlv_experiments.closed_loop.simulate: the plant's pure model
+The closed loop is rlv_sil.direct_engine.simulate: the plant's pure model
 (rlv_plant.plant_model.PlantModel) exactly as the plant node uses it.
 """
 
@@ -22,8 +22,6 @@ for _package in ('rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller', 'r
     except ImportError:
         sys.path.insert(0, str(_SRC / _package))
 
-from rlv_experiments.closed_loop import simulate  # noqa: E402
-
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix  # noqa: E402
 from rlv_controller.laws import (  # noqa: E402
     DEFAULT_LAW,
@@ -40,6 +38,7 @@ from rlv_controller.laws.base import (  # noqa: E402
 )
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter  # noqa: E402
 from rlv_guidance.command_profile import transitions_profile  # noqa: E402
+from rlv_sil.direct_engine import simulate  # noqa: E402
 
 J0 = nominal_inertia_matrix()
 U_MAX = TORQUE_LIMIT_NM

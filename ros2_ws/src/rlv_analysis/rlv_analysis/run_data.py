@@ -102,12 +102,19 @@ def published_and_recorded(path: str, recover: bool = False, statuses=None
                                recover)[contract.PLANT_STATUS.name]
     if not statuses:
         raise RunDataError(f'{path}: the recording holds no plant status')
+    published = published_counts(statuses)
+    recorded = recorded_counts(path, published, recover)
+    return {topic: (count, recorded[topic]) for topic, count in published.items()}
+
+
+def published_counts(statuses) -> dict[str, int]:
+    """Messages published per topic, by the plant's final status (see
+    ``published_and_recorded``)."""
     values = {item.key: item.value for item in statuses[-1].values}
     published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
                  if key.startswith('published:')}
     published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
-    recorded = recorded_counts(path, published, recover)
-    return {topic: (count, recorded[topic]) for topic, count in published.items()}
+    return published
 
 
 def recorded_counts(path: str, topics, recover: bool = False) -> dict[str, int]:

@@ -13,7 +13,12 @@ import json
 import os
 
 from rlv_analysis.metrics import compute_metrics
-from rlv_analysis.run_data import find_mcap, published_and_recorded, series_digest
+from rlv_analysis.run_data import (
+    find_mcap,
+    published_and_recorded,
+    published_counts,
+    series_digest,
+)
 from rlv_common.files import write_atomic
 from rlv_common.run_settings import RunSettings
 
@@ -44,14 +49,21 @@ def metrics_of(series, settings: RunSettings) -> dict:
 
 
 def summarise(run_dir: str, settings: RunSettings, series, statuses: list,
-              timing: dict | None = None) -> dict:
+              timing: dict | None = None, engine: str = 'graph',
+              recorded: dict[str, int] | None = None) -> dict:
     """What summary.json holds: the settings, the plant's last word, metrics, digest,
     recorded against published messages; ``timing`` (wall, start-up, stepping) where the
-    runner measured it."""
+    runner measured it. ``recorded``: messages per topic of a run held in memory (the
+    direct engine without a bag); else they are counted in the run's MCAP."""
     final_message, values = status_values(statuses)
-    counts = published_and_recorded(run_dir, statuses=statuses)
+    if recorded is None:
+        counts = published_and_recorded(run_dir, statuses=statuses)
+    else:
+        counts = {topic: (published, recorded.get(topic, 0))
+                  for topic, published in published_counts(statuses).items()}
     summary = {
         **settings.summary_fields(),
+        'engine': engine,
         'plant_final_status': final_message,
         'plant_counters': plant_counters(values),
     }
@@ -64,7 +76,7 @@ def summarise(run_dir: str, settings: RunSettings, series, statuses: list,
                      for topic, (published, recorded) in counts.items()},
         'recorded_equals_published': all(published == recorded
                                          for published, recorded in counts.values()),
-        'mcap': find_mcap(run_dir),
+        'mcap': find_mcap(run_dir) if recorded is None else None,
     })
     return summary
 

@@ -79,6 +79,15 @@ def qos_profile_map(history: str, depth: int, reliability: str, durability: str,
             'avoid_ros_namespace_conventions': avoid_ros_namespace_conventions}
 
 
+def offered_qos_map(qos) -> dict:
+    """A publisher's QoS as the graph reports it, in rosbag2's spelling (enum names)."""
+    return qos_profile_map(
+        qos.history.name.lower(), qos.depth, qos.reliability.name.lower(),
+        qos.durability.name.lower(), qos.deadline.nanoseconds, qos.lifespan.nanoseconds,
+        qos.liveliness.name.lower(), qos.liveliness_lease_duration.nanoseconds,
+        bool(qos.avoid_ros_namespace_conventions))
+
+
 def bag_information(topics: list[dict], file_name: str, start_ns: int, duration_ns: int,
                     custom_data: dict[str, str], ros_distro: str) -> dict:
     """The BagMetadata map, key order as rosbag2's encoder. ``topics`` entries hold

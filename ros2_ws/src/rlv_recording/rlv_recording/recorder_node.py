@@ -45,7 +45,7 @@ from rlv_common.params import (
     reject_undeclared,
 )
 from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_recording import bag_format
+from rlv_recording.bag_format import offered_qos_map
 from rlv_recording.bag_writer import (
     COMPRESSIONS,
     DEFAULT_CHUNK_SIZE_BYTES,
@@ -141,15 +141,6 @@ def default_bag_dir() -> str:
     """``rlv_<UTC timestamp>`` in the working directory, as rosbag2's ``rosbag2_<time>``."""
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
     return os.path.abspath(f'rlv_{stamp}')
-
-
-def offered_qos_map(qos) -> dict:
-    """A publisher's QoS as the graph reports it, in rosbag2's spelling (enum names)."""
-    return bag_format.qos_profile_map(
-        qos.history.name.lower(), qos.depth, qos.reliability.name.lower(),
-        qos.durability.name.lower(), qos.deadline.nanoseconds, qos.lifespan.nanoseconds,
-        qos.liveliness.name.lower(), qos.liveliness_lease_duration.nanoseconds,
-        bool(qos.avoid_ros_namespace_conventions))
 
 
 class PolledCallbackGroup(CallbackGroup):

@@ -356,19 +356,28 @@ def summarise_run(run_dir: str, settings: RunSettings, wall_s: float,
     from rlv_analysis.run_data import iter_raw_messages, load_series
     from rlv_common import contract
     series, statuses = load_series(run_dir)
-    _, values = run_summary.status_values(statuses)
-    stepping_s = float(values.get('stepping_wall_s', 'nan'))
-    startup_s = float(values.get('startup_wall_s', 'nan'))
+    startup_s = None
     if launch_time_ns is not None:
         # Publish time is the plant's wall clock at the first /clock (log time is sim time).
         for _, first_clock in iter_raw_messages(run_dir, [contract.CLOCK.name]):
             startup_s = (first_clock.publish_time - launch_time_ns) * 1e-9
             break
-    sim_s = float(values.get('sim_time_s', 'nan'))
-    timing = {'wall_s': wall_s, 'startup_s': startup_s, 'stepping_s': stepping_s,
-              'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
-              'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')}
+    timing = run_timing(statuses, wall_s, startup_s)
     return run_summary.summarise(run_dir, settings, series, statuses, timing), series
+
+
+def run_timing(statuses: list, wall_s: float, startup_s: float | None = None) -> dict:
+    """summary.json's timing: wall, start-up (the plant's own figure unless measured from
+    the launch), stepping, real-time factors, from the plant's final status."""
+    from rlv_analysis import run_summary
+    _, values = run_summary.status_values(statuses)
+    stepping_s = float(values.get('stepping_wall_s', 'nan'))
+    if startup_s is None:
+        startup_s = float(values.get('startup_wall_s', 'nan'))
+    sim_s = float(values.get('sim_time_s', 'nan'))
+    return {'wall_s': wall_s, 'startup_s': startup_s, 'stepping_s': stepping_s,
+            'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
+            'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')}
 
 
 def default_run_dir(name: str) -> str:
@@ -397,7 +406,8 @@ def _write(path: str, write, log) -> None:
 def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto',
                  guidance_replay: str | None = None, recorder_params=(), report: bool = True,
                  composed: bool = False, on_start=None, on_nodes=None, on_progress=None,
-                 on_summary=None, log=None) -> RunOutcome:
+                 on_summary=None, log=None, engine: str = 'graph',
+                 record: bool = True) -> RunOutcome:
     """Fly ``scenario`` through the four-process graph (``composed``: one process) into
     ``run_dir``.
 
@@ -409,6 +419,12 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     a bad scenario or set-up (nothing started then); KeyboardInterrupt stops
     the graph cleanly and returns EXIT_INTERRUPTED.
     """
+    if engine == 'direct':
+        from rlv_sil.direct_engine import run_direct
+        return run_direct(scenario, run_dir, record=record, report=report,
+                          guidance_replay=guidance_replay, recorder_params=recorder_params,
+                          composed=composed, on_progress=on_progress, on_summary=on_summary,
+                          log=log)
     log = log or (lambda line: None)
     if os.path.exists(bag_directory(run_dir)):
         raise ConfigurationError(f'{run_dir} already holds a run; choose another output')
@@ -475,6 +491,15 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                 kind = FAILURE_INFRASTRUCTURE
     elif failure is None:
         failure, kind = 'nothing recorded', FAILURE_INFRASTRUCTURE
+    return conclude(run_dir, settings, failure, kind, interrupted, wall_s, summary, series,
+                    report=report, on_summary=on_summary, log=log)
+
+
+def conclude(run_dir: str, settings: RunSettings, failure: str | None, kind: str | None,
+             interrupted: bool, wall_s: float, summary: dict | None, series, *,
+             report: bool, on_summary=None, log=lambda line: None) -> RunOutcome:
+    """The end of every run, whichever engine flew it: the verdict into summary.json,
+    ``on_summary``, the report, FAILED beside the data of a failed run."""
     if summary is not None:
         summary['result'] = 'ok' if failure is None else f'failed: {failure}'
         summary['failure_kind'] = kind

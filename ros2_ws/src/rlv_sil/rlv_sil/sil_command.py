@@ -1,4 +1,5 @@
-"""``scripts/sil.sh``: run one scenario through the whole graph, as processes.
+"""``scripts/sil.sh``: run one scenario through the whole graph, as processes (or, with
+``--engine direct``, in the direct engine: ``rlv_sil.direct_engine``).
 
 The command line of ``rlv_sil.runner.run_scenario``: options override the
 scenario's values; a live progress line on a terminal, plain lines in a pipe;
@@ -65,6 +66,11 @@ def parse_args(argv):
     parser.add_argument('--composed', action='store_true',
                         help='run the four nodes in one process under one executor (as a '
                              'component container would; same topics and recording)')
+    parser.add_argument('--engine', choices=('graph', 'direct'), default='graph',
+                        help='graph (default): the four nodes as processes over ROS topics; '
+                             'direct: the same plant, stepping rules, guidance and law in one '
+                             'Python loop (model-in-the-loop), the same run directory and '
+                             'state digest, lockstep only')
     parser.add_argument('--no-report', action='store_true',
                         help='skip report.md and the figures (summary.json is always written)')
     args = parser.parse_args(argv)
@@ -192,9 +198,12 @@ def run(args) -> int:
               f'is held until {scenario.duration_s:g} s', flush=True)
     run_dir = args.out or default_run_dir(scenario.name)
     progress = Progress()
+    if args.engine == 'direct':
+        print(f'sil: scenario {scenario.name} -> {run_dir} (direct engine)', flush=True)
     outcome = run_scenario(
         scenario, run_dir, domain_id=args.domain_id, guidance_replay=args.guidance_replay,
         recorder_params=args.recorder_param, report=not args.no_report, composed=args.composed,
+        engine=args.engine,
         on_start=lambda domain: print(f'sil: scenario {scenario.name} -> {run_dir} '
                                       f'(ROS_DOMAIN_ID={domain})', flush=True),
         on_progress=progress.update,
