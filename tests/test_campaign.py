@@ -294,3 +294,134 @@ def test_run_task_keeps_a_bench_failure_out_of_the_results(tmp_path, monkeypatch
                                        'keep_recordings': 'all', 'stop_event': 'unused'})
     assert fields['status'] == 'infrastructure' and 'passed' not in fields
     assert fields['failure'].startswith('recorder exited')
+
+
+def test_a_direct_campaign_equals_the_graph_on_the_runs_both_flew(tmp_path):
+    """Two-tier: a direct campaign, its failed runs and the closest to failing confirmed
+    through the graph; the digests agree and the report shows both."""
+    out = tmp_path / 'direct'
+    # A tight limit: some runs fail, the rest are ranked by their margin.
+    spec = write_spec(tmp_path, runs=8, criteria={'max_error_after_deg': {
+        'after_s': 1.5, 'limit': 6.5}})
+    result = campaign(spec, '--out', str(out), '--engine', 'direct', '--confirm', '1',
+                      '--workers', '2', timeout=600)
+    assert result.returncode == 0, result.stderr
+    rows = rows_of(out)
+    assert sorted(rows) == list(range(8))
+    assert {row['engine'] for row in rows.values()} == {'direct'}
+    failed = [i for i, row in rows.items() if not row['passed']]
+    passed = sorted((row['margin.max_error_after_deg'], i) for i, row in rows.items()
+                    if row['passed'])
+    assert failed and passed
+    confirmed = sorted(i for i, row in rows.items() if 'confirm.state_digest' in row)
+    assert confirmed == sorted(failed + [passed[0][1]])
+    for i in confirmed:
+        assert rows[i]['confirm.digest_equal'], rows[i]
+        assert rows[i]['confirm.state_digest'] == rows[i]['state_digest']
+        assert rows[i]['confirm.passed'] == rows[i]['passed']
+    # MCAPs only where kept (direct default: failed runs), and every confirmation's.
+    for i, row in rows.items():
+        has_bag = os.path.isdir(out / 'runs' / f'{i:04d}' / 'bag')
+        assert has_bag == (not row['passed']), i
+    report = (out / 'campaign.md').read_text()
+    assert 'Confirmed through the graph' in report and 'engine direct' in report
+    assert f'{len(confirmed)} of {len(confirmed)} state digests equal' in report
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize('args, needle', [
+    (['--scheduler', 'tcp://10.1.2.3:8786'], 'plain tcp://'),
+    (['--scheduler', '192.168.0.5:8786'], 'plain tcp://'),
+    (['--scheduler', 'tcp://cluster.example.org:8786'], 'plain tcp://'),
+    (['--scheduler', 'tls://10.1.2.3:8786'], 'needs --tls-ca, --tls-cert and --tls-key'),
+    (['--scheduler', 'tls://10.1.2.3:8786', '--tls-ca', 'ca.pem', '--tls-cert', 'c.pem',
+      '--tls-key', 'k.pem'], 'TLS file not found'),
+    (['--scheduler', 'tcp://127.0.0.1:8786', '--tls-ca', 'ca.pem'], 'need a tls://'),
+    (['--tls-ca', 'ca.pem'], 'go with --scheduler'),
+    (['--scheduler', 'ucx://10.1.2.3:8786'], 'use tls://'),
+    (['--confirm', '3'], '--engine direct'),
+])
+def test_an_open_cluster_is_refused_before_any_connection(tmp_path, args, needle):
+    started = time.monotonic()
+    result = campaign(write_spec(tmp_path), '--out', str(tmp_path / 'out'), *args,
+                      cwd=str(tmp_path))
+    assert result.returncode == 2
+    assert needle in result.stderr
+    assert not (tmp_path / 'out').exists()
+    assert time.monotonic() - started < 20       # no connection was tried
+
+
+@pytest.mark.unit
+def test_tcp_on_loopback_or_with_insecure_is_allowed():
+    from argparse import Namespace
+
+    from rlv_experiments.campaign import scheduler_problem
+    base = dict(tls_ca=None, tls_cert=None, tls_key=None, insecure=False)
+    for address in ('tcp://127.0.0.1:8786', '127.0.0.1:8786', 'tcp://localhost:1',
+                    'tcp://[::1]:8786'):
+        assert scheduler_problem(Namespace(scheduler=address, **base)) is None, address
+    assert scheduler_problem(Namespace(scheduler='tcp://10.0.0.1:1',
+                                       **{**base, 'insecure': True})) is None
+
+
+def make_tls_files(directory) -> dict[str, str]:
+    """A self-signed CA and one certificate for 127.0.0.1 signed by it (openssl)."""
+    openssl = shutil.which('openssl')
+    if openssl is None:
+        pytest.skip('openssl is not installed: no certificates to test TLS with')
+    files = {name: str(directory / f'{name}.pem') for name in ('ca', 'ca_key', 'cert', 'key')}
+    run = lambda *args: subprocess.run([openssl, *args], check=True, capture_output=True)  # noqa: E731
+    run('req', '-x509', '-newkey', 'rsa:2048', '-nodes', '-days', '2', '-subj', '/CN=rlv-ca',
+        '-keyout', files['ca_key'], '-out', files['ca'])
+    request = str(directory / 'request.csr')
+    run('req', '-newkey', 'rsa:2048', '-nodes', '-subj', '/CN=127.0.0.1', '-keyout',
+        files['key'], '-out', request)
+    extensions = directory / 'san.cnf'
+    extensions.write_text('subjectAltName=IP:127.0.0.1\n')
+    run('x509', '-req', '-in', request, '-CA', files['ca'], '-CAkey', files['ca_key'],
+        '-CAcreateserial', '-days', '2', '-extfile', str(extensions), '-out', files['cert'])
+    return files
+
+
+def test_a_tls_campaign_on_loopback_completes(tmp_path):
+    """dask scheduler --protocol tls and a TLS worker as their own processes, the campaign
+    a TLS client of them with a self-signed CA; a client without certificates is refused."""
+    tls = make_tls_files(tmp_path)
+    tls_args = ['--tls-ca-file', tls['ca'], '--tls-cert', tls['cert'], '--tls-key', tls['key']]
+    dask = shutil.which('dask', path=os.path.dirname(sys.executable)) or shutil.which('dask')
+    scheduler_file = tmp_path / 'scheduler.json'
+    started = [subprocess.Popen([dask, 'scheduler', '--protocol', 'tls', '--host', '127.0.0.1',
+                                 '--port', '0', '--no-dashboard', '--scheduler-file',
+                                 str(scheduler_file), *tls_args],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists():
+            assert time.monotonic() < deadline
+            time.sleep(0.1)
+        time.sleep(0.2)
+        address = json.loads(scheduler_file.read_text())['address']
+        assert address.startswith('tls://127.0.0.1:')
+        started.append(subprocess.Popen(
+            [dask, 'worker', address, '--nthreads', '1', '--no-nanny', '--no-dashboard',
+             '--host', '127.0.0.1', *tls_args],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        out = tmp_path / 'out'
+        result = campaign(write_spec(tmp_path, runs=3), '--out', str(out), '--scheduler',
+                          address, '--engine', 'direct', '--tls-ca', tls['ca'], '--tls-cert',
+                          tls['cert'], '--tls-key', tls['key'], timeout=300)
+        assert result.returncode == 0, result.stderr
+        assert sorted(rows_of(out)) == [0, 1, 2]
+        assert 'campaign: 3/3 done' in result.stdout
+        plain = campaign(write_spec(tmp_path, runs=1), '--out', str(tmp_path / 'plain'),
+                         '--scheduler', address.replace('tls://', 'tcp://'), timeout=120)
+        assert plain.returncode != 0
+        assert not (tmp_path / 'plain' / 'rows' / '0000.json').exists()
+    finally:
+        for child in reversed(started):
+            if child.poll() is None:
+                child.terminate()
+                try:
+                    child.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    child.kill()

@@ -140,7 +140,9 @@ def write_campaign_report(out_dir: str) -> str:
     lines = [f"# Campaign {meta['name']}", '']
     if meta.get('description'):
         lines += [meta['description'], '']
+    engines = sorted({s.get('engine', 'graph') for s in sessions})
     lines += [f"Base scenario `{meta['base']}`, {meta['runs']} runs, seed {meta['seed']}, "
+              f"engine {' and '.join(engines)}, "
               f"sampling {meta['sampling']}; dispersed: "
               + ', '.join(f'`{p}`' for p in meta['dispersed']) + '.', '',
               'Criteria (all must hold for a pass): '
@@ -180,6 +182,22 @@ def write_campaign_report(out_dir: str) -> str:
                          f"{_format(table['max_error_after_8s_deg'][i])} | "
                          f"{_format(table['max_settling_time_s'][i])} | "
                          f"`{table['rerun'][i]}` |")
+        lines.append('')
+    confirmed = [i for i in range(count) if table.get('confirm.status', [None] * count)[i]]
+    if confirmed:
+        equal = sum(1 for i in confirmed if table['confirm.digest_equal'][i])
+        lines += ['## Confirmed through the graph', '',
+                  f'{len(confirmed)} runs (every failed run and the passed runs closest to '
+                  f'failing) flown again through the four-process graph: {equal} of '
+                  f'{len(confirmed)} state digests equal the direct engine\'s.', '',
+                  '| run | direct: passed | graph: status | graph: passed | direct digest | '
+                  'graph digest | equal |', '|---|---|---|---|---|---|---|']
+        for i in confirmed:
+            lines.append(f"| {table['run'][i]} | {table['passed'][i]} | "
+                         f"{table['confirm.status'][i]} | {table['confirm.passed'][i]} | "
+                         f"`{str(table['state_digest'][i])[:16]}` | "
+                         f"`{str(table['confirm.state_digest'][i])[:16]}` | "
+                         f"{table['confirm.digest_equal'][i]} |")
         lines.append('')
     if infrastructure:
         lines += ['## Infrastructure failures', '']

@@ -78,28 +78,51 @@ def _summary_error_after(metrics: dict, outside_maneuvers: bool) -> float:
     return float('nan') if any(v is None for v in values) else max(values)
 
 
-def evaluate(criteria: dict, metrics: dict, series: RunSeries | None = None) -> dict[str, bool]:
-    """criterion name -> passed, for one run's metrics (summary.json ``metrics``)."""
-    verdicts = {}
+def values_of(criteria: dict, metrics: dict, series: RunSeries | None = None
+              ) -> dict[str, float]:
+    """criterion name -> the run's value it judges (the worst channel or axis; nan or inf
+    where there is none: no sample after after_s, a channel that never settles)."""
+    values = {}
     for name, settings in criteria.items():
-        limit = settings['limit']
         if name == 'max_error_after_deg':
             if settings['after_s'] == TRACKING_START_S:
                 value = _summary_error_after(metrics, settings['outside_maneuvers'])
             else:
                 value = max_error_after_deg(series, settings['after_s'],
                                             settings['outside_maneuvers'])
-            passed = bool(value < limit)         # nan (no sample after after_s) fails
         elif name == 'settling_time_s':
             times = [metrics['channels'][c]['settling_time_s'] for c in CHANNELS]
-            passed = all(t is not None and t <= limit for t in times)
+            value = float('inf') if any(t is None for t in times) else max(times)
         elif name == 'saturation_time_s':
-            passed = all(t['time_in_saturation_s'] <= limit for t in metrics['torque'].values())
+            value = max(t['time_in_saturation_s'] for t in metrics['torque'].values())
         elif name == 'chattering_Nmps':
-            passed = all(t['total_variation_per_s_Nm'] <= limit
-                         for t in metrics['torque'].values())
+            value = max(t['total_variation_per_s_Nm'] for t in metrics['torque'].values())
         else:
-            passed = metrics['control_energy_N2m2s'] <= limit
-        verdicts[name] = passed
+            value = metrics['control_energy_N2m2s']
+        values[name] = float(value)
+    return values
+
+
+def evaluate(criteria: dict, metrics: dict, series: RunSeries | None = None) -> dict[str, bool]:
+    """criterion name -> passed, for one run's metrics (summary.json ``metrics``)."""
+    verdicts = {}
+    for name, value in values_of(criteria, metrics, series).items():
+        limit = criteria[name]['limit']
+        # The error bound is strict (nan: no sample after after_s, fails); the rest inclusive.
+        verdicts[name] = bool(value < limit if name == 'max_error_after_deg'
+                              else value <= limit)
     return verdicts
 
+
+def margins(criteria: dict, metrics: dict, series: RunSeries | None = None
+            ) -> dict[str, float]:
+    """criterion name -> (limit - value) / limit: how far from failing, as a fraction of the
+    limit (negative: failed by that much; -inf where the value is nan or inf)."""
+    result = {}
+    for name, value in values_of(criteria, metrics, series).items():
+        limit = criteria[name]['limit']
+        if not np.isfinite(value):
+            result[name] = float('-inf')
+        else:
+            result[name] = float((limit - value) / limit if limit > 0 else limit - value)
+    return result

@@ -5,12 +5,16 @@ four-process graph ``scripts/sil.sh`` runs (``runner.run_scenario``, its own
 locked ROS domain) and returns its row; the client writes each row
 atomically as ``DIR/rows/NNNN.json``, rebuilds ``DIR/results.parquet`` and,
 at the end, the report ``DIR/campaign.md`` (``rlv_analysis.campaign_report``).
-Default cluster: a ``LocalCluster`` of worker processes on 127.0.0.1 (one
-thread each, no dashboard); ``--scheduler tcp://HOST:PORT`` uses a cluster
-started with ``dask scheduler`` / ``dask worker``. docs/campaigns.md.
+With ``--engine direct`` each run flies in the direct engine
+(``rlv_sil.direct_engine``: same digest, row from memory, MCAP only where kept) and
+``--confirm K`` flies the failed runs and the K closest to failing again through the
+graph. Default cluster: a ``LocalCluster`` of worker processes on 127.0.0.1 (one
+thread each, no dashboard); ``--scheduler tls://HOST:PORT`` (or ``tcp://`` on loopback)
+uses a cluster started with ``dask scheduler`` / ``dask worker``. docs/campaigns.md.
 
 Exit codes: 0 every run completed (passed or not); 1 an infrastructure
-failure (a run without a result); 2 a bad spec or usage; 3 the pass rate is
+failure (a run without a result) or a confirmation whose digest differs from the
+direct one; 2 a bad spec or usage; 3 the pass rate is
 below ``--fail-under``; 130 interrupted (rows so far kept, ``--resume`` goes on).
 """
 
@@ -104,19 +108,31 @@ def _worker_name() -> str:
 
 def run_task(task: dict) -> dict:
     """One run on a Dask worker: its result fields (status ok/aborted/infrastructure or
-    interrupted, failure, metrics, verdicts, digest, counts, wall time, worker)."""
+    interrupted, failure, metrics, verdicts, margins, digest, counts, wall time, worker).
+
+    ``task['engine']`` direct: the run is held in memory and its row computed from it; its
+    MCAP is written only where recordings are kept (a failed run is flown again, recorded:
+    the engine is deterministic, so it is the same run)."""
     from rlv_sil.runner import run_scenario
     from rlv_sil.scenario import load_scenario
     run_dir = task['run_dir']
-    fields = {'worker': _worker_name(), 'status': 'infrastructure', 'failure': None}
+    engine = task.get('engine', 'graph')
+    fields = {'worker': _worker_name(), 'status': 'infrastructure', 'failure': None,
+              'engine': engine}
     stop = None
     try:
         _reset_run_dir(run_dir)
         scenario_file = os.path.join(run_dir, 'scenario.yaml')
         write_atomic(scenario_file, task['scenario_yaml'])
         stop = StopFlag(task['stop_event'])
-        outcome = run_scenario(load_scenario(scenario_file), run_dir, report=False,
-                               on_progress=stop.check)
+        scenario = load_scenario(scenario_file)
+        record = engine == 'graph' or task['keep_recordings'] == 'all'
+        outcome = run_scenario(scenario, run_dir, report=False, on_progress=stop.check,
+                               engine=engine, record=record)
+        if not record and outcome.summary is not None and not _passed(task, outcome):
+            _reset_run_dir(run_dir)
+            outcome = run_scenario(scenario, run_dir, report=False, on_progress=stop.check,
+                                   engine=engine, record=True)
     except Exception as error:  # noqa: BLE001 - no result: an infrastructure failure
         fields['failure'] = f'{type(error).__name__}: {error}'.splitlines()[0]
         return fields
@@ -136,19 +152,28 @@ def run_task(task: dict) -> dict:
     return fields
 
 
+def _passed(task: dict, outcome) -> bool:
+    from rlv_analysis import criteria as run_criteria
+    verdicts = run_criteria.evaluate(task['criteria'], outcome.summary['metrics'],
+                                     outcome.series)
+    return outcome.failure is None and all(verdicts.values())
+
+
 def _result_fields(task: dict, run_dir: str, outcome) -> dict:
     from rlv_analysis import criteria as run_criteria
     from rlv_analysis.campaign_report import metric_columns
     from rlv_analysis.run_data import bag_directory
     summary = outcome.summary
     verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], outcome.series)
+    margins = run_criteria.margins(task['criteria'], summary['metrics'], outcome.series)
     counts = summary['messages']
     status = 'ok' if outcome.failure is None else 'aborted'
     passed = status == 'ok' and all(verdicts.values())
-    if task['keep_recordings'] == 'failed' and passed:
+    if task['keep_recordings'] == 'failed' and passed and os.path.isdir(bag_directory(run_dir)):
         shutil.rmtree(bag_directory(run_dir))     # the whole bag: metadata.yaml too
     return {'status': status, 'failure': outcome.failure, 'passed': passed,
             **{f'pass.{name}': value for name, value in verdicts.items()},
+            **{f'margin.{name}': value for name, value in margins.items()},
             **metric_columns(summary['metrics']),
             'state_digest': summary['state_digest_sha256'],
             'recorded': sum(count['recorded'] for count in counts.values()),
@@ -198,8 +223,25 @@ def parse_args(argv):
                         help='local cluster: worker processes, one graph each (default: the '
                              'number of CPUs)')
     parser.add_argument('--scheduler', metavar='ADDRESS',
-                        help='use an existing Dask cluster (tcp://HOST:PORT) instead of a local '
-                             'one')
+                        help='use an existing Dask cluster instead of a local one: '
+                             'tls://HOST:PORT (with --tls-ca, --tls-cert, --tls-key); '
+                             'tcp:// only on a loopback address unless --insecure')
+    parser.add_argument('--tls-ca', metavar='FILE',
+                        help='CA certificate (PEM) that signed the cluster\'s certificates')
+    parser.add_argument('--tls-cert', metavar='FILE',
+                        help="this client's certificate (PEM), signed by the CA")
+    parser.add_argument('--tls-key', metavar='FILE', help="this client's private key (PEM)")
+    parser.add_argument('--insecure', action='store_true',
+                        help='allow tcp:// to a scheduler that is not on this host: anyone '
+                             'who reaches it can run code on the workers')
+    parser.add_argument('--engine', choices=('graph', 'direct'), default='graph',
+                        help='graph (default): every run through the four-process graph; '
+                             'direct: the direct engine (model-in-the-loop, the same digest, '
+                             'rows from memory, MCAPs only where kept)')
+    parser.add_argument('--confirm', type=int, metavar='K',
+                        help='with --engine direct: fly every failed run and the K passed '
+                             'runs closest to failing (by the first criterion\'s margin) again '
+                             'through the graph, into DIR/confirm/, and compare the digests')
     parser.add_argument('--out', metavar='DIR',
                         help='campaign directory (default: campaigns/<name>-<UTC timestamp>/)')
     parser.add_argument('--resume', action='store_true',
@@ -208,8 +250,13 @@ def parse_args(argv):
                         help='exit 3 when the pass rate (0..1) is below RATE')
     parser.add_argument('--keep-recordings', choices=campaign_spec.KEEP_RECORDINGS,
                         help="keep every run's MCAP (all) or only failed runs' (default: the "
-                             "spec's keep_recordings, else all)")
+                             "spec's keep_recordings, else all; with --engine direct, failed)")
     args = parser.parse_args(argv)
+    problem = scheduler_problem(args)
+    if problem:
+        parser.error(problem)
+    if args.confirm is not None and (args.engine != 'direct' or args.confirm < 0):
+        parser.error('--confirm K (K >= 0) confirms a direct campaign: add --engine direct')
     if args.workers is not None and args.workers < 1:
         parser.error('--workers must be >= 1')
     if args.workers is not None and args.scheduler:
@@ -220,6 +267,51 @@ def parse_args(argv):
     if args.resume and not args.out:
         parser.error('--resume needs --out DIR (the campaign to go on with)')
     return args
+
+
+def scheduler_problem(args) -> str | None:
+    """Why the cluster options may not be used (None: they may), decided before any
+    connection: a Dask scheduler runs whatever a client submits, so off this host it is
+    reached over TLS with certificates, never over plain tcp:// unless --insecure."""
+    import ipaddress
+    tls_files = (args.tls_ca, args.tls_cert, args.tls_key)
+    if not args.scheduler:
+        if any(tls_files) or args.insecure:
+            return '--tls-ca, --tls-cert, --tls-key and --insecure go with --scheduler'
+        return None
+    scheme, separator, rest = args.scheduler.partition('://')
+    if not separator:
+        scheme, rest = 'tcp', args.scheduler       # Dask's default protocol
+    host = rest.rsplit(':', 1)[0].strip('[]') if ':' in rest else rest
+    if scheme == 'tls':
+        if not all(tls_files):
+            return 'a tls:// scheduler needs --tls-ca, --tls-cert and --tls-key'
+        missing = [path for path in tls_files if not os.path.isfile(path)]
+        if missing:
+            return f'TLS file not found: {missing[0]}'
+        return None
+    if scheme != 'tcp':
+        return f'--scheduler {args.scheduler}: use tls://HOST:PORT (or tcp:// on loopback)'
+    if any(tls_files):
+        return '--tls-ca, --tls-cert and --tls-key need a tls:// scheduler address'
+    try:
+        loopback = host == 'localhost' or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = False
+    if not loopback and not args.insecure:
+        return (f'--scheduler {args.scheduler}: plain tcp:// to a host other than this one '
+                f'lets anyone who reaches it run code on the workers; use tls:// with '
+                f'--tls-ca/--tls-cert/--tls-key, or add --insecure')
+    return None
+
+
+def security_of(args):
+    """Dask's Security for a tls:// scheduler (None otherwise)."""
+    if not (args.scheduler or '').startswith('tls://'):
+        return None
+    from distributed.security import Security
+    return Security(tls_ca_file=args.tls_ca, tls_client_cert=args.tls_cert,
+                    tls_client_key=args.tls_key, require_encryption=True)
 
 
 def _identity(spec: campaign_spec.CampaignSpec) -> dict:
@@ -272,7 +364,7 @@ def start_cluster(args):
     from distributed import Client, LocalCluster
     if args.scheduler:
         try:
-            client = Client(args.scheduler, timeout='20s')
+            client = Client(args.scheduler, timeout='20s', security=security_of(args))
         except (OSError, TimeoutError) as error:
             raise ConnectionError(f'cannot reach the Dask scheduler {args.scheduler} '
                                   f'({error})') from None
@@ -291,13 +383,40 @@ def start_cluster(args):
 
 
 class Campaign:
-    def __init__(self, spec, out_dir: str, keep: str, rows: dict[int, dict]):
+    def __init__(self, spec, out_dir: str, keep: str, rows: dict[int, dict],
+                 engine: str = 'graph'):
         self.spec, self.out_dir, self.keep, self.rows = spec, out_dir, keep, rows
+        self.engine = engine
         self.samples = campaign_spec.sample(spec)
         self.stop_event = f'rlv-campaign-stop-{os.getpid()}-{time.time_ns()}'
 
-    def run_dir(self, index: int) -> str:
-        return os.path.join(self.out_dir, 'runs', f'{index:04d}')
+    def run_dir(self, index: int, confirming: bool = False) -> str:
+        return os.path.join(self.out_dir, 'confirm' if confirming else 'runs', f'{index:04d}')
+
+    def to_confirm(self, closest: int) -> list[int]:
+        """The runs a two-tier campaign flies again through the graph: every failed run
+        and the ``closest`` passed runs nearest to failing by the first criterion's
+        margin."""
+        first = f'margin.{next(iter(self.spec.criteria))}'
+        results = [row for row in self.rows.values() if row['status'] in RESULT_STATUSES]
+        failed = [row['run'] for row in results if not row['passed']]
+        passed = sorted((row for row in results if row['passed']),
+                        key=lambda row: (row.get(first, float('inf')), row['run']))
+        return sorted(failed + [row['run'] for row in passed[:closest]])
+
+    def record_confirmation(self, index: int, fields: dict) -> None:
+        """The graph's result beside the direct one in the run's row."""
+        row = dict(self.rows[index])
+        row.update({'confirm.status': fields.get('status'),
+                    'confirm.passed': fields.get('passed', False),
+                    'confirm.failure': fields.get('failure'),
+                    'confirm.state_digest': fields.get('state_digest'),
+                    'confirm.digest_equal': fields.get('state_digest') == row.get('state_digest')
+                    and fields.get('state_digest') is not None})
+        write_atomic(os.path.join(self.out_dir, 'rows', f'{index:04d}.json'),
+                     json.dumps(row, allow_nan=True))
+        self.rows[index] = row
+        write_results(self.out_dir, self.rows)
 
     def scenario_yaml(self, index: int) -> str:
         scenario = campaign_spec.apply_values(self.spec.base, self.samples[index],
@@ -326,21 +445,35 @@ class Campaign:
         passed = sum(1 for row in results if row['passed'])
         return len(results), passed, len(results) - passed
 
-    def run(self, client, progress: Progress) -> bool:
-        """Submit every unfinished run; True when it was interrupted."""
+    def run(self, client, progress: Progress, confirm: list[int] | None = None) -> bool:
+        """Submit every unfinished run (``confirm``: those runs through the graph, into
+        DIR/confirm/); True when it was interrupted."""
         from distributed import Event
         from distributed.client import FutureCancelledError
-        todo = [i for i in range(self.spec.runs)
-                if self.rows.get(i, {}).get('status') not in RESULT_STATUSES]
+        confirming = confirm is not None
+        todo = confirm if confirming else [
+            i for i in range(self.spec.runs)
+            if self.rows.get(i, {}).get('status') not in RESULT_STATUSES]
+        engine = 'graph' if confirming else self.engine
         futures, attempts = {}, {}
+
+        def tally() -> tuple[int, int, int]:
+            if not confirming:
+                return self.counts()
+            rows = [self.rows[i] for i in todo
+                    if self.rows[i].get('confirm.status') in RESULT_STATUSES]
+            passed = sum(1 for row in rows if row['confirm.passed'])
+            return len(rows), passed, len(rows) - passed
 
         def submit(index: int) -> None:
             attempts[index] = attempts.get(index, 0) + 1
-            task = {'run_dir': os.path.abspath(self.run_dir(index)),
+            task = {'run_dir': os.path.abspath(self.run_dir(index, confirming)),
                     'scenario_yaml': self.scenario_yaml(index), 'criteria': self.spec.criteria,
-                    'keep_recordings': self.keep, 'stop_event': self.stop_event}
+                    'keep_recordings': self.keep, 'stop_event': self.stop_event,
+                    'engine': engine}
+            phase = 'confirm' if confirming else 'run'
             futures[client.submit(run_task, task, pure=False,
-                                  key=f'{self.stop_event}-run-{index:04d}-{attempts[index]}')
+                                  key=f'{self.stop_event}-{phase}-{index:04d}-{attempts[index]}')
                     ] = index
         for index in todo:
             submit(index)
@@ -365,7 +498,10 @@ class Campaign:
                     if fields['status'] == 'interrupted':
                         continue
                     fields['attempts'] = attempts[index]
-                    self.record(index, fields)
+                    if confirming:
+                        self.record_confirmation(index, fields)
+                    else:
+                        self.record(index, fields)
                     if (fields['status'] == 'infrastructure' and not signals
                             and attempts[index] <= INFRASTRUCTURE_RETRIES):
                         print(f'\ncampaign: run {index}: no result ({fields["failure"]}); '
@@ -373,7 +509,7 @@ class Campaign:
                         submit(index)
                         continue
                     new_done += 1
-                done, passed, failed = self.counts()
+                done, passed, failed = tally()
                 progress.update(done, passed, failed, min(len(futures), threads), new_done)
                 if signals and not interrupted:
                     interrupted = True
@@ -389,7 +525,7 @@ class Campaign:
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
-        done, passed, failed = self.counts()
+        done, passed, failed = tally()
         progress.update(done, passed, failed, 0, new_done, final=True)
         return interrupted
 
@@ -399,7 +535,10 @@ def run(args) -> int:
     stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
     out_dir = args.out or os.path.join('campaigns', f'{spec.name}-{stamp}')
     rows = prepare(spec, out_dir, args.resume)
-    campaign = Campaign(spec, out_dir, args.keep_recordings or spec.keep_recordings, rows)
+    # A direct campaign is for many runs: it keeps the MCAPs of failed runs unless told.
+    keep = args.keep_recordings or (spec.keep_recordings if 'keep_recordings' in spec.raw
+                                    or args.engine == 'graph' else 'failed')
+    campaign = Campaign(spec, out_dir, keep, rows, args.engine)
     campaign.write_scenarios()
     started = time.monotonic()
     try:
@@ -414,12 +553,19 @@ def run(args) -> int:
     print(f'campaign: {spec.name}: {spec.runs} runs ({spec.runs - previous} to do) -> {out_dir} '
           f'on {args.scheduler or "a local cluster (127.0.0.1)"}, {workers_text}, '
           f'{sum(client.nthreads().values())} graphs at a time', flush=True)
+    confirm_s = 0.0
     try:
         interrupted = campaign.run(client, Progress(spec.runs))
         wall_s = time.monotonic() - started     # to the last result: closing is not the runs'
+        if args.confirm is not None and not interrupted:
+            confirm = campaign.to_confirm(args.confirm)
+            print(f'campaign: confirming {len(confirm)} runs through the graph', flush=True)
+            interrupted = campaign.run(client, Progress(len(confirm)), confirm=confirm)
+            confirm_s = time.monotonic() - started - wall_s
     finally:
         close()
     session = {'runs_done': campaign.counts()[0] - previous, 'wall_s': wall_s,
+               'engine': args.engine, 'confirm_wall_s': confirm_s,
                'cluster_start_s': cluster_s, 'workers': workers,
                'scheduler': args.scheduler or 'local', 'interrupted': interrupted,
                'finished_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
@@ -433,8 +579,18 @@ def run(args) -> int:
     print(f'campaign: {done}/{spec.runs} runs with a result, pass rate {rate:.3f}; this session '
           f'{session["runs_done"]} runs in {wall_s:.1f} s ({per_hour:.0f} runs/hour, '
           f'{workers_text}); report {report}', flush=True)
+    confirmed = [row for row in campaign.rows.values() if 'confirm.digest_equal' in row]
+    if confirmed:
+        equal = sum(1 for row in confirmed if row['confirm.digest_equal'])
+        print(f'campaign: confirmed through the graph: {equal} of {len(confirmed)} digests '
+              f'equal the direct ones', flush=True)
     if interrupted:
         return EXIT_INTERRUPTED
+    if confirmed and equal < len(confirmed):
+        print('campaign: the graph and the direct engine disagree on '
+              f'{len(confirmed) - equal} runs (confirm.digest_equal false in '
+              f'{os.path.join(out_dir, "results.parquet")})', file=sys.stderr)
+        return EXIT_FAILED
     if done < spec.runs:
         print(f'campaign: {spec.runs - done} runs without a result (infrastructure failure); '
               f'see the failure column of {os.path.join(out_dir, "results.parquet")}; '
