@@ -20,6 +20,7 @@ setup(
     entry_points={
         'console_scripts': [
             'campaign = rlv_experiments.campaign:main',
+            'engine_bench = rlv_experiments.engine_bench:main',
             'soak = rlv_experiments.soak:main',
             'repeat = rlv_experiments.repeat:main',
             'bench = rlv_experiments.bench:main',
