@@ -38,7 +38,8 @@ def runs_per_hour(spec: str, engine: str, runs: int, workers: int, work: str) ->
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='scripts/engine_bench.sh', description=__doc__)
-    parser.add_argument('--spec', default=DEFAULT_SPEC, help='campaign spec (default: %(default)s)')
+    parser.add_argument('--spec', default=DEFAULT_SPEC,
+                        help='campaign spec (default: %(default)s)')
     parser.add_argument('--workers', type=int, default=os.cpu_count() or 1,
                         help='worker processes of each local cluster (default: the CPUs)')
     parser.add_argument('--graph-runs', type=int, default=8, help='runs per graph campaign')
