@@ -60,6 +60,11 @@ def rows_of(out_dir) -> dict[int, dict]:
     ({'runs': 0}, 'runs'),
     ({'criteria': {'settling_time_s': {}}}, 'criteria.settling_time_s'),
     ({'duration_s': -1}, 'duration_s'),
+    # The default criterion judges after 8 s: a 4 s run cannot be judged by it.
+    ({'duration_s': 4.0, 'criteria': None}, 'criteria.max_error_after_deg'),
+    ({'criteria': {'max_error_after_deg': {'after_s': 2.0, 'limit': 1.0}}},
+     'criteria.max_error_after_deg'),
+    ({'dispersions': {'duration_s': {'uniform': [1.0, 3.0]}}}, 'criteria.max_error_after_deg'),
 ])
 def test_bad_spec_names_the_key(tmp_path, changes, key):
     with pytest.raises(ConfigurationError) as error:
@@ -313,6 +318,8 @@ def test_a_direct_campaign_equals_the_graph_on_the_runs_both_flew(tmp_path):
     passed = sorted((row['margin.max_error_after_deg'], i) for i, row in rows.items()
                     if row['passed'])
     assert failed and passed
+    for i in failed:        # a failed criterion carries its value and its limit
+        assert rows[i]['value.max_error_after_deg'] >= rows[i]['limit.max_error_after_deg'] == 6.5
     confirmed = sorted(i for i, row in rows.items() if 'confirm.state_digest' in row)
     assert confirmed == sorted(failed + [passed[0][1]])
     for i in confirmed:
@@ -326,6 +333,8 @@ def test_a_direct_campaign_equals_the_graph_on_the_runs_both_flew(tmp_path):
     report = (out / 'campaign.md').read_text()
     assert 'Confirmed through the graph' in report and 'engine direct' in report
     assert f'{len(confirmed)} of {len(confirmed)} state digests equal' in report
+    value = rows[failed[0]]['value.max_error_after_deg']
+    assert f'max_error_after_deg {value:.4g} / 6.5' in report
 
 
 @pytest.mark.unit

@@ -120,6 +120,17 @@ def _format(value) -> str:
     return f'{value:.4g}' if isinstance(value, float) else str(value)
 
 
+def failed_criteria(table: dict, criteria: dict, index: int) -> str:
+    """The criteria run ``index`` failed, each with its value and limit ('—': none)."""
+    failed = [f"{name} {_format(table[f'value.{name}'][index])} / "
+              f"{_format(table[f'limit.{name}'][index])}"
+              for name in criteria if table.get(f'pass.{name}', [True] * (index + 1))[index]
+              is False and f'value.{name}' in table]
+    if table['status'][index] == 'aborted':
+        failed.insert(0, 'aborted')
+    return '; '.join(failed) or '—'
+
+
 def write_campaign_report(out_dir: str) -> str:
     """Write DIR/campaign.md and DIR/figures/*.png; return the report's path."""
     with open(os.path.join(out_dir, 'campaign.json'), encoding='utf-8') as handle:
@@ -175,10 +186,12 @@ def write_campaign_report(out_dir: str) -> str:
         worst = sorted(results, key=lambda i: (table['passed'][i], -np.nan_to_num(
             _values(table, 'max_error_after_8s_deg', [i])[0], nan=np.inf)))[:WORST_RUNS]
         lines += ['## Worst runs', '', 'Ordered failed first, then by max |e| after 8 s.', '',
-                  '| run | status | passed | max abs e after 8 s [deg] | slowest settling [s] | '
-                  'rerun |', '|---|---|---|---|---|---|']
+                  '| run | status | passed | failed criteria (value / limit) | '
+                  'max abs e after 8 s [deg] | slowest settling [s] | rerun |',
+                  '|---|---|---|---|---|---|---|']
         for i in worst:
             lines.append(f"| {table['run'][i]} | {status[i]} | {table['passed'][i]} | "
+                         f"{failed_criteria(table, meta['criteria'], i)} | "
                          f"{_format(table['max_error_after_8s_deg'][i])} | "
                          f"{_format(table['max_settling_time_s'][i])} | "
                          f"`{table['rerun'][i]}` |")

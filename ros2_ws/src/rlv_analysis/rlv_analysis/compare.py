@@ -8,6 +8,10 @@ prints a Markdown table, and writes DIR/compare.md and DIR/compare.png
 DIR defaults to ./compare-<UTC timestamp>/.
 
 Exit codes: 0 written; 1 a run cannot be read (one line on stderr); 2 bad usage.
+
+``scripts/compare.sh RUN --baseline BASE [--tolerances FILE] [--junit FILE]`` is the
+golden-run comparison instead (:mod:`rlv_analysis.golden`): exit 0 within tolerance, 1 with
+one line naming the first violation, 2 bad usage or runs that cannot be compared.
 """
 
 from __future__ import annotations
@@ -168,14 +172,50 @@ def parse_args(argv):
                         help='output directory (default: ./compare-<UTC timestamp>/)')
     parser.add_argument('--label', action='append', metavar='TEXT',
                         help='label of the n-th run (repeat; default: controller and scenario)')
+    parser.add_argument('--baseline', metavar='BASE',
+                        help='golden-run comparison of the one RUN_DIR against the run BASE: '
+                             'every recorded signal within tolerance, sample by sample (exit '
+                             '0), or the first violation on one line (exit 1)')
+    parser.add_argument('--tolerances', metavar='FILE',
+                        help='with --baseline: YAML of signal -> {abs: A, rel: R} over the '
+                             'defaults (within when |run - base| <= A + R |base|)')
+    parser.add_argument('--junit', metavar='FILE',
+                        help='with --baseline: a JUnit XML file, one test case per signal and '
+                             'axis')
     args = parser.parse_args(argv)
+    if args.baseline is None and (args.tolerances or args.junit):
+        parser.error('--tolerances and --junit go with --baseline BASE')
+    if args.baseline is not None and len(args.runs) != 1:
+        parser.error(f'--baseline compares one run against it, got {len(args.runs)}')
     if args.label and len(args.label) > len(args.runs):
         parser.error(f'{len(args.label)} --label for {len(args.runs)} runs')
     return args
 
 
+def golden_main(args) -> int:
+    from rlv_analysis import golden
+    from rlv_common.params import ConfigurationError
+    try:
+        tolerances = golden.load_tolerances(args.tolerances)
+        result = golden.golden_compare(args.runs[0], args.baseline, tolerances,
+                                       args.out or default_out_dir(), args.junit)
+    except (ConfigurationError, golden.NotComparable, RunDataError, OSError) as error:
+        print(f'compare: error: {error}', file=sys.stderr)
+        return EXIT_USAGE
+    if result['first'] is not None:
+        print(f"compare: outside tolerance: {result['first'].line(tolerances)} "
+              f"({len(result['violations'])} signals or axes outside; {result['markdown']})",
+              file=sys.stderr)
+        return EXIT_FAILED
+    print(f"compare: within tolerance: {result['samples']} samples of "
+          f"{len(golden.SIGNALS)} signals; wrote {result['markdown']} and {result['figure']}")
+    return EXIT_OK
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.baseline is not None:
+        return golden_main(args)
     try:
         result = compare(args.runs, args.out, args.label)
     except (RunDataError, OSError) as error:

@@ -166,6 +166,7 @@ def _result_fields(task: dict, run_dir: str, outcome) -> dict:
     summary = outcome.summary
     verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], outcome.series)
     margins = run_criteria.margins(task['criteria'], summary['metrics'], outcome.series)
+    values = run_criteria.values_of(task['criteria'], summary['metrics'], outcome.series)
     counts = summary['messages']
     status = 'ok' if outcome.failure is None else 'aborted'
     passed = status == 'ok' and all(verdicts.values())
@@ -174,6 +175,9 @@ def _result_fields(task: dict, run_dir: str, outcome) -> dict:
     return {'status': status, 'failure': outcome.failure, 'passed': passed,
             **{f'pass.{name}': value for name, value in verdicts.items()},
             **{f'margin.{name}': value for name, value in margins.items()},
+            **{f'value.{name}': value for name, value in values.items()},
+            **{f'limit.{name}': settings['limit']
+               for name, settings in task['criteria'].items()},
             **metric_columns(summary['metrics']),
             'state_digest': summary['state_digest_sha256'],
             'recorded': sum(count['recorded'] for count in counts.values()),

@@ -21,7 +21,6 @@ from __future__ import annotations
 import copy
 import math
 import os
-import re
 import zlib
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
@@ -29,6 +28,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
+from rlv_common import yaml_documents
 from rlv_common.params import (
     DOUBLE_ARRAY,
     ConfigurationError,
@@ -379,25 +379,27 @@ def parse_spec(data, source: str = '<spec>', runs: int | None = None) -> Campaig
         raise ConfigurationError(f'name: letters, digits, - and _ only, got {name!r}')
     spec = CampaignSpec(name, base, runs, seed, sampling, dispersions, criteria, keep,
                         str(data.get('description', '')), source, copy.deepcopy(data))
-    sample(spec)     # an out-of-range draw is a bad spec, found before any run
+    samples = sample(spec)     # an out-of-range draw is a bad spec, found before any run
+    durations = [values['duration_s'] for values in samples if 'duration_s' in values]
+    check_criteria_windows(criteria, min(durations) if durations else base.duration_s)
     return spec
 
 
-class _SpecLoader(yaml.SafeLoader):
-    """YAML 1.2 floats: 5.0e3 and 1e-3 are numbers (YAML 1.1 reads them as strings)."""
-
-
-_SpecLoader.add_implicit_resolver(
-    'tag:yaml.org,2002:float',
-    re.compile(r'^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?|\.[0-9_]+(?:[eE][-+]?'
-               r'[0-9]+)?|[0-9][0-9_]*[eE][-+]?[0-9]+|\.inf|\.Inf|\.INF|\.nan|\.NaN|\.NAN)$'),
-    list('-+0123456789.'))
+def check_criteria_windows(criteria: dict, duration_s: float) -> None:
+    """A criterion that cannot judge the runs is a spec error: its window after ``after_s``
+    must lie inside the (shortest) run."""
+    for name, settings in criteria.items():
+        after_s = settings.get('after_s')
+        if after_s is not None and after_s >= duration_s:
+            raise ConfigurationError(
+                f'criteria.{name}: its window (after {after_s:g} s) lies outside the runs, '
+                f'which are {duration_s:g} s long: lower after_s or lengthen duration_s')
 
 
 def load_spec(path: str, runs: int | None = None) -> CampaignSpec:
     try:
         with open(path, encoding='utf-8') as handle:
-            data = yaml.load(handle, Loader=_SpecLoader)  # noqa: S506 - a SafeLoader subclass
+            data = yaml_documents.load(handle)
     except FileNotFoundError:
         raise ConfigurationError(f'{path}: campaign spec not found') from None
     except yaml.YAMLError as error:
