@@ -20,6 +20,7 @@ from rlv_analysis.report_figures import FIGURE_DPI, pyplot
 
 WILSON_Z_95 = 1.959963984540054
 WORST_RUNS = 5
+COMPARISON_FILE = 'comparison.json'   # a paired comparison against a baseline campaign
 # Key metrics of the figures: column -> (label, how it is made from the per-channel columns).
 KEY_METRICS = {
     'max_error_after_8s_deg': 'max |e| after 8 s over channels [deg]',
@@ -169,6 +170,14 @@ def write_campaign_report(out_dir: str) -> str:
     if 'recorded_equals_published' in table:
         lossless = sum(1 for i in results if table['recorded_equals_published'][i])
         lines.append(f'- recorded = published in {lossless} of {len(results)} runs')
+    for session in sessions:
+        stopped = session.get('stopped_early')
+        if stopped:
+            lines.append(f"- stopped early: the pass rate's 95 % interval reached a half-width "
+                         f"of {stopped['halfwidth']:.3f} (target {stopped['until_halfwidth']:g}) "
+                         f"after the first {stopped['runs']} runs of {meta['runs']} "
+                         f"({stopped['passed']} passed); the runs under way then finished, and "
+                         f"the result above is over the {len(results)} runs done")
     lines += [f'- wall time {wall_s:.1f} s over {len(sessions)} session(s), {done} runs: '
               f'{done * 3600.0 / wall_s if wall_s > 0 else 0.0:.0f} runs per hour '
               f'(workers: {", ".join(str(s["workers"]) for s in sessions)})', '']
@@ -196,6 +205,11 @@ def write_campaign_report(out_dir: str) -> str:
                          f"{_format(table['max_settling_time_s'][i])} | "
                          f"`{table['rerun'][i]}` |")
         lines.append('')
+    comparison_path = os.path.join(out_dir, COMPARISON_FILE)
+    if os.path.exists(comparison_path):
+        from rlv_analysis.campaign_compare import render_section
+        with open(comparison_path, encoding='utf-8') as handle:
+            lines += render_section(json.load(handle))
     confirmed = [i for i in range(count) if table.get('confirm.status', [None] * count)[i]]
     if confirmed:
         equal = sum(1 for i in confirmed if table['confirm.digest_equal'][i])

@@ -6,4 +6,5 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2          # bad options, scenario, spec or parameters: nothing was flown
 EXIT_FAIL_UNDER = 3     # a campaign whose pass rate is below --fail-under
+EXIT_WORSE = 4          # a campaign worse than its baseline (paired comparison)
 EXIT_INTERRUPTED = 130  # Ctrl-C or SIGTERM (128 + SIGINT, the shell's convention)

@@ -14,8 +14,9 @@ uses a cluster started with ``dask scheduler`` / ``dask worker``. docs/campaigns
 
 Exit codes: 0 every run completed (passed or not); 1 an infrastructure
 failure (a run without a result) or a confirmation whose digest differs from the
-direct one; 2 a bad spec or usage; 3 the pass rate is
-below ``--fail-under``; 130 interrupted (rows so far kept, ``--resume`` goes on).
+direct one; 2 a bad spec or usage, or campaigns that cannot be paired; 3 the pass rate is
+below ``--fail-under``; 4 worse than ``--baseline`` (or ``--compare``: the candidate
+worse than the baseline); 130 interrupted (rows so far kept, ``--resume`` goes on).
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ from rlv_common.exit_codes import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
+    EXIT_USAGE,
+    EXIT_WORSE,
 )
 from rlv_common.files import replaced_atomically, write_atomic
 from rlv_common.params import ConfigurationError
@@ -220,7 +223,17 @@ def parse_args(argv):
         description='Run a Monte Carlo campaign of SIL runs (dispersions through the whole graph) '
                     'on Dask; write DIR/results.parquet and the report DIR/campaign.md. '
                     'Format of SPEC: docs/campaigns.md.')
-    parser.add_argument('spec', metavar='SPEC', help='campaign spec (YAML)')
+    parser.add_argument('spec', metavar='SPEC', nargs='?', help='campaign spec (YAML)')
+    parser.add_argument('--compare', nargs=2, metavar=('BASE_DIR', 'CAND_DIR'),
+                        help='no run: compare two campaigns of one spec, paired run by run '
+                             '(exit 0 not worse, 4 worse, 2 unpaired dispersions)')
+    parser.add_argument('--baseline', metavar='BASE_DIR',
+                        help='run SPEC as the candidate, then compare it with this baseline '
+                             'campaign, paired run by run (exit 4 if worse)')
+    parser.add_argument('--margin', type=float, default=0.05, metavar='M',
+                        help='with --compare/--baseline: worse means worse beyond M at 95 %% - '
+                             'the pass rate by more than M, a key metric by more than M x its '
+                             'baseline mean (default: %(default)s)')
     parser.add_argument('--runs', type=int, metavar='N',
                         help="number of runs (default: the spec's)")
     parser.add_argument('--workers', type=int, metavar='N',
@@ -250,12 +263,26 @@ def parse_args(argv):
                         help='campaign directory (default: campaigns/<name>-<UTC timestamp>/)')
     parser.add_argument('--resume', action='store_true',
                         help='go on with the campaign in --out: skip finished runs, redo the rest')
+    parser.add_argument('--until-halfwidth', type=float, metavar='W',
+                        help="stop once the 95 %% Wilson interval of the pass rate has a "
+                             "half-width <= W (runs in the spec's order: the runs done are the "
+                             "first ones); --fail-under then judges the runs done")
+    parser.add_argument('--junit', metavar='FILE',
+                        help='write a JUnit XML file: one test case per run (failed criteria '
+                             'as failures, runs without a result as errors)')
     parser.add_argument('--fail-under', type=float, metavar='RATE',
                         help='exit 3 when the pass rate (0..1) is below RATE')
     parser.add_argument('--keep-recordings', choices=campaign_spec.KEEP_RECORDINGS,
                         help="keep every run's MCAP (all) or only failed runs' (default: the "
                              "spec's keep_recordings, else all; with --engine direct, failed)")
     args = parser.parse_args(argv)
+    if args.compare and (args.spec or args.baseline):
+        parser.error('--compare BASE_DIR CAND_DIR compares two finished campaigns: no SPEC, '
+                     'no --baseline')
+    if not args.compare and not args.spec:
+        parser.error('a campaign SPEC is required (or --compare BASE_DIR CAND_DIR)')
+    if not 0.0 <= args.margin < 1.0:
+        parser.error('--margin is a fraction in [0, 1)')
     problem = scheduler_problem(args)
     if problem:
         parser.error(problem)
@@ -266,6 +293,8 @@ def parse_args(argv):
     if args.workers is not None and args.scheduler:
         parser.error('--workers sizes the local cluster; with --scheduler start the workers '
                      'you want with dask worker')
+    if args.until_halfwidth is not None and not 0.0 < args.until_halfwidth < 0.5:
+        parser.error('--until-halfwidth is a half-width in (0, 0.5)')
     if args.fail_under is not None and not 0.0 <= args.fail_under <= 1.0:
         parser.error('--fail-under is a pass rate in [0, 1]')
     if args.resume and not args.out:
@@ -391,11 +420,30 @@ class Campaign:
                  engine: str = 'graph'):
         self.spec, self.out_dir, self.keep, self.rows = spec, out_dir, keep, rows
         self.engine = engine
+        self.until_halfwidth: float | None = None    # adaptive stopping (--until-halfwidth)
+        self.stopped_early: dict | None = None
         self.samples = campaign_spec.sample(spec)
         self.stop_event = f'rlv-campaign-stop-{os.getpid()}-{time.time_ns()}'
 
     def run_dir(self, index: int, confirming: bool = False) -> str:
         return os.path.join(self.out_dir, 'confirm' if confirming else 'runs', f'{index:04d}')
+
+    def halfwidth_reached(self) -> dict | None:
+        """Over the first runs of the spec that all have a result (a prefix: the runs done
+        stay the first ones), is the Wilson interval's half-width at most the target?"""
+        from rlv_analysis.campaign_report import wilson_interval
+        prefix = 0
+        while self.rows.get(prefix, {}).get('status') in RESULT_STATUSES:
+            prefix += 1
+        if prefix == 0:
+            return None
+        passed = sum(1 for index in range(prefix) if self.rows[index]['passed'])
+        low, high = wilson_interval(passed, prefix)
+        halfwidth = (high - low) / 2.0
+        if halfwidth > self.until_halfwidth:
+            return None
+        return {'runs': prefix, 'passed': passed, 'halfwidth': halfwidth,
+                'until_halfwidth': self.until_halfwidth}
 
     def to_confirm(self, closest: int) -> list[int]:
         """The runs a two-tier campaign flies again through the graph: every failed run
@@ -479,9 +527,15 @@ class Campaign:
             futures[client.submit(run_task, task, pure=False,
                                   key=f'{self.stop_event}-{phase}-{index:04d}-{attempts[index]}')
                     ] = index
-        for index in todo:
-            submit(index)
         threads = max(1, sum(client.nthreads().values()))
+        queue = list(todo)
+        # Adaptive stopping submits in order, a few ahead: what is done is a prefix.
+        window = threads + 1 if self.until_halfwidth is not None and not confirming else None
+
+        def refill() -> None:
+            while queue and (window is None or len(futures) < window):
+                submit(queue.pop(0))
+        refill()
         interrupted, stop_deadline, new_done = False, None, 0
         # Ctrl-C / SIGTERM only set a flag: a KeyboardInterrupt raised inside a Dask
         # callback would be swallowed there, and the campaign would run on.
@@ -513,9 +567,20 @@ class Campaign:
                         submit(index)
                         continue
                     new_done += 1
+                if window is not None and self.stopped_early is None:
+                    self.stopped_early = self.halfwidth_reached()
+                    if self.stopped_early is not None:
+                        queue.clear()
+                        print(f"\ncampaign: stopping early: the pass rate's 95 % interval "
+                              f"half-width is {self.stopped_early['halfwidth']:.3f} <= "
+                              f"{self.until_halfwidth:g} after {self.stopped_early['runs']} "
+                              f'runs; the runs under way finish', file=sys.stderr, flush=True)
+                if not signals:
+                    refill()
                 done, passed, failed = tally()
                 progress.update(done, passed, failed, min(len(futures), threads), new_done)
                 if signals and not interrupted:
+                    queue.clear()
                     interrupted = True
                     print('\ncampaign: stopping: running graphs are stopped, results so far '
                           'kept (--resume goes on)', file=sys.stderr, flush=True)
@@ -534,15 +599,60 @@ class Campaign:
         return interrupted
 
 
+def compare_with_baseline(base_dir: str, candidate_dir: str, margin: float) -> int:
+    """The paired verdict, printed and written into the candidate's campaign.md (its
+    comparison.json); EXIT_WORSE, EXIT_OK, or EXIT_USAGE for unpaired campaigns."""
+    from rlv_analysis.campaign_compare import UnpairedError, compare_campaigns
+    from rlv_analysis.campaign_report import COMPARISON_FILE, write_campaign_report
+    try:
+        result = compare_campaigns(base_dir, candidate_dir, margin)
+    except (UnpairedError, OSError) as error:
+        print(f'campaign: error: cannot compare: {error}', file=sys.stderr)
+        return EXIT_USAGE
+    write_atomic(os.path.join(candidate_dir, COMPARISON_FILE),
+                 json.dumps(result, indent=2, allow_nan=True))
+    report = write_campaign_report(candidate_dir)
+    rate = result['pass_rate']
+    worse = [row['label'] for row in result['metrics'] if row['worse']]
+    print(f"campaign: against {base_dir}: {'WORSE' if result['worse'] else 'not worse'} over "
+          f"{result['pairs']} paired runs; pass rate {rate['base_rate']:.3f} -> "
+          f"{rate['candidate_rate']:.3f} (McNemar p = {rate['p_value']:.3g})"
+          + (f"; worse: {', '.join(worse)}" if worse else '') + f'; {report}', flush=True)
+    return EXIT_WORSE if result['worse'] else EXIT_OK
+
+
 def run(args) -> int:
+    if args.compare:
+        return compare_with_baseline(*args.compare, args.margin)
+    if args.baseline and not os.path.isfile(os.path.join(args.baseline, 'campaign.json')):
+        raise ConfigurationError(f'--baseline: {args.baseline} holds no campaign '
+                                 f'(campaign.json missing)')
+    code = run_campaign(args)
+    if args.baseline and code in (EXIT_OK, EXIT_FAIL_UNDER):
+        verdict = compare_with_baseline(args.baseline, args.out_dir, args.margin)
+        return verdict if verdict != EXIT_OK else code
+    return code
+
+
+def run_campaign(args) -> int:
     spec = campaign_spec.load_spec(args.spec, args.runs)
+    if args.baseline:
+        from rlv_analysis.campaign_compare import UnpairedError, check_baseline
+        samples = campaign_spec.sample(spec)
+        try:
+            check_baseline(args.baseline, spec.columns(distinct=True), {
+                index: campaign_spec.sample_columns(spec, values)
+                for index, values in enumerate(samples)})
+        except (UnpairedError, OSError) as error:
+            raise ConfigurationError(f'--baseline: {error}') from None
     stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
-    out_dir = args.out or os.path.join('campaigns', f'{spec.name}-{stamp}')
+    out_dir = args.out_dir = args.out or os.path.join('campaigns', f'{spec.name}-{stamp}')
     rows = prepare(spec, out_dir, args.resume)
     # A direct campaign is for many runs: it keeps the MCAPs of failed runs unless told.
     keep = args.keep_recordings or (spec.keep_recordings if 'keep_recordings' in spec.raw
                                     or args.engine == 'graph' else 'failed')
     campaign = Campaign(spec, out_dir, keep, rows, args.engine)
+    campaign.until_halfwidth = args.until_halfwidth
     campaign.write_scenarios()
     started = time.monotonic()
     try:
@@ -570,6 +680,7 @@ def run(args) -> int:
         close()
     session = {'runs_done': campaign.counts()[0] - previous, 'wall_s': wall_s,
                'engine': args.engine, 'confirm_wall_s': confirm_s,
+               'stopped_early': campaign.stopped_early,
                'cluster_start_s': cluster_s, 'workers': workers,
                'scheduler': args.scheduler or 'local', 'interrupted': interrupted,
                'finished_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
@@ -595,8 +706,12 @@ def run(args) -> int:
               f'{len(confirmed) - equal} runs (confirm.digest_equal false in '
               f'{os.path.join(out_dir, "results.parquet")})', file=sys.stderr)
         return EXIT_FAILED
-    if done < spec.runs:
-        print(f'campaign: {spec.runs - done} runs without a result (infrastructure failure); '
+    # Stopped early: the runs submitted are the ones the campaign has to give results for.
+    expected = spec.runs if campaign.stopped_early is None else 1 + max(campaign.rows)
+    if args.junit:
+        write_junit(args.junit, spec, campaign.rows)
+    if done < expected:
+        print(f'campaign: {expected - done} runs without a result (infrastructure failure); '
               f'see the failure column of {os.path.join(out_dir, "results.parquet")}; '
               f'--resume redoes them', file=sys.stderr)
         return EXIT_FAILED
@@ -605,6 +720,37 @@ def run(args) -> int:
               file=sys.stderr)
         return EXIT_FAIL_UNDER
     return EXIT_OK
+
+
+def write_junit(path: str, spec, rows: dict[int, dict]) -> None:
+    """One JUnit test case per run of the spec: a failed criterion (or a run the plant
+    aborted) is a failure, a run without a result an error, a run not flown a skip."""
+    import xml.etree.ElementTree as ET
+    suite = ET.Element('testsuite', name=f'campaign {spec.name}', tests=str(spec.runs))
+    counts = {'failures': 0, 'errors': 0, 'skipped': 0}
+    for index in range(spec.runs):
+        row = rows.get(index)
+        case = ET.SubElement(suite, 'testcase', classname=f'campaign.{spec.name}',
+                             name=f'run {index:04d}')
+        if row is None or row['status'] not in (*RESULT_STATUSES, 'infrastructure'):
+            counts['skipped'] += 1
+            ET.SubElement(case, 'skipped', message='not flown (stopped or interrupted)')
+            continue
+        case.set('time', f"{row.get('wall_s') or 0.0:.3f}")
+        if row['status'] == 'infrastructure':
+            counts['errors'] += 1
+            ET.SubElement(case, 'error', message=f"no result: {row.get('failure')}")
+        elif not row['passed']:
+            counts['failures'] += 1
+            failed = [f"{name} {row.get(f'value.{name}')!r} (limit {row.get(f'limit.{name}')!r})"
+                      for name in spec.criteria if row.get(f'pass.{name}') is False]
+            message = '; '.join(([f"aborted: {row.get('failure')}"]
+                                 if row['status'] == 'aborted' else []) + failed)
+            ET.SubElement(case, 'failure', message=message or 'failed')
+        ET.SubElement(case, 'system-out').text = str(row.get('rerun', ''))
+    for key, value in counts.items():
+        suite.set(key, str(value))
+    write_atomic(path, ET.tostring(suite, encoding='unicode', xml_declaration=True) + '\n')
 
 
 def _append_session(out_dir: str, spec, session: dict) -> None:
