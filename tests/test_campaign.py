@@ -434,3 +434,28 @@ def test_a_tls_campaign_on_loopback_completes(tmp_path):
                     child.wait(timeout=10)
                 except subprocess.TimeoutExpired:
                     child.kill()
+
+
+@pytest.mark.unit
+def test_what_flew_is_read_back_and_a_lost_dispersion_is_named(tmp_path):
+    """The nodes report the values they were built with; a sample that did not reach the
+    run (here: the scenario given to the run lost it) is an infrastructure failure naming
+    the key, and a row holds what flew."""
+    from rlv_experiments import campaign as campaign_module
+    spec = campaign_spec.load_spec(write_spec(tmp_path, duration_s=1.6, criteria={
+        'max_error_after_deg': {'after_s': 1.0, 'limit': 30.0}}), None)
+    runs = campaign_module.Campaign(spec, str(tmp_path / 'c'), 'failed', {}, 'direct')
+    task = {'run_dir': str(tmp_path / 'run'), 'criteria': spec.criteria,
+            'scenario_yaml': runs.scenario_yaml(0), 'sample': runs.samples[0],
+            'keep_recordings': 'failed', 'stop_event': 'unused', 'engine': 'direct'}
+    fields = campaign_module.run_task(task)
+    assert fields['status'] == 'ok', fields
+    flown = fields['effective']
+    assert flown['plant.inertia_error_scale'] == runs.samples[0]['plant.inertia_error_scale']
+    assert flown['plant.torque_limit_Nm'] == [runs.samples[0]['plant.torque_limit_Nm'][0]] * 3
+    lost = dict(task, run_dir=str(tmp_path / 'lost'),
+                sample={**runs.samples[0], 'plant.inertia_error_scale': 0.123})
+    fields = campaign_module.run_task(lost)
+    assert fields['status'] == 'infrastructure'
+    assert fields['failure'].startswith('dispersion plant.inertia_error_scale did not reach '
+                                        'the run: sampled 0.123')

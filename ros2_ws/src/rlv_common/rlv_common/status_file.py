@@ -35,11 +35,21 @@ def status_directory() -> str | None:
     return os.environ.get(STATUS_DIR_ENV) or None
 
 
+# The parameter values a node was built with (after defaults and validation), as it
+# writes them once constructed: what a run really flew (a campaign checks its dispersions).
+EFFECTIVE_PARAMETERS = 'effective_parameters'
+
+
 def update(role: str, **values) -> None:
     """Merge ``values`` into ``<role>.json`` (no-op without ``RLV_STATUS_DIR``)."""
     directory = status_directory()
     if directory is None:
         return
+    update_in(directory, role, **values)
+
+
+def update_in(directory: str, role: str, **values) -> None:
+    """``update`` into a given status directory (an engine without node processes)."""
     merged = _values.setdefault((directory, role), {'role': role})
     merged.update(values)
     _replace(directory, role, merged)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from rclpy.node import Node
 
-from rlv_common import contract
+from rlv_common import contract, status_file
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import (
@@ -68,6 +68,8 @@ class ControllerNode(LockstepPeer, Node):
                                 period_ns * 1e-9)
         except ValueError as error:
             raise ConfigurationError(str(error)) from None
+        status_file.update('controller', **{status_file.EFFECTIVE_PARAMETERS: {**values,
+                                                                              **gains}})
         self.publish_diagnostics = values['publish_diagnostics']
         self.pending: dict[int, dict[str, np.ndarray]] = {}
         self.last_step_ns = -1

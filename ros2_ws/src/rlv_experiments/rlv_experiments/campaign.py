@@ -149,10 +149,68 @@ def run_task(task: dict) -> dict:
         fields['failure'] = outcome.failure or 'nothing recorded'
         return fields
     try:
+        fields['effective'] = effective_sample(run_dir, task.get('sample', {}),
+                                               outcome.settings.external_controller)
+    except DispersionNotFlown as error:
+        fields['failure'] = str(error)
+        return fields
+    try:
         fields.update(_result_fields(task, run_dir, outcome))
     except Exception as error:  # noqa: BLE001 - a recording that cannot be read
         fields['failure'] = f'cannot evaluate the recording: {error}'.splitlines()[0]
     return fields
+
+
+class DispersionNotFlown(RuntimeError):
+    """A run whose nodes were built with another value than the one sampled for it."""
+
+
+def effective_sample(run_dir: str, sample: dict, external_controller: bool) -> dict:
+    """The sampled key paths as the nodes report they flew them (their status files'
+    effective parameters, after defaults and validation); DispersionNotFlown naming the
+    first key whose value differs from its sample. An external controller's gains are its
+    own: not checked."""
+    from rlv_common import status_file
+    status_dir = os.path.join(run_dir, 'status')
+    effective = {role: (status_file.read(status_dir, role) or {}).get(
+        status_file.EFFECTIVE_PARAMETERS) for role in ('plant', 'controller')}
+    flown = {}
+    for path, sampled in sample.items():
+        section, _, name = path.partition('.')
+        if section == 'controller_gains':
+            role, key = 'controller', name
+            if external_controller:
+                continue
+        elif section == 'plant':
+            role, key = 'plant', name
+        else:
+            role, key = ('controller', 'controller') if path == 'controller' else ('plant', path)
+        values = effective[role]
+        if values is None:
+            raise DispersionNotFlown(f'dispersion {path}: the {role} reported no effective '
+                                     f'parameters (status/{role}.json)')
+        if key not in values:
+            continue        # not a node parameter (e.g. the guidance profile's name)
+        value = values[key]
+        if not _equal_values(sampled, value):
+            raise DispersionNotFlown(f'dispersion {path} did not reach the run: sampled '
+                                     f'{sampled!r}, the {role} flew {value!r}')
+        flown[path] = value
+    return flown
+
+
+def _equal_values(sampled, flown) -> bool:
+    import numpy as np
+    if isinstance(sampled, str) or isinstance(flown, str):
+        return sampled == flown
+    try:
+        sampled_array, flown_array = np.asarray(sampled, float), np.asarray(flown, float)
+    except (TypeError, ValueError):
+        return sampled == flown
+    if sampled_array.shape != flown_array.shape:
+        sampled_array = np.broadcast_to(sampled_array, flown_array.shape) \
+            if sampled_array.size == 1 else sampled_array
+    return sampled_array.shape == flown_array.shape and bool(np.all(sampled_array == flown_array))
 
 
 def _passed(task: dict, outcome) -> bool:
@@ -482,9 +540,12 @@ class Campaign:
                           self.scenario_yaml(index))
 
     def record(self, index: int, fields: dict) -> None:
+        # The values the nodes report they flew (checked equal to the sample on the worker);
+        # the sample where the run gave none (no result).
+        flown = {**self.samples[index], **(fields.get('effective') or {})}
         row = {'run': index, 'status': fields.get('status'), 'passed': fields.get('passed', False),
-               **campaign_spec.sample_columns(self.spec, self.samples[index]),
-               **{k: v for k, v in fields.items() if k not in ('status', 'passed')},
+               **campaign_spec.sample_columns(self.spec, flown),
+               **{k: v for k, v in fields.items() if k not in ('status', 'passed', 'effective')},
                'rerun': f'scripts/sil.sh --scenario '
                         f'{os.path.join(self.run_dir(index), "scenario.yaml")}'}
         write_atomic(os.path.join(self.out_dir, 'rows', f'{index:04d}.json'),
@@ -521,6 +582,7 @@ class Campaign:
             attempts[index] = attempts.get(index, 0) + 1
             task = {'run_dir': os.path.abspath(self.run_dir(index, confirming)),
                     'scenario_yaml': self.scenario_yaml(index), 'criteria': self.spec.criteria,
+                    'sample': self.samples[index],
                     'keep_recordings': self.keep, 'stop_event': self.stop_event,
                     'engine': engine}
             phase = 'confirm' if confirming else 'run'

@@ -60,6 +60,7 @@ class PlantNode(Node):
             raise ConfigurationError(f'initial state: {error}') from None
         except ValueError as error:
             raise ConfigurationError(str(error)) from None
+        status_file.update('plant', **{status_file.EFFECTIVE_PARAMETERS: values})
         active_roles = (contract.PLANT,) + tuple(values['lockstep_peers'])
         self.published = {topic.name: 0 for topic in contract.PLANT_OUTPUTS}
         self.publishers_by_topic = {

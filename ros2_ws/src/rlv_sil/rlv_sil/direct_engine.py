@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from rlv_common import contract
+from rlv_common import contract, status_file
 from rlv_common.exit_codes import EXIT_INTERRUPTED, EXIT_OK
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.params import ConfigurationError, validate_values
@@ -73,6 +73,7 @@ class DirectRecording:
         self.stamped: dict[str, dict[int, tuple]] = {name: {} for name in self.SERIES}
         self.counts = {topic.name: 0 for topic in contract.RECORDED_TOPICS}
         self.statuses: list = []
+        self.effective: dict[str, dict] = {}     # role -> the values it was built with
         self.sim_now_ns = 0
         self.first_clock_ns: int | None = None
 
@@ -144,6 +145,8 @@ class DirectLoop:
             raise ConfigurationError(str(error)) from None
         for warning in warnings:
             self.log(ERROR, warning)
+        # What the loop was built with, as the nodes write it (status_file).
+        self.effective = {contract.PLANT: plant, contract.CONTROLLER: {**controller, **gains}}
         self.publish_diagnostics = controller['publish_diagnostics']
         self.lead_steps = guidance['command_lead_steps']
         self.period_ns = period_ns
@@ -294,6 +297,7 @@ def fly(settings: RunSettings, bag_dir: str | None = None, log=None, on_progress
     recording = DirectRecording(bag)
     try:
         loop = DirectLoop(settings, recording, log, on_progress, profile)
+        recording.effective = loop.effective
         try:
             code, failure = loop.run()
         except KeyboardInterrupt:
@@ -338,6 +342,9 @@ def run_direct(scenario, run_dir: str, *, record: bool = True, report: bool = Tr
             lambda line: print(line, file=engine_log), on_progress,
             recorder['compression'], recorder['chunk_size_bytes'])
     wall_s = time.monotonic() - started
+    for role, values in recording.effective.items():
+        status_file.update_in(os.path.join(run_dir, 'status'), role,
+                              **{status_file.EFFECTIVE_PARAMETERS: values})
     kind = None
     if failure is not None:
         failure = f'plant exited with {runner.describe_exit(code)}: {failure}'
