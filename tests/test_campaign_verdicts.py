@@ -133,3 +133,37 @@ def test_junit_lists_failed_criteria_as_failures(baseline):
     assert 'max_error_after_deg' in failures[0].find('failure').get('message')
     assert all(case.find('system-out').text.startswith('scripts/sil.sh --scenario')
                for case in suite.iter('testcase'))
+
+
+def test_sobol_sampling_is_saltellis_design_and_the_report_ranks_the_limit_first(tmp_path):
+    """sampling: sobol flies SALib's Saltelli design through the inverse CDFs; the report's
+    Sobol indices put the peak applied torque on the torque limit (it saturates)."""
+    from rlv_experiments import campaign_spec
+    from SALib.sample import sobol as saltelli
+    dispersions = {'plant.torque_limit_Nm': {'uniform': [2.0e5, 3.5e5], 'shared': True},
+                   'plant.inertia_error_scale': {'uniform': [-0.2, 0.4]}}
+    wrong = write(tmp_path, 'wrong', runs=20, sampling='sobol', dispersions=dispersions)
+    with pytest.raises(campaign_spec.ConfigurationError, match='runs: sampling sobol .* 24'):
+        campaign_spec.load_spec(wrong)
+    spec = write(tmp_path, 'sobol', runs=24, sampling='sobol', dispersions=dispersions)
+    out = tmp_path / 'sobol'
+    result = campaign(spec, '--engine', 'direct', '--out', str(out))
+    assert result.returncode == 0, result.stderr
+    rows = rows_of(out)
+    design = np.clip(saltelli.sample({'num_vars': 2, 'names': ['a', 'b'],
+                                      'bounds': [[0, 1]] * 2}, 4, calc_second_order=True,
+                                     scramble=True, seed=MIXED['seed']), 1e-12, 1 - 1e-12)
+    for index, row in rows.items():
+        assert row['plant.torque_limit_Nm[0]'] == pytest.approx(2.0e5 + 1.5e5 * design[index, 0])
+        assert row['plant.inertia_error_scale'] == pytest.approx(-0.2 + 0.6 * design[index, 1])
+    report = (out / 'campaign.md').read_text()
+    assert '## Sobol indices' in report and (out / 'figures' / 'sobol.png').exists()
+    line = next(line for line in report.splitlines()
+                if line.startswith('| plant.torque_limit_Nm[0] |') and '±' in line)
+    other = next(line for line in report.splitlines()
+                 if line.startswith('| plant.inertia_error_scale |') and '±' in line)
+    header = next(line for line in report.splitlines() if line.startswith('| dimension |'))
+    column = [cell.strip() for cell in header.split('|')].index(
+        'peak applied torque over axes [N m] S1 / ST')
+    total = lambda text: float(text.split('|')[column].split('/')[1].split('±')[0])  # noqa: E731
+    assert total(line) > 0.8 > 0.2 > total(other)

@@ -25,5 +25,7 @@ setup(
             'sil = rlv_sil.sil_command:main',
             'composed = rlv_sil.composed:composed_main',
         ],
+        # Users' own SIL tests: the sil_run fixture (rlv_sil.pytest_plugin).
+        'pytest11': ['rlv_sil = rlv_sil.pytest_plugin'],
     },
 )

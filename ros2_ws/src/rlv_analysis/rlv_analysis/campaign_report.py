@@ -192,9 +192,14 @@ def write_campaign_report(out_dir: str) -> str:
             _scatter(plt, table, results, failed, parameter,
                      os.path.join(figures_dir, file_name))
             lines += [f'![{parameter}](figures/{file_name})', '']
-        from rlv_analysis.campaign_sensitivity import edge_section, sensitivity_section
+        from rlv_analysis.campaign_sensitivity import (
+            edge_section,
+            sensitivity_section,
+            sobol_section,
+        )
         lines += sensitivity_section(plt, table, results, meta['columns'], KEY_METRICS,
                                      figures_dir)
+        lines += sobol_section(plt, table, results, meta, KEY_METRICS, figures_dir)
         lines += edge_section(plt, table, results, meta['columns'], meta['criteria'],
                               figures_dir)
         worst = sorted(results, key=lambda i: (table['passed'][i], -np.nan_to_num(

@@ -181,3 +181,61 @@ def edge_section(plt, table: dict, rows, parameters, criteria: dict,
                      f"{failed_criteria(table, criteria, i)} | `{table['rerun'][i]}` |")
     lines.append('')
     return lines
+
+
+def sobol_section(plt, table: dict, rows, meta: dict, metrics: dict,
+                  figures_dir: str) -> list[str]:
+    """Sobol indices (SALib) of a campaign sampled with ``sampling: sobol``: first-order S1
+    and total ST of each dimension, for each key metric and for passing, with their 95 %
+    bootstrap confidence; a metric missing in any run (no result, never settled) is left
+    out, since Saltelli's estimator needs every run of the design."""
+    import os
+    if meta.get('sampling') != 'sobol' or len(rows) != meta['runs']:
+        return []
+    from SALib.analyze import sobol
+    names = list(meta['columns'])
+    problem = {'num_vars': len(names), 'names': names, 'bounds': [[0.0, 1.0]] * len(names)}
+    order = sorted(rows, key=lambda i: table['run'][i])
+    outputs = {'pass': np.array([1.0 if table['passed'][i] else 0.0 for i in order])}
+    outputs.update({name: _values(table, name, order) for name in metrics})
+    labels = {'pass': 'pass (1) / fail (0)', **metrics}
+    indices, skipped = {}, []
+    for name, values in outputs.items():
+        if not np.all(np.isfinite(values)) or np.ptp(values) == 0:
+            skipped.append(labels[name])
+            continue
+        result = sobol.analyze(problem, values, calc_second_order=True, seed=meta['seed'],
+                               print_to_console=False)
+        indices[name] = {key: np.asarray(result[key]) for key in ('S1', 'S1_conf', 'ST',
+                                                                   'ST_conf')}
+    if not indices:
+        return []
+    figure, axes = plt.subplots(1, len(indices), figsize=(3.2 * len(indices) + 1, 3.2 +
+                                0.25 * len(names)), squeeze=False)
+    for axis, (name, values) in zip(axes[0], indices.items()):
+        y = np.arange(len(names))
+        axis.barh(y - 0.2, values['ST'], 0.4, xerr=values['ST_conf'], label='ST (total)')
+        axis.barh(y + 0.2, values['S1'], 0.4, xerr=values['S1_conf'], label='S1 (first order)')
+        axis.set_yticks(y, names if axis is axes[0][0] else [''] * len(names), fontsize=7)
+        axis.set_title(labels[name], fontsize=8)
+        axis.tick_params(labelsize=7)
+    axes[0][0].legend(fontsize=7)
+    figure.tight_layout()
+    from rlv_analysis.report_figures import FIGURE_DPI
+    figure.savefig(os.path.join(figures_dir, 'sobol.png'), dpi=FIGURE_DPI)
+    plt.close(figure)
+    lines = ['## Sobol indices', '',
+             f"Saltelli's design ({meta['runs']} runs, {len(names)} dimensions, SALib): the "
+             'share of each output\'s variance due to each dispersed dimension alone (S1) and '
+             'with all its interactions (ST), ± the 95 % bootstrap confidence.', '',
+             '| dimension | ' + ' | '.join(f'{labels[n]} S1 / ST' for n in indices) + ' |',
+             '|---|' + '---|' * len(indices)]
+    for k, dimension in enumerate(names):
+        cells = [f"{v['S1'][k]:.2f}±{v['S1_conf'][k]:.2f} / {v['ST'][k]:.2f}±"
+                 f"{v['ST_conf'][k]:.2f}" for v in indices.values()]
+        lines.append(f'| {dimension} | ' + ' | '.join(cells) + ' |')
+    lines += ['', '![Sobol indices](figures/sobol.png)', '']
+    if skipped:
+        lines += [f"Not analysed (not finite in every run, or constant): {', '.join(skipped)}.",
+                  '']
+    return lines

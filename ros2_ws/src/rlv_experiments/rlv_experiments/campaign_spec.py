@@ -13,7 +13,9 @@ one key in run i come from ``numpy.random.default_rng([seed, i, crc32(key)])``:
 a run's samples depend only on (spec, seed, run index), and adding a
 dispersion does not move the others. ``sampling: latin_hypercube`` draws one
 Latin hypercube over every dimension of the spec (scipy.stats.qmc, seeded),
-so there a run's samples also depend on the number of runs.
+so there a run's samples also depend on the number of runs. ``sampling: sobol`` is
+Saltelli's design for Sobol indices (SALib, seeded): N (2 D + 2) runs for D dimensions,
+analysed in the report (``rlv_analysis.campaign_sensitivity``).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from rlv_sil import scenario as scenarios
 
 SPEC_KEYS = ('name', 'description', 'base', 'runs', 'seed', 'sampling', 'dispersions',
              'criteria', 'keep_recordings')
-SAMPLINGS = ('random', 'latin_hypercube')
+SAMPLINGS = ('random', 'latin_hypercube', 'sobol')
 KEEP_RECORDINGS = ('all', 'failed')
 DISTRIBUTIONS = ('uniform', 'normal', 'truncated_normal', 'log_uniform', 'choice')
 MAX_RUNS = 100_000
@@ -266,6 +268,8 @@ def sample(spec: CampaignSpec) -> list[dict[str, Any]]:
     if spec.sampling == 'latin_hypercube' and sum(dimensions):
         from scipy.stats import qmc
         lhs = qmc.LatinHypercube(d=sum(dimensions), seed=spec.seed).random(spec.runs)
+    elif spec.sampling == 'sobol':
+        lhs = sobol_design(sum(dimensions), spec.runs, spec.seed)
     samples = []
     for index in range(spec.runs):
         values, offset = {}, 0
@@ -287,6 +291,31 @@ def sample(spec: CampaignSpec) -> list[dict[str, Any]]:
                 values[dispersion.path] = [float(v) for v in values[dispersion.path]]
         samples.append(values)
     return samples
+
+
+def sobol_base_samples(dimensions: int, runs: int) -> int:
+    """N of Saltelli's design, runs = N (2 D + 2), N a power of two; ConfigurationError
+    naming the run counts that fit."""
+    per_base = 2 * dimensions + 2
+    base = runs // per_base
+    if dimensions == 0 or runs % per_base or base < 1 or base & (base - 1):
+        fits = ', '.join(str(per_base * 2 ** k) for k in range(2, 7))
+        raise ConfigurationError(f'runs: sampling sobol with {dimensions} dispersed dimensions '
+                                 f'needs N (2 D + 2) runs with N a power of two: {fits}, ...; '
+                                 f'got {runs}')
+    return base
+
+
+def sobol_design(dimensions: int, runs: int, seed: int) -> np.ndarray:
+    """Saltelli's design for Sobol indices (SALib, second order, scrambled, seeded) on the
+    unit cube; each column goes through its dispersion's inverse CDF."""
+    from SALib.sample import sobol
+    problem = {'num_vars': dimensions, 'names': [f'x{i}' for i in range(dimensions)],
+               'bounds': [[0.0, 1.0]] * dimensions}
+    design = sobol.sample(problem, sobol_base_samples(dimensions, runs), calc_second_order=True,
+                          scramble=True, seed=seed)
+    # The inverse CDFs of unbounded distributions are infinite at 0 and 1.
+    return np.clip(design, 1e-12, 1.0 - 1e-12)
 
 
 def sample_columns(spec: CampaignSpec, values: dict) -> dict[str, Any]:

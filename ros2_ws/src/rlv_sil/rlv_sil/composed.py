@@ -139,3 +139,71 @@ def run_graph(domain_id: int, plant: dict | None = None, guidance: dict | None =
                 close()
             node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def fly_in_process(scenario, run_dir: str, *, domain_id='auto', report: bool = False,
+                   executor_factory=SingleThreadedExecutor, wall_timeout_s: float = 600.0):
+    """``runner.run_scenario`` with the four nodes in this process under an in-process
+    executor (its own rclpy Context and locked domain): the same settings, recording,
+    summary and digest, for tests that step through the nodes themselves. The nodes' status
+    files go to RUN_DIR/status as in the process graph."""
+    import os
+
+    from rlv_common import status_file
+    from rlv_common.domain import acquire_domain_id
+    from rlv_sil import runner
+    from rlv_sil import scenario as scenarios
+    settings = scenarios.resolve_run(scenario, run_dir)
+    if settings.external_controller:
+        raise ValueError('an external controller flies as its own process: use the process '
+                         'graph (runner.run_scenario)')
+    status_dir = os.path.join(run_dir, 'status')
+    os.makedirs(os.path.join(run_dir, 'logs'), exist_ok=True)
+    settings.write(run_dir)
+    scenarios.write_parameter_files(settings, run_dir)
+    domain, lock = acquire_domain_id(domain_id)
+    saved = {name: os.environ.get(name) for name in (status_file.STATUS_DIR_ENV,
+                                                       'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    os.environ[status_file.STATUS_DIR_ENV] = os.path.abspath(status_dir)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    context = rclpy.Context()
+    nodes = []
+    started = time.monotonic()
+    failure = kind = None
+    try:
+        rclpy.init(context=context, domain_id=domain)
+        for role, node_class in graph_node_classes():
+            values = {key: value for key, value in settings.nodes[role].items()
+                      if key != 'use_sim_time'}
+            nodes.append(node_class(context=context, parameter_overrides=overrides(values)))
+        executor = executor_factory(context=context)
+        for node in nodes:
+            executor.add_node(node)
+        deadline = time.monotonic() + wall_timeout_s
+        while not all(node.finished for node in nodes):
+            if time.monotonic() > deadline:
+                failure = f'in-process graph did not finish within {wall_timeout_s} s'
+                kind = runner.FAILURE_INFRASTRUCTURE
+                break
+            executor.spin_once(timeout_sec=0.1)
+        plant = nodes[0]
+        if failure is None and plant.exit_code != 0:
+            failure = f'plant exited with exit code {plant.exit_code}: {plant.end_reason}'
+            kind = runner.FAILURE_RUN
+    finally:
+        for node in reversed(nodes):
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        lock.close()
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+    wall_s = time.monotonic() - started
+    summary, series = runner.summarise_run(run_dir, settings, wall_s)
+    return runner.conclude(run_dir, settings, failure, kind, False, wall_s, summary, series,
+                           report=report)
