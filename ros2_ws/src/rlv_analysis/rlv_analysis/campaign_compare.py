@@ -4,13 +4,15 @@ Run i of the candidate and run i of the baseline flew the same dispersed values 
 here, value for value: a candidate may change fixed settings - a gain, the law, a plant
 setting - not the dispersions). The verdict comes from paired statistics:
 
-- the pass/fail pairs: an exact McNemar test (the discordant pairs b = passed before, fails
-  now; c = failed before, passes now; two-sided binomial p of min(b, c) in b + c at 1/2);
-  worse when b > c at p < 0.05 and (b - c) / n exceeds ``margin``;
+- the pass/fail pairs: an exact McNemar test on the discordant pairs (b = passed before,
+  fails now; c = failed before, passes now): the question is "worse?", so the verdict reads
+  the one-sided p = P(X >= b), X ~ Binomial(b + c, 1/2) (the two-sided p is reported too);
+  worse when that p < 0.05 and (b - c) / n exceeds ``margin``;
 - each key metric (lower is better for every one: the criteria's values, settling, max
   error, peak torque, saturation time, chattering): the paired differences candidate -
-  baseline, a seeded bootstrap 95 % interval of their mean and a Wilcoxon signed-rank test;
-  worse when the interval lies above ``margin`` x the baseline's mean |value| and p < 0.05.
+  baseline, a seeded bootstrap 95 % interval of their mean and a one-sided Wilcoxon
+  signed-rank test (differences greater than zero); worse when the interval lies above
+  ``margin`` x the baseline's mean |value| and p < 0.05.
 
 No ROS.
 """
@@ -24,6 +26,7 @@ import os
 import numpy as np
 
 from rlv_analysis.campaign_report import KEY_METRICS, read_results
+from rlv_analysis.campaign_sensitivity import cell
 
 ALPHA = 0.05
 BOOTSTRAP_SAMPLES = 4000
@@ -107,11 +110,13 @@ def mcnemar_exact(base_passed, cand_passed) -> dict:
     improved = int(np.sum(~base_passed & cand_passed))
     discordant = worsened + improved
     if discordant == 0:
-        p_value = 1.0
+        p_value = p_worse = 1.0
     else:
         from scipy.stats import binom
         p_value = min(1.0, 2.0 * float(binom.cdf(min(worsened, improved), discordant, 0.5)))
-    return {'worsened': worsened, 'improved': improved, 'p_value': p_value}
+        p_worse = float(binom.sf(worsened - 1, discordant, 0.5))
+    return {'worsened': worsened, 'improved': improved, 'p_value': p_value,
+            'p_worse': p_worse}
 
 
 def bootstrap_mean_interval(differences: np.ndarray, samples: int = BOOTSTRAP_SAMPLES,
@@ -126,12 +131,13 @@ def bootstrap_mean_interval(differences: np.ndarray, samples: int = BOOTSTRAP_SA
 
 
 def wilcoxon_p(differences: np.ndarray) -> float:
-    """Two-sided Wilcoxon signed-rank p (1 when every difference is zero)."""
+    """One-sided Wilcoxon signed-rank p that the differences are greater than zero (1 when
+    every difference is zero)."""
     nonzero = differences[differences != 0.0]
     if nonzero.size == 0:
         return 1.0
     from scipy.stats import wilcoxon
-    return float(wilcoxon(nonzero).pvalue)
+    return float(wilcoxon(nonzero, alternative='greater').pvalue)
 
 
 # The key metrics the verdict reads besides the criteria's values (lower is better in each).
@@ -154,7 +160,7 @@ def compare_pairs(pairs: list[tuple[dict, dict]], metrics: dict[str, str],
     count = len(pairs)
     pass_test.update(base_rate=sum(base_passed) / count, candidate_rate=sum(cand_passed) / count)
     pass_test['worse'] = bool(pass_test['worsened'] > pass_test['improved']
-                              and pass_test['p_value'] < ALPHA
+                              and pass_test['p_worse'] < ALPHA
                               and (pass_test['worsened'] - pass_test['improved']) / count > margin)
     rows = []
     for column, label in metrics.items():
@@ -232,12 +238,14 @@ def render_section(result: dict) -> list[str]:
              f"**{'worse' if result['worse'] else 'not worse'}**.", '',
              f"- pass rate {rate['base_rate']:.3f} → {rate['candidate_rate']:.3f}: "
              f"{rate['worsened']} runs passed before and fail now, {rate['improved']} the other "
-             f"way; exact McNemar p = {rate['p_value']:.3g}"
+             f"way; exact McNemar p = {rate['p_worse']:.3g} that it is worse (two-sided "
+             f"{rate['p_value']:.3g})"
              f"{' (worse)' if rate['worse'] else ''}", '',
              '| metric | pairs | baseline mean | candidate mean | mean difference | 95 % '
-             'bootstrap interval | Wilcoxon p | worse |', '|---|---|---|---|---|---|---|---|']
+             'bootstrap interval | Wilcoxon p (greater) | worse |',
+             '|---|---|---|---|---|---|---|---|']
     for row in result['metrics']:
-        lines.append(f"| {row['label']} | {row['pairs']} | {_fmt(row['base_mean'])} | "
+        lines.append(f"| {cell(row['label'])} | {row['pairs']} | {_fmt(row['base_mean'])} | "
                      f"{_fmt(row['candidate_mean'])} | {_fmt(row['mean_difference'])} | "
                      f"[{_fmt(row['low'])}, {_fmt(row['high'])}] | {_fmt(row['p_value'])} | "
                      f"{'**yes**' if row['worse'] else 'no'} |")

@@ -20,6 +20,7 @@ from rlv_analysis.report_figures import FIGURE_DPI, pyplot
 
 WILSON_Z_95 = 1.959963984540054
 WORST_RUNS = 5
+FAILED_RUNS_LISTED = 200
 COMPARISON_FILE = 'comparison.json'   # a paired comparison against a baseline campaign
 # Key metrics of the figures: column -> (label, how it is made from the per-channel columns).
 KEY_METRICS = {
@@ -128,8 +129,9 @@ def failed_criteria(table: dict, criteria: dict, index: int) -> str:
               for name in criteria if table.get(f'pass.{name}', [True] * (index + 1))[index]
               is False and f'value.{name}' in table]
     if table['status'][index] == 'aborted':
-        failed.insert(0, 'aborted')
-    return '; '.join(failed) or '—'
+        reason = (table.get('failure') or [None] * (index + 1))[index]
+        failed.insert(0, f'aborted: {reason}' if reason else 'aborted')
+    return '; '.join(failed).replace('|', '/') or '—'
 
 
 def write_campaign_report(out_dir: str) -> str:
@@ -214,6 +216,16 @@ def write_campaign_report(out_dir: str) -> str:
                          f"{_format(table['max_error_after_8s_deg'][i])} | "
                          f"{_format(table['max_settling_time_s'][i])} | "
                          f"`{table['rerun'][i]}` |")
+        lines.append('')
+    failed_runs = [i for i in results if not table['passed'][i]]
+    if failed_runs:
+        lines += ['## Failed runs', '', 'Each failed run with the criteria it failed (value / '
+                  'limit) or why the plant aborted it:', '']
+        lines += [f"- run {table['run'][i]}: {failed_criteria(table, meta['criteria'], i)}"
+                  for i in failed_runs[:FAILED_RUNS_LISTED]]
+        if len(failed_runs) > FAILED_RUNS_LISTED:
+            lines.append(f'- … and {len(failed_runs) - FAILED_RUNS_LISTED} more (the '
+                         f'`pass.*`, `value.*` and `limit.*` columns of results.parquet)')
         lines.append('')
     comparison_path = os.path.join(out_dir, COMPARISON_FILE)
     if os.path.exists(comparison_path):

@@ -21,6 +21,11 @@ BINS = 5
 FAILING_RUNS_LISTED = 20
 
 
+def cell(text: str) -> str:
+    """Text for a Markdown table cell (a label's |e| would end the cell)."""
+    return str(text).replace('|', '\\|')
+
+
 def _values(table: dict, name: str, rows) -> np.ndarray:
     column = table.get(name, [None] * len(table['run']))
     return np.array([np.nan if column[i] is None else float(column[i]) for i in rows])
@@ -80,7 +85,7 @@ def sensitivity_section(plt, table: dict, rows, parameters, metrics: dict,
              "Spearman's rank correlation ρ of each dispersed parameter with each key metric "
              'and with passing (positive: the metric grows with the parameter; p two-sided; '
              'the others dispersed around it).', '',
-             '| parameter | ' + ' | '.join(labels[name] for name in result) + ' |',
+             '| parameter | ' + ' | '.join(cell(labels[name]) for name in result) + ' |',
              '|---|' + '---|' * len(result)]
     for parameter in parameters:
         cells = []
@@ -228,7 +233,8 @@ def sobol_section(plt, table: dict, rows, meta: dict, metrics: dict,
              f"Saltelli's design ({meta['runs']} runs, {len(names)} dimensions, SALib): the "
              'share of each output\'s variance due to each dispersed dimension alone (S1) and '
              'with all its interactions (ST), ± the 95 % bootstrap confidence.', '',
-             '| dimension | ' + ' | '.join(f'{labels[n]} S1 / ST' for n in indices) + ' |',
+             '| dimension | ' + ' | '.join(cell(f'{labels[n]} S1 / ST') for n in indices)
+             + ' |',
              '|---|' + '---|' * len(indices)]
     for k, dimension in enumerate(names):
         cells = [f"{v['S1'][k]:.2f}±{v['S1_conf'][k]:.2f} / {v['ST'][k]:.2f}±"

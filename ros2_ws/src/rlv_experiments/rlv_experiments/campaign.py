@@ -678,7 +678,8 @@ def compare_with_baseline(base_dir: str, candidate_dir: str, margin: float) -> i
     worse = [row['label'] for row in result['metrics'] if row['worse']]
     print(f"campaign: against {base_dir}: {'WORSE' if result['worse'] else 'not worse'} over "
           f"{result['pairs']} paired runs; pass rate {rate['base_rate']:.3f} -> "
-          f"{rate['candidate_rate']:.3f} (McNemar p = {rate['p_value']:.3g})"
+          f"{rate['candidate_rate']:.3f} (exact McNemar p = {rate['p_worse']:.3g} that it is "
+          f"worse)"
           + (f"; worse: {', '.join(worse)}" if worse else '') + f'; {report}', flush=True)
     return EXIT_WORSE if result['worse'] else EXIT_OK
 
