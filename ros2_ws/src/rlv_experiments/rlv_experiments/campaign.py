@@ -45,7 +45,7 @@ from rlv_common.exit_codes import (
 from rlv_common.files import replaced_atomically, write_atomic
 from rlv_common.params import ConfigurationError
 from rlv_experiments import campaign_spec
-from rlv_sil.runner import FAILURE_INFRASTRUCTURE
+from rlv_sil.runner import ENGINES, FAILURE_INFRASTRUCTURE
 
 RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
 INFRASTRUCTURE_RETRIES = 1             # a run the bench failed (not the controller) runs again
@@ -309,7 +309,7 @@ def parse_args(argv):
     parser.add_argument('--insecure', action='store_true',
                         help='allow tcp:// to a scheduler that is not on this host: anyone '
                              'who reaches it can run code on the workers')
-    parser.add_argument('--engine', choices=('graph', 'direct'), default='graph',
+    parser.add_argument('--engine', choices=ENGINES, default='graph',
                         help='graph (default): every run through the four-process graph; '
                              'direct: the direct engine (model-in-the-loop, the same digest, '
                              'rows from memory, MCAPs only where kept)')

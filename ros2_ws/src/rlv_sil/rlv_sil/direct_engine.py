@@ -34,7 +34,6 @@ from rlv_plant.plant_model import InvalidStateError
 from rlv_plant.plant_parameters import build_plant_model
 from rlv_plant.stepper import ERROR, OK, LockstepStepper, StepperConfig, format_value
 
-ENGINES = ('graph', 'direct')
 ENGINE_LOG = 'direct.log'
 
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import pytest
 
-ENGINES = ('direct', 'in_process', 'processes')
+FIXTURE_ENGINES = ('direct', 'in_process', 'processes')
 
 
 @dataclass
@@ -86,8 +86,8 @@ def fly(scenario: str, run_dir: str, *, engine: str = 'direct', report: bool = F
     ``rlv_sil.scenario.apply_overrides``: controller, guidance, duration_s, rate_hz,
     torque_limit, mode, law_torque_limit, controller_command) into ``run_dir``."""
     from rlv_sil import scenario as scenarios
-    if engine not in ENGINES:
-        raise ValueError(f'engine: one of {", ".join(ENGINES)}, got {engine!r}')
+    if engine not in FIXTURE_ENGINES:
+        raise ValueError(f'engine: one of {", ".join(FIXTURE_ENGINES)}, got {engine!r}')
     resolved = scenarios.apply_overrides(scenarios.load_scenario(scenario), plant=plant,
                                          controller_gains=controller_gains, **overrides)
     if engine == 'in_process':

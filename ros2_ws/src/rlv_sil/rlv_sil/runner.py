@@ -62,6 +62,8 @@ STACK_DUMP_WAIT_S = 1.0
 # crashed law: a result about the controller) or the bench's (recorder, start-up, a node
 # killed from outside: the run says nothing about the controller, a retry may give one).
 FAILURE_RUN, FAILURE_INFRASTRUCTURE = 'run', 'infrastructure'
+# The four processes over ROS topics, or the direct engine (rlv_sil.direct_engine).
+ENGINES = ('graph', 'direct')
 
 
 @dataclass
@@ -419,6 +421,8 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     a bad scenario or set-up (nothing started then); KeyboardInterrupt stops
     the graph cleanly and returns EXIT_INTERRUPTED.
     """
+    if engine not in ENGINES:
+        raise ConfigurationError(f'engine: one of {", ".join(ENGINES)}, got {engine!r}')
     if engine == 'direct':
         from rlv_sil.direct_engine import run_direct
         return run_direct(scenario, run_dir, record=record, report=report,

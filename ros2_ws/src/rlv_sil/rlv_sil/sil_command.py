@@ -26,7 +26,7 @@ from rlv_guidance.command_profile import (
     resolve_profile_path,
 )
 from rlv_sil import scenario as scenarios
-from rlv_sil.runner import default_run_dir, run_scenario
+from rlv_sil.runner import ENGINES, default_run_dir, run_scenario
 
 
 def parse_args(argv):
@@ -66,7 +66,7 @@ def parse_args(argv):
     parser.add_argument('--composed', action='store_true',
                         help='run the four nodes in one process under one executor (as a '
                              'component container would; same topics and recording)')
-    parser.add_argument('--engine', choices=('graph', 'direct'), default='graph',
+    parser.add_argument('--engine', choices=ENGINES, default='graph',
                         help='graph (default): the four nodes as processes over ROS topics; '
                              'direct: the same plant, stepping rules, guidance and law in one '
                              'Python loop (model-in-the-loop), the same run directory and '
