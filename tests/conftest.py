@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import fcntl
+import glob
+import hashlib
 import os
+import shutil
+import subprocess
 
 import pytest
 
@@ -11,6 +16,7 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 from rlv_common.domain import acquire_domain_id  # noqa: E402
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CLIENTS = os.path.join(REPO_ROOT, 'tests', 'clients')
 
 
 def pytest_addoption(parser):
@@ -95,3 +101,31 @@ def ros_context(domain_id):
         yield context
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def foxglove_dir() -> str:
+    """A directory with the scripts of tests/clients and the node_modules of its
+    package.json (Foxglove's own TypeScript clients), installed once per package.json into a
+    cache outside git; skips without node and npm."""
+    if shutil.which('node') is None or shutil.which('npm') is None:
+        pytest.skip('node and npm are needed for the Foxglove decode test (CI has them)')
+    with open(os.path.join(CLIENTS, 'package.json'), 'rb') as handle:
+        digest = hashlib.sha256(handle.read()).hexdigest()[:16]
+    cache = os.environ.get('RLV_NPM_CACHE_DIR') or os.path.join(
+        os.path.expanduser('~'), '.cache', 'rlv_sil')
+    target = os.path.join(cache, f'foxglove-{digest}')
+    os.makedirs(cache, exist_ok=True)
+    with open(os.path.join(cache, f'foxglove-{digest}.lock'), 'w') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not os.path.isdir(os.path.join(target, 'node_modules')):
+            os.makedirs(target, exist_ok=True)
+            shutil.copy(os.path.join(CLIENTS, 'package.json'), target)
+            result = subprocess.run(['npm', 'install', '--no-audit', '--no-fund',
+                                     '--ignore-scripts'], cwd=target, capture_output=True,
+                                    text=True, timeout=600)
+            if result.returncode != 0:
+                shutil.rmtree(os.path.join(target, 'node_modules'), ignore_errors=True)
+                pytest.fail(f'npm install failed: {result.stderr.strip()[-500:]}')
+        for script in glob.glob(os.path.join(CLIENTS, '*.mjs')):
+            shutil.copy(script, target)
+    return target

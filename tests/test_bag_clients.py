@@ -10,20 +10,16 @@
 
 from __future__ import annotations
 
-import fcntl
-import hashlib
 import json
 import os
 import re
-import shutil
 import subprocess
 
 import pytest
 import yaml
-from conftest import REFERENCE_STEPS, REPO_ROOT
+from conftest import REFERENCE_STEPS, foxglove_dir
 from mcap.reader import make_reader
 
-CLIENTS = os.path.join(REPO_ROOT, 'tests', 'clients')
 STEPS = REFERENCE_STEPS
 RIHS01 = re.compile(r'^RIHS01_[0-9a-f]{64}$')
 QOS_STRINGS = {   # rmw's *_to_str spellings, as rosbag2 v9 writes and reads them
@@ -167,31 +163,6 @@ def test_mcap_records_are_laid_out_as_rosbag2_writes_them(run_dir):
 
 
 # ------------------------------------------------------------------- Foxglove's stack
-def foxglove_dir() -> str:
-    """node_modules of tests/clients/package.json, installed once per package.json."""
-    if shutil.which('node') is None or shutil.which('npm') is None:
-        pytest.skip('node and npm are needed for the Foxglove decode test (CI has them)')
-    with open(os.path.join(CLIENTS, 'package.json'), 'rb') as handle:
-        digest = hashlib.sha256(handle.read()).hexdigest()[:16]
-    cache = os.environ.get('RLV_NPM_CACHE_DIR') or os.path.join(
-        os.path.expanduser('~'), '.cache', 'rlv_sil')
-    target = os.path.join(cache, f'foxglove-{digest}')
-    os.makedirs(cache, exist_ok=True)
-    with open(os.path.join(cache, f'foxglove-{digest}.lock'), 'w') as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if not os.path.isdir(os.path.join(target, 'node_modules')):
-            os.makedirs(target, exist_ok=True)
-            shutil.copy(os.path.join(CLIENTS, 'package.json'), target)
-            result = subprocess.run(['npm', 'install', '--no-audit', '--no-fund',
-                                     '--ignore-scripts'], cwd=target, capture_output=True,
-                                    text=True, timeout=600)
-            if result.returncode != 0:
-                shutil.rmtree(os.path.join(target, 'node_modules'), ignore_errors=True)
-                pytest.fail(f'npm install failed: {result.stderr.strip()[-500:]}')
-        shutil.copy(os.path.join(CLIENTS, 'foxglove_decode.mjs'), target)
-    return target
-
-
 def test_foxglove_decodes_every_message(run_dir):
     directory = foxglove_dir()
     result = subprocess.run(['node', os.path.join(directory, 'foxglove_decode.mjs'),

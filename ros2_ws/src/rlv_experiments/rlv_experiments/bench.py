@@ -370,6 +370,77 @@ def measure_levers(work: str, pairs: int, quick: bool, log) -> dict:
     return results
 
 
+def measure_live(work: str, pairs: int, quick: bool, log) -> dict:
+    """The live view's cost (issue 28) at 100 Hz, three runs in turn ``pairs`` times: the
+    baseline; ``--live`` with nobody connected; ``--live`` with a client subscribed to every
+    channel (``rlv_experiments.live_client``, on the same two cores). Per arm the median
+    pair-by-pair ratio of the real-time factor to the baseline's, the graph's CPU per step
+    (the four processes, start-up included) and the client's; what the client received."""
+    from mcap.reader import make_reader
+    from rlv_recording.live import free_port
+
+    from rlv_analysis.run_data import find_mcap
+    duration_s = 2.0 if quick else 20.0
+    arms = ('baseline', 'live, no client', 'live, one client')
+    runs = {arm: [] for arm in arms}
+    client_cpu_s, received, in_mcap = [], [], []
+    for pair in range(pairs):
+        log(f'bench: live view, round {pair + 1}/{pairs} ...')
+        runs['baseline'].append(run_graph(os.path.join(work, f'live_baseline{pair}'), 100.0,
+                                          duration_s))
+        runs['live, no client'].append(run_graph(
+            os.path.join(work, f'live_alone{pair}'), 100.0, duration_s,
+            ['--live', '--live-port', '0']))
+        port = free_port()
+        client = subprocess.Popen([sys.executable, '-m', 'rlv_experiments.live_client',
+                                   f'ws://127.0.0.1:{port}', '--timeout', '600'],
+                                  stdout=subprocess.PIPE, text=True)
+        out_dir = os.path.join(work, f'live{pair}')
+        try:
+            runs['live, one client'].append(run_graph(out_dir, 100.0, duration_s,
+                                                      ['--live', '--live-port', str(port)]))
+            watched = json.loads(client.communicate(timeout=60)[0])
+        finally:
+            if client.poll() is None:
+                client.kill()
+                client.wait()
+        client_cpu_s.append(watched['cpu_s'])
+        received.append(watched['messages'])
+        with open(find_mcap(out_dir), 'rb') as stream:
+            in_mcap.append(make_reader(stream).get_summary().statistics.message_count)
+
+    def cpu_per_step(run):
+        return sum(run['cpu_s'].values()) * 1e3 / run['steps']
+
+    figures = {'pairs': pairs, 'duration_s': duration_s, 'arms': {}}
+    for arm in arms:
+        figures['arms'][arm] = {
+            'rtf_ratio_median': float(np.median([run['rtf'] / base['rtf'] for base, run in
+                                                 zip(runs['baseline'], runs[arm])])),
+            'rtf': float(np.median([run['rtf'] for run in runs[arm]])),
+            'cpu_ms_per_step': float(np.median([cpu_per_step(run) for run in runs[arm]])),
+            'recorder_cpu_ms_per_step': float(np.median(
+                [run['cpu_ms_per_step']['recorder'] for run in runs[arm]]))}
+    steps = runs['live, one client'][0]['steps']
+    figures['client_cpu_ms_per_step'] = float(np.median(client_cpu_s)) * 1e3 / steps
+    figures['client_received'] = received
+    figures['messages_in_mcap'] = in_mcap
+    return figures
+
+
+def format_live(figures: dict) -> str:
+    lines = [f"live view cost at 100 Hz: {figures['pairs']} rounds of {figures['duration_s']:g} s "
+             f"runs (CPU per step: whole processes, start-up included)"]
+    for arm, values in figures['arms'].items():
+        lines.append(f"  {arm:<17} RTF {values['rtf']:.2f} ({values['rtf_ratio_median']:.3f} x "
+                     f"baseline), graph CPU {values['cpu_ms_per_step']:.2f} ms/step, of which "
+                     f"recorder {values['recorder_cpu_ms_per_step']:.2f}")
+    lines.append(f"  the client: {figures['client_cpu_ms_per_step']:.2f} ms CPU/step; received "
+                 f"{figures['client_received']} messages, the MCAPs hold "
+                 f"{figures['messages_in_mcap']}")
+    return '\n'.join(lines)
+
+
 def write_lever_scenario(directory: str, overrides: list[str]) -> list[str]:
     """Turn --set-* pairs into a scenario file and its sil arguments."""
     import yaml
@@ -406,6 +477,9 @@ def main(argv=None) -> int:
     parser.add_argument('--levers', action='store_true', help='also measure the levers at 100 Hz')
     parser.add_argument('--pairs', type=int, default=3, metavar='N',
                         help='--levers: baseline/lever pairs per lever (default 3)')
+    parser.add_argument('--live', action='store_true',
+                        help='only the live view\'s cost: --pairs pairs of runs without and '
+                             'with --live and a subscribed client')
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.echo:
@@ -418,6 +492,12 @@ def main(argv=None) -> int:
     domain_id, lock = acquire_domain_id('auto')
     figures = {'machine': {'cores': os.cpu_count(), 'python': sys.version.split()[0],
                            'load_average_1min': os.getloadavg()[0]}}
+    if args.live:
+        lock.close()
+        with tempfile.TemporaryDirectory(prefix='rlv_bench_') as work:
+            live = measure_live(work, args.pairs, quick, log)
+        print(json.dumps(live, indent=2) if args.json else format_live(live))
+        return 0
     with tempfile.TemporaryDirectory(prefix='rlv_bench_') as work:
         log('bench: ping-pong floor ...')
         figures.update(measure_floor(200 if quick else 2000, domain_id))

@@ -248,31 +248,53 @@ def _result_fields(task: dict, run_dir: str, outcome) -> dict:
 
 # ------------------------------------------------------------ on the client
 class Progress:
-    """A live bar on a terminal, plain lines every 10 s in a pipe or CI."""
+    """A live bar on a terminal (rich), plain lines every 10 s in a pipe or CI; both with the
+    pass rate so far and its Wilson 95 % interval."""
 
     def __init__(self, total: int, stream=sys.stdout):
         self.total, self.stream = total, stream
-        self.tty = stream.isatty()
         self.started = time.monotonic()
         self.last_plain = -PLAIN_PROGRESS_EVERY_S
+        self.bar = None
+        if stream.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, TextColumn
+            from rich.progress import Progress as RichProgress
+            from rich.table import Column
+            # On a narrow terminal the figures' text is cut, never the count.
+            self.bar = RichProgress(
+                TextColumn('campaign'), BarColumn(bar_width=16),
+                MofNCompleteColumn(table_column=Column(no_wrap=True,
+                                                       min_width=2 * len(str(total)) + 1)),
+                TextColumn('{task.description}', table_column=Column(no_wrap=True,
+                                                                     overflow='ellipsis')),
+                console=Console(file=stream), transient=False)
+            self.task = self.bar.add_task('', total=total)
+            self.bar.start()
 
     def update(self, done: int, passed: int, failed: int, running: int, new_done: int,
                final: bool = False) -> None:
         elapsed = time.monotonic() - self.started
         eta = (f'{(self.total - done) * elapsed / new_done:.0f} s' if new_done and
                done < self.total else '--')
-        text = (f'campaign: {done}/{self.total} done, {passed} passed, {failed} failed, '
-                f'{running} running, ETA {eta}')
-        if self.tty:
-            width = 24
-            filled = int(width * done / max(self.total, 1))
-            self.stream.write(f'\r[{"#" * filled}{"." * (width - filled)}] {text}   ')
+        text = (f'{passed} passed, {failed} failed, {running} running, '
+                f'{pass_rate_text(passed, done)}, ETA {eta}')
+        if self.bar is not None:
+            self.bar.update(self.task, completed=done, description=text)
             if final:
-                self.stream.write('\n')
-            self.stream.flush()
+                self.bar.stop()
         elif final or elapsed - self.last_plain >= PLAIN_PROGRESS_EVERY_S:
             self.last_plain = elapsed
-            print(text, file=self.stream, flush=True)
+            print(f'campaign: {done}/{self.total} done, {text}', file=self.stream, flush=True)
+
+
+def pass_rate_text(passed: int, judged: int) -> str:
+    """'pass rate 0.83 [0.71, 0.91]' (Wilson 95 %), or 'pass rate --' before a result."""
+    from rlv_analysis.campaign_report import wilson_interval
+    if not judged:
+        return 'pass rate --'
+    low, high = wilson_interval(passed, judged)
+    return f'pass rate {passed / judged:.2f} [{low:.2f}, {high:.2f}]'
 
 
 def parse_args(argv):

@@ -382,6 +382,10 @@ def parse_spec(data, source: str = '<spec>', runs: int | None = None) -> Campaig
     controller = data.get('controller', base.controller)
     overrides = _overrides(data, controller if isinstance(controller, str) else base.controller)
     base = apply_values(base, overrides, base.name)
+    if base.live or 'live' in (data.get('dispersions') or {}):
+        raise ConfigurationError('live: a campaign is watched through its progress, not its '
+                                 'runs (every run would serve on one port); watch one run '
+                                 'with scripts/sil.sh --live')
     runs = data.get('runs', 1) if runs is None else runs
     if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= MAX_RUNS:
         raise ConfigurationError(f'runs: must be an integer in [1, {MAX_RUNS}], got {runs!r}')

@@ -52,6 +52,7 @@ from rlv_recording.bag_writer import (
     BagWriteError,
     BagWriter,
 )
+from rlv_recording.live import DEFAULT_LIVE_PORT, LiveError, LiveServer
 from rlv_recording.message_definitions import type_description_hash
 
 PARAMETERS = PEER_PARAMETERS + (
@@ -75,6 +76,10 @@ PARAMETERS = PEER_PARAMETERS + (
     ParameterSpec('finish_timeout_s', 10.0, 'wall time to wait for the last messages after '
                   'the plant reported the end', minimum=0.1, maximum=600.0),
     # Flow-controlled by the plant's window: the control loop may go first.
+    ParameterSpec('live', False, 'also serve every recorded topic live to Foxglove (a '
+                  'WebSocket server on 127.0.0.1, simulated time from /clock)'),
+    ParameterSpec('live_port', DEFAULT_LIVE_PORT, "the live view's port (0: a free one, "
+                  'written to the status file as live_url)', minimum=0, maximum=65535),
     ParameterSpec('niceness', 5, 'scheduling niceness the runner (scripts/sil.sh) starts this '
                   'process with; a recorder started by hand: use nice -n', minimum=0,
                   maximum=19),
@@ -169,6 +174,8 @@ class RecorderNode(LockstepPeer, Node):
         values = declare_and_read(self, PARAMETERS)
         reject_undeclared(self)
         self.values = values
+        # The port first: a port in use is refused before the bag directory exists.
+        self.live = self.start_live(values) if values['live'] else None
         bag_dir = values['output_dir'] or default_bag_dir()
         try:
             self.bag = BagWriter(bag_dir, self.describe_topic,
@@ -189,7 +196,7 @@ class RecorderNode(LockstepPeer, Node):
         self.polled_topics = []
         self.awaiting_writers = {}
         for topic in contract.RECORDED_TOPICS:
-            record = self.bag.add_topic(topic.name, topic.type_name)
+            record = self.add_topic(topic.name, topic.type_name)
             if topic in CONTROLLER_TOPICS:
                 subscriptions[topic] = Unsubscribed(topic.name)
                 self.awaiting_writers[topic] = record
@@ -221,6 +228,24 @@ class RecorderNode(LockstepPeer, Node):
             self.create_timer(1.0, self.discover_extra_topics,
                               clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(subscriptions)} topics to {self.bag.path}')
+
+    def start_live(self, values) -> LiveServer:
+        try:
+            live = LiveServer(values['live_port'], name='rlv_sil recorder', topics=[
+                (topic.name, topic.type_name) for topic in contract.RECORDED_TOPICS])
+        except LiveError as error:
+            raise ConfigurationError(f"parameter 'live_port': {error}") from None
+        status_file.update(contract.RECORDER, live_url=live.url)
+        self.get_logger().info(f'live view: {live.url} (Foxglove: Open connection, '
+                               f'Foxglove WebSocket)')
+        return live
+
+    def add_topic(self, name: str, type_name: str):
+        """The topic's bag record (and its live channel)."""
+        record = self.bag.add_topic(name, type_name)
+        if self.live is not None:
+            self.live.add_topic(name, type_name)
+        return record
 
     def adopt_controller_topics(self) -> None:
         """Subscribe to each controller topic once its writers are discovered, with the QoS
@@ -258,7 +283,7 @@ class RecorderNode(LockstepPeer, Node):
             type_name = types[0]
             try:
                 message_type = message_class(type_name)
-                record = self.bag.add_topic(name, type_name)
+                record = self.add_topic(name, type_name)
             except (ImportError, AttributeError, OSError, ValueError) as error:
                 self.get_logger().warning(f'cannot record {name} ({type_name}): {error}')
                 continue
@@ -293,6 +318,7 @@ class RecorderNode(LockstepPeer, Node):
         plant_driven = topic in contract.TOPOLOGY and (
             contract.publisher_role(topic) == contract.PLANT)
         ack_every = self.values['ack_every_steps']
+        live = self.live
 
         def on_message(data: bytes, info: dict) -> None:
             if self.bag.closed:
@@ -308,6 +334,10 @@ class RecorderNode(LockstepPeer, Node):
             except BagWriteError as error:
                 self.disk_failed(error)
                 return
+            if live is not None:
+                live.log(record.name, data, log_time_ns)
+                if is_clock:
+                    live.clock(log_time_ns)
             self.last_write_wall_s = time.monotonic()
             if plant_driven:
                 self.note_plant_alive()
@@ -400,6 +430,8 @@ class RecorderNode(LockstepPeer, Node):
             self.end_peer(EXIT_FAILED, reason)
 
     def close(self) -> None:
+        if self.live is not None:
+            self.live.close()
         try:
             self.bag.close(self.custom_data())
         except BagWriteError as error:

@@ -27,73 +27,24 @@ from collections import defaultdict
 
 import numpy as np
 import rclpy
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from rlv_analysis.run_data import RunDataError, find_mcap
-from rlv_common import cdr, contract
+from rlv_analysis.run_data import RunDataError
+from rlv_common import contract
 from rlv_common.controller_seat import SEAT_SETTLE_S, seat_problems
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from rlv_common.messages import message_class, torque_array
 from rlv_common.node_runtime import make_executor
 from rlv_common.peer import LockstepPeer
+from rlv_recording.live import DEFAULT_LIVE_PORT, LiveError, serve_recording
+from rlv_recording.playback import NOT_REPLAYED_BY_DEFAULT, Pace, load_recording
 
-# Lockstep plumbing of the recorded graph: never replayed unless asked for by name.
-NOT_REPLAYED_BY_DEFAULT = {contract.CLOCK.name, contract.PLANT_STATUS.name,
-                           contract.LOCKSTEP_READY.name, contract.RECORDER_ACK.name}
 TOPICS_BY_NAME = {topic.name: topic for topic in contract.RECORDED_TOPICS}
 TOPICS_BY_NAME.update({topic.name: topic for topic in (contract.LOCKSTEP_READY,
                                                         contract.RECORDER_ACK)})
-
-
-class RecordedMessage:
-    __slots__ = ('topic', 'data', 'log_time_ns', 'stamp_ns')
-
-    def __init__(self, topic, data, log_time_ns, stamp_ns):
-        self.topic, self.data, self.log_time_ns, self.stamp_ns = topic, data, log_time_ns, stamp_ns
-
-
-def header_stamp_ns(type_name: str, message) -> int:
-    """The message's own stamp (its Header's, or a Clock's time); else its log time.
-
-    A bag's publish time is the publisher's wall clock (as rosbag2 records it),
-    so the step a message belongs to is read from the CDR itself.
-    """
-    fields = list(message_class(type_name).get_fields_and_field_types())
-    if fields[:1] == ['header'] or type_name == contract.CLOCK.type_name:
-        return cdr.unpack_stamp_ns(message.data)
-    return message.log_time
-
-
-def load_recording(path: str, topics: set[str] | None) -> tuple[list, dict[str, str]]:
-    """Messages of the selected topics in log-time order, and each topic's type name."""
-    mcap_path = find_mcap(path)
-    messages, types = [], {}
-    try:
-        with open(mcap_path, 'rb') as stream:
-            reader = make_reader(stream)
-            for schema, channel, message in reader.iter_messages(log_time_order=True):
-                if topics is None:
-                    if channel.topic in NOT_REPLAYED_BY_DEFAULT:
-                        continue
-                elif channel.topic not in topics:
-                    continue
-                types[channel.topic] = schema.name
-                messages.append(RecordedMessage(channel.topic, message.data, message.log_time,
-                                                header_stamp_ns(schema.name, message)))
-    except (McapError, OSError, ValueError, EOFError, AttributeError) as error:
-        raise RunDataError(f'{mcap_path}: cannot read MCAP ({error})') from None
-    if topics is not None:
-        absent = sorted(topics - set(types))
-        if absent:
-            raise RunDataError(f'{mcap_path}: no recorded messages on {", ".join(absent)}')
-    if not messages:
-        raise RunDataError(f'{mcap_path}: nothing to replay')
-    return messages, types
 
 
 def qos_for(topic_name: str) -> QoSProfile:
@@ -114,16 +65,13 @@ class ReplayNode(LockstepPeer, Node):
         self.exit_code = EXIT_OK
         self.mode = mode
         self.messages = messages
-        self.rate = rate
-        self.loop = loop
         self.timeout_s = timeout_s
         self.publishers_by_topic = {
             name: self.create_publisher(message_class(type_name), name, qos_for(name))
             for name, type_name in types.items()}
         self.published = 0
         if mode == 'original':
-            self.next_index = 0
-            self.started_wall = None
+            self.pace = Pace(messages, rate, loop)
         elif mode == 'follow_clock':
             self.by_stamp = defaultdict(list)
             for message in messages:
@@ -144,24 +92,12 @@ class ReplayNode(LockstepPeer, Node):
     # ------------------------------------------------------------ original timing
     def play_due(self) -> float:
         """Publish what is due; return seconds until the next message (or -1 when done)."""
-        now = time.monotonic()
-        if self.started_wall is None:
-            self.started_wall = now
-            self.first_log_ns = self.messages[0].log_time_ns
-        while self.next_index < len(self.messages):
-            message = self.messages[self.next_index]
-            due = self.started_wall + (message.log_time_ns - self.first_log_ns) * 1e-9 / self.rate
-            if due > now:
-                return due - now
+        due, wait_s = self.pace.due(time.monotonic())
+        for message in due:
             self.publishers_by_topic[message.topic].publish(message.data)
             self.published += 1
-            self.next_index += 1
-        if self.loop:
-            self.next_index = 0
-            self.started_wall = None
-            return 0.0
-        self.finished = True
-        return -1.0
+        self.finished = wait_s < 0
+        return wait_s
 
     # --------------------------------------------------------------- follow clock
     def on_clock(self, msg) -> None:
@@ -281,6 +217,12 @@ def parse_args(argv):
                       help='publish on the live /clock as a lockstep peer (see --role)')
     mode.add_argument('--drive-controller', action='store_true',
                       help='drive a controller running alone and compare its torques')
+    mode.add_argument('--live', action='store_true',
+                      help='no graph: serve the recording to Foxglove over a WebSocket on '
+                           '127.0.0.1 (every topic unless --topics; simulated time from the '
+                           'log times) at the recorded pace (--rate, --loop)')
+    parser.add_argument('--live-port', type=int, default=DEFAULT_LIVE_PORT, metavar='PORT',
+                        help='--live: the port (default %(default)s; 0: a free one, printed)')
     parser.add_argument('--role', default=contract.GUIDANCE, choices=contract.ALL_ROLES[1:],
                         help='lockstep role to announce with --follow-clock')
     parser.add_argument('--graph-roles', default=','.join(contract.ALL_ROLES),
@@ -291,7 +233,24 @@ def parse_args(argv):
     args = parser.parse_args(argv)
     if not args.rate > 0:
         parser.error('--rate must be positive')
+    if not 0 <= args.live_port <= 65535:
+        parser.error('--live-port must be in [0, 65535]')
     return args
+
+
+def serve_live(recording, port: int, rate: float, loop: bool) -> int:
+    """``--live``: the recording to Foxglove at its pace, without rclpy (Ctrl-C stops)."""
+    try:
+        served = serve_recording(recording, port, rate, loop, on_start=lambda url: print(
+            f'replay: live view on {url}; the replay starts when a client subscribes '
+            f'(Foxglove: Open connection, Foxglove WebSocket)', flush=True))
+    except LiveError as error:
+        print(f'replay: error: {error}', file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return EXIT_OK
+    print(f'replay: served {served} messages', flush=True)
+    return EXIT_OK
 
 
 def main(argv=None) -> int:
@@ -308,18 +267,21 @@ def main(argv=None) -> int:
         topics = (topics or {name for name in TOPICS_BY_NAME
                              if name not in NOT_REPLAYED_BY_DEFAULT}) | {contract.CLOCK.name}
     try:
-        messages, types = load_recording(args.recording, topics)
+        recording = load_recording(args.recording, topics,
+                                   skipped=set() if args.live else NOT_REPLAYED_BY_DEFAULT)
     except RunDataError as error:
         print(f'replay: error: {error}', file=sys.stderr)
         return EXIT_USAGE
+    if args.live:
+        return serve_live(recording, args.live_port, args.rate, args.loop)
     mode = 'drive_controller' if args.drive_controller else (
         'follow_clock' if args.follow_clock else 'original')
     rclpy.init()
     node = None
     exit_code = EXIT_OK
     try:
-        node = ReplayNode(messages, types, mode, rate=args.rate, loop=args.loop,
-                          role=args.role, graph_roles=args.graph_roles.split(','),
+        node = ReplayNode(recording.messages, recording.types, mode, rate=args.rate,
+                          loop=args.loop, role=args.role, graph_roles=args.graph_roles.split(','),
                           timeout_s=args.timeout)
         executor = make_executor()
         executor.add_node(node)

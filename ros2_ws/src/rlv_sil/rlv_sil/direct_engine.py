@@ -46,6 +46,9 @@ def refusal(scenario, *, composed: bool = False, guidance_replay: str | None = N
     if scenario.controller_command:
         return ('an external controller (controller_command) is its own process: it flies '
                 'in the graph only')
+    if scenario.live:
+        return ('the live view (--live) is served by the recorder node of the graph; the direct '
+                'engine flies faster than anyone watches')
     if composed:
         return '--composed is a way to run the graph; the direct engine has no graph'
     if guidance_replay:

@@ -30,7 +30,7 @@ from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_U
 from rlv_common.files import write_atomic
 from rlv_common.linux_workarounds import die_with_parent
 from rlv_common.params import ConfigurationError
-from rlv_common.protocol import STACK_DUMP_SIGNAL
+from rlv_common.protocol import RUN_ABORTED, RUN_FINISHED, RUN_INTERRUPTED, STACK_DUMP_SIGNAL
 from rlv_common.resolve import ExecutableNotFound, executable_path
 from rlv_common.run_settings import RunSettings
 from rlv_sil import external_controller
@@ -49,6 +49,9 @@ STOP_GRACE_S = 5.0
 FULL_DISK_BYTES = 64 * 1024     # less free than this: a status file may not have fit
 POLL_S = 0.05
 NOTICE_GRACE_S = 5.0    # policy abort: the plant's time to act on a peer-lost notice
+# Once it acted (its status says the run ended) the plant still waits for the recorder to
+# confirm the whole run and flushes its writers; on a loaded machine that outlasts the 5 s.
+RELEASE_GRACE_S = 30.0
 # The plant bumps a heartbeat every second from its own timer (status_file.Heartbeat). A
 # counter that stops while the process lives means its event loop is stuck: it beats
 # through all of its own waits (peer_timeout_s, startup_timeout_s); only its 1 s exit flush
@@ -220,7 +223,8 @@ def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort'
     A peer that dies is named, and the plant is told at once through
     ``peer_lost.json`` in the status directory (``status_file.notify_peer_lost``):
     it applies ``peer_loss_policy`` from its next timer tick. With abort the
-    plant gets ``NOTICE_GRACE_S`` to record why before the graph is stopped;
+    plant gets ``NOTICE_GRACE_S`` to record why (and, once it did, ``RELEASE_GRACE_S``
+    to have it confirmed by the recorder and exit) before the graph is stopped;
     with hold / zero_torque it flies on and the run still completes.
     ``on_progress(plant_status)`` is called with the plant's status file. A plant whose
     heartbeat stops for ``PLANT_STALL_S`` while its process lives is stuck: every node
@@ -244,9 +248,10 @@ def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort'
                     f'{role} process ended ({describe_exit(dead[role])}), seen by the runner')
                 if peer_loss_policy == 'abort' and abort_deadline is None:
                     abort_deadline = time.monotonic() + NOTICE_GRACE_S
-            if abort_deadline is not None and time.monotonic() > abort_deadline:
-                break
             current = plant.status()
+            if abort_deadline is not None and time.monotonic() > abort_deadline + (
+                    RELEASE_GRACE_S if run_ended(current) else 0.0):
+                break
             silent_s = stall.stalled_for(current.get('heartbeat'), time.monotonic())
             if silent_s is not None and plant.poll() is None:
                 dump_stacks(processes)
@@ -266,6 +271,7 @@ def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort'
         names = ', '.join(f'{role} node died ({describe_exit(code_)}: '
                           f'{processes[role].reason()})' for role, code_ in dead.items())
         plant_note = (f'plant: {plant.reason()}' if code not in (None, 0)
+                      or (code is None and run_ended(plant.status()))
                       else f'plant flew on with policy {peer_loss_policy}' if code == 0
                       else 'plant stopped')
         outside = 'recorder' in dead or any(code_ < 0 for code_ in dead.values())
@@ -283,6 +289,11 @@ def supervise(processes: dict[str, NodeProcess], peer_loss_policy: str = 'abort'
         return (f'recorder exited with {describe_exit(recorder.poll())}: {recorder.reason()}',
                 FAILURE_INFRASTRUCTURE)
     return None, None
+
+
+def run_ended(plant_status: dict) -> bool:
+    """The plant's status file says it ended the run (it may still be releasing)."""
+    return plant_status.get('state') in (RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED)
 
 
 def plant_failure_kind(exit_code: int, status: dict) -> str:

@@ -43,6 +43,8 @@ GRAPH_ROLES = (protocol.PLANT, protocol.GUIDANCE, protocol.CONTROLLER, protocol.
 MAX_GUIDANCE_LEAD_STEPS = protocol.CONTROL_LOOP_DEPTH // 4    # the guidance node's own bound
 # The scenario's top-level keys of the plant's table: the runner passes them to every node.
 RUN_KEYS = ('duration_s', 'control_rate_hz', 'mode', 'realtime_factor')
+# The recorder's keys a scenario may set itself: the live view (rlv_recording.live).
+LIVE_KEYS = ('live', 'live_port')
 # Node parameters the runner sets from the scenario's own keys and the graph: a scenario's
 # plant: or controller_gains: entry for one of them would be void.
 RUNNER_OWNED = {'plant': (*RUN_KEYS, 'lockstep_peers', EXECUTOR.name),
@@ -58,9 +60,12 @@ def controllers() -> tuple[str, ...]:
 
 def scenario_parameters() -> dict[str, ParameterSpec]:
     """The scenario's keys: one table (controller choices are the laws registered now)."""
+    from rlv_recording.recorder_node import PARAMETERS as RECORDER
+
     from rlv_controller.laws import DEFAULT_LAW
     from rlv_plant.plant_parameters import PARAMETERS as PLANT
     plant = table(*PLANT)
+    recorder = table(*RECORDER)
     return table(
         ParameterSpec('name', '', 'scenario name (default: the file name)'),
         ParameterSpec('description', '', 'what the scenario is, one line'),
@@ -82,6 +87,7 @@ def scenario_parameters() -> dict[str, ParameterSpec]:
         ParameterSpec('controller_gains', {}, "the controller's parameters over their "
                       "defaults: the law's gains (its PARAMETERS) and the node's own "
                       "(nominal_inertia_kgm2, publish_diagnostics)"),
+        *(recorder[key] for key in LIVE_KEYS),
         EXECUTOR,
     )
 
@@ -105,6 +111,8 @@ class Scenario:
     controller_gains: dict
     executor: str                          # every node process's executor
     controller_command: str = ''           # '': our controller_node flies the law
+    live: bool = False                     # the recorder serves the run to Foxglove
+    live_port: int = 8765
     source: str = ''
 
     def document(self) -> dict:
@@ -177,7 +185,8 @@ def load_scenario(name_or_file: str) -> Scenario:
 
 def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration_s=None,
                     rate_hz=None, torque_limit=None, mode=None, law_torque_limit=None,
-                    plant=None, controller_gains=None, controller_command=None) -> Scenario:
+                    plant=None, controller_gains=None, controller_command=None, live=None,
+                    live_port=None) -> Scenario:
     """Command-line options (and derived runs' overrides) win over the scenario file.
 
     ``plant`` / ``controller_gains`` are merged over the scenario's own;
@@ -194,7 +203,8 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
         values['law_torque_limit_Nm'] = law_torque_limit
     for key, value in (('controller', controller), ('guidance', guidance),
                        ('duration_s', duration_s), ('control_rate_hz', rate_hz),
-                       ('mode', mode), ('controller_command', controller_command)):
+                       ('mode', mode), ('controller_command', controller_command),
+                       ('live', live), ('live_port', live_port)):
         if value is not None:
             values[key] = value
     if torque_limit is not None:
@@ -265,7 +275,9 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
     for role, values in ((protocol.GUIDANCE, guidance_values),
                          *(() if external else ((protocol.CONTROLLER, controller_values),)),
                          (protocol.RECORDER, {'output_dir': os.path.abspath(
-                             bag_directory(run_dir)), **(recorder or {})})):
+                             bag_directory(run_dir)),
+                             **{key: getattr(scenario, key) for key in LIVE_KEYS},
+                             **(recorder or {})})):
         values = {**values, 'graph_roles': list(graph_roles)}
         if EXECUTOR.name in tables[role]:
             values[EXECUTOR.name] = scenario.executor

@@ -18,6 +18,7 @@ import signal
 import sys
 import threading
 
+from rlv_common import status_file
 from rlv_common.exit_codes import EXIT_OK, EXIT_USAGE
 from rlv_common.params import ConfigurationError
 from rlv_guidance.command_profile import (
@@ -71,6 +72,13 @@ def parse_args(argv):
                              'direct: the same plant, stepping rules, guidance and law in one '
                              'Python loop (model-in-the-loop), the same run directory and '
                              'state digest, lockstep only')
+    parser.add_argument('--live', action='store_true', default=None,
+                        help='serve the run live to Foxglove while it flies: a WebSocket server '
+                             'on 127.0.0.1 (Open connection > Foxglove WebSocket), simulated '
+                             'time from /clock; the recording is unchanged')
+    parser.add_argument('--live-port', type=int, metavar='PORT',
+                        help="the live view's port (default 8765, as foxglove_bridge; 0: a "
+                             'free one, printed)')
     parser.add_argument('--no-report', action='store_true',
                         help='skip report.md and the figures (summary.json is always written)')
     args = parser.parse_args(argv)
@@ -188,7 +196,7 @@ def run(args) -> int:
         scenarios.load_scenario(args.scenario), controller=args.controller,
         guidance=args.guidance, duration_s=args.duration, rate_hz=args.rate,
         torque_limit=args.torque_limit, mode=args.mode, law_torque_limit=args.law_torque_limit,
-        controller_command=args.controller_command)
+        controller_command=args.controller_command, live=args.live, live_port=args.live_port)
     try:
         profile = load_profile(resolve_profile_path(scenario.guidance))
     except ProfileError as error:
@@ -198,6 +206,7 @@ def run(args) -> int:
               f'is held until {scenario.duration_s:g} s', flush=True)
     run_dir = args.out or default_run_dir(scenario.name)
     progress = Progress()
+    live = LiveNotice(run_dir) if scenario.live else None
     if args.engine == 'direct':
         print(f'sil: scenario {scenario.name} -> {run_dir} (direct engine)', flush=True)
     outcome = run_scenario(
@@ -206,7 +215,7 @@ def run(args) -> int:
         engine=args.engine,
         on_start=lambda domain: print(f'sil: scenario {scenario.name} -> {run_dir} '
                                       f'(ROS_DOMAIN_ID={domain})', flush=True),
-        on_progress=progress.update,
+        on_progress=progress.update if live is None else live.then(progress.update),
         on_summary=lambda summary: (progress.done(), print(format_summary(summary), flush=True)),
         log=lambda line: print(f'sil: {line}', flush=True))
     progress.done()
@@ -216,6 +225,25 @@ def run(args) -> int:
         return outcome.exit_code
     print('sil: OK', flush=True)
     return EXIT_OK
+
+
+class LiveNotice:
+    """Says once where the recorder serves the run live (its status file's live_url)."""
+
+    def __init__(self, run_dir: str):
+        self.status_dir = os.path.join(run_dir, 'status')
+        self.told = False
+
+    def then(self, on_progress):
+        def notify(status):
+            if not self.told:
+                url = (status_file.read(self.status_dir, 'recorder') or {}).get('live_url')
+                if url:
+                    self.told = True
+                    print(f'sil: live view on {url} (Foxglove: Open connection, Foxglove '
+                          f'WebSocket)', flush=True)
+            on_progress(status)
+        return notify
 
 
 def _interrupt(signum, _frame):
