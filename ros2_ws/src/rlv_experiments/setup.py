@@ -24,6 +24,7 @@ setup(
             'soak = rlv_experiments.soak:main',
             'repeat = rlv_experiments.repeat:main',
             'bench = rlv_experiments.bench:main',
+            'profile = rlv_experiments.graph_profile:main',
             'law_study = rlv_experiments.law_study:main',
             'reproduce = rlv_experiments.reproduction:main',
             'robustness = rlv_experiments.robustness:main',

@@ -12,6 +12,8 @@
   ``struct itimerspec``, by ctypes) whose own thread calls ``_exit`` ends the process.
 - ``die_with_parent``: ``prctl(PR_SET_PDEATHSIG, SIGTERM)`` in a child of the runner, so no
   node outlives its run when the runner is killed (the nodes run in their own sessions).
+- ``thread_cpu_seconds``: this process's CPU by thread kind, from ``/proc/self/task`` (the
+  Python thread against Fast DDS's own threads, for the bench's per-step budget).
 """
 
 from __future__ import annotations
@@ -103,3 +105,35 @@ def die_with_parent(niceness: int = 0) -> None:
         pass
     if niceness:
         os.nice(niceness)
+
+
+def thread_kind(name: str) -> str:
+    """A thread's name without its numbers: Fast DDS names its threads by function and
+    port or id ('dds.udp.7412', 'dds.ev.3'); the interpreter's main thread has the
+    process's name."""
+    kind = name.rstrip('0123456789.').strip()
+    return kind or name
+
+
+def thread_cpu_seconds() -> dict[str, float]:
+    """CPU seconds (user + system) of this process's live threads, summed by thread kind;
+    the main thread is 'main'. Empty where /proc is not Linux's."""
+    ticks = os.sysconf('SC_CLK_TCK')
+    own = os.getpid()
+    totals: dict[str, float] = {}
+    try:
+        tasks = os.listdir('/proc/self/task')
+    except OSError:
+        return totals
+    for task in tasks:
+        try:
+            with open(f'/proc/self/task/{task}/stat', encoding='ascii') as handle:
+                stat = handle.read()
+        except OSError:
+            continue                    # the thread ended meanwhile
+        name = stat[stat.index('(') + 1:stat.rindex(')')]
+        fields = stat[stat.rindex(')') + 2:].split()
+        kind = 'main' if int(task) == own else thread_kind(name)
+        # fields[11], fields[12]: utime, stime (the 14th and 15th of proc(5)'s stat)
+        totals[kind] = totals.get(kind, 0.0) + (int(fields[11]) + int(fields[12])) / ticks
+    return totals

@@ -25,8 +25,12 @@ class StartupGate:
     publisher / subscription objects the node created for them.
     """
 
-    def __init__(self, role: str, active_roles, publishers: dict, subscriptions: dict):
+    def __init__(self, role: str, active_roles, publishers: dict, subscriptions: dict,
+                 graph_readers=None):
+        """``graph_readers(topic_name)``: the node names the graph shows subscribing to
+        the topic (rclpy's ``get_subscriptions_info_by_topic``)."""
         self.role = role
+        self.graph_readers = graph_readers
         self.active_roles = tuple(active_roles)
         self.publishers = publishers
         self.subscriptions = subscriptions
@@ -34,6 +38,11 @@ class StartupGate:
         # its own readers see every writer, and transient-local history (deeper than the
         # recorder window) hands it what was written before a writer matched it. So an
         # optional recorder never holds the graph back, and a missing one is named alone.
+        # But a writer's matched count includes the recorder's reader once it matched: where
+        # the graph shows that reader, it is counted in what is needed too, or a recorder
+        # matched first would stand in for a peer still unmatched (seen once in CI: the
+        # plant's /clock matched the recorder, not yet the guidance, which then heard of
+        # step 0 only with the next discovery announcement, after its 2 s timeout).
         self.writer_waits_for = tuple(role for role in self.active_roles
                                       if role != contract.RECORDER)
 
@@ -44,6 +53,9 @@ class StartupGate:
             if topic not in contract.TOPOLOGY:
                 continue
             needed = contract.awaited_subscribers(topic, self.writer_waits_for)
+            if self.graph_readers is not None and contract.RECORDER in self.graph_readers(
+                    publisher.topic_name):
+                needed += 1
             have = publisher.get_subscription_count()
             if have < needed:
                 waiting.append(f'{publisher.topic_name} has {have}/{needed} subscribers')

@@ -26,7 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from rlv_common import status_file
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
-from rlv_common.linux_workarounds import TeardownWatch, hard_exit
+from rlv_common.linux_workarounds import TeardownWatch, hard_exit, thread_cpu_seconds
 from rlv_common.params import EXECUTOR, ConfigurationError
 from rlv_common.protocol import STACK_DUMP_SIGNAL
 
@@ -150,11 +150,16 @@ def run_composed(nodes_to_run, args=None) -> int:
                     raise
         finally:
             usage = resource.getrusage(resource.RUSAGE_SELF)
-            # Where the CPU of a run went, for the runner and the bench.
+            # Where the CPU of a run went, for the runner and the bench: by thread kind
+            # (Python's main thread, Fast DDS's threads) and the context switches (the
+            # voluntary ones are the waits a message or a timer ended).
             for index, (label, _) in enumerate(nodes_to_run):
                 cpu = {} if index else {'cpu_user_s': usage.ru_utime,
                                         'cpu_system_s': usage.ru_stime,
-                                        'max_rss_kib': usage.ru_maxrss}
+                                        'max_rss_kib': usage.ru_maxrss,
+                                        'voluntary_switches': usage.ru_nvcsw,
+                                        'involuntary_switches': usage.ru_nivcsw,
+                                        'thread_cpu_s': thread_cpu_seconds()}
                 status_file.update(label, exit_code=exit_codes[label], **cpu)
             exit_code = next((code for code in exit_codes.values() if code != EXIT_OK),
                              EXIT_OK)

@@ -63,6 +63,11 @@ def flush_publishers(node, timeout_s: float = 1.0, served=lambda publisher: Fals
             return
 
 
+def reader_nodes(node, topic_name: str) -> set[str]:
+    """The names of the nodes the graph shows subscribing to ``topic_name``."""
+    return {info.node_name for info in node.get_subscriptions_info_by_topic(topic_name)}
+
+
 class LockstepPeer:
     """Mixin for an rclpy Node; call ``setup_peer`` at the end of ``__init__``."""
 
@@ -77,7 +82,8 @@ class LockstepPeer:
             # Peers follow the plant's /clock unless told otherwise.
             self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         self.peer_values = values
-        self.gate = StartupGate(role, values['graph_roles'], publishers, subscriptions)
+        self.gate = StartupGate(role, values['graph_roles'], publishers, subscriptions,
+                                graph_readers=lambda name: reader_nodes(self, name))
         self.announced = False
         self.run_started = False
         self.created_wall_s = time.monotonic()

@@ -152,12 +152,15 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
     ack_every = run_settings.read(out_dir).nodes['recorder']['ack_every_steps']
     recorded_per_topic[contract.RECORDER_ACK.name] = steps // int(ack_every)
     events = message_events_per_step(recorded_per_topic, steps)
-    cpu_ms_per_step, cpu_s = {}, {}
+    cpu_ms_per_step, cpu_s, threads_s, switches = {}, {}, {}, {}
     for role in ('plant', 'guidance', 'controller', 'recorder'):
         node = status_file.read(os.path.join(out_dir, 'status'), role) or {}
         if 'cpu_user_s' in node:
             cpu_s[role] = node['cpu_user_s'] + node['cpu_system_s']
             cpu_ms_per_step[role] = cpu_s[role] * 1e3 / int(values['steps'])
+            threads_s[role] = node.get('thread_cpu_s', {})
+            switches[role] = (node.get('voluntary_switches', 0),
+                              node.get('involuntary_switches', 0))
     return {
         'cycle_median_ms': float(np.median(cycles_ms)),
         'cycle_mean_ms': summary['timing']['stepping_s'] * 1e3 / int(values['steps']),
@@ -171,6 +174,8 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         'mcap_bytes': os.path.getsize(find_mcap(out_dir)),
         'cpu_ms_per_step': cpu_ms_per_step,
         'cpu_s': cpu_s,
+        'thread_cpu_s': threads_s,
+        'switches': switches,
         'messages_per_step': messages_per_step,
         'message_events_per_step': events,
     }
@@ -312,10 +317,18 @@ def step_budget(full: dict, short: dict, costs: dict) -> dict:
             continue
         cpu = ((full['cpu_s'][role] - short['cpu_s'][role]) * 1e3
                / max(full['steps'] - short['steps'], 1))
+        steps = max(full['steps'] - short['steps'], 1)
+        threads = {kind: (seconds - short['thread_cpu_s'][role].get(kind, 0.0)) * 1e3 / steps
+                   for kind, seconds in full['thread_cpu_s'][role].items()}
+        switches = [(whole - start) / steps for whole, start in
+                    zip(full['switches'][role], short['switches'][role])]
         budget[role] = {'cpu_ms': cpu, 'compute_ms': compute,
                         'messaging_ms': max(cpu - compute, 0.0),
                         'waiting_ms': max(full['cycle_mean_ms'] - cpu, 0.0),
-                        'events': events[role]['sent'] + events[role]['received']}
+                        'events': events[role]['sent'] + events[role]['received'],
+                        'threads_ms': dict(sorted(threads.items(), key=lambda kv: -kv[1])),
+                        'voluntary_switches': switches[0],
+                        'involuntary_switches': switches[1]}
     return budget
 
 
@@ -335,14 +348,54 @@ LEVERS = {
 }
 
 
-def measure_levers(work: str, pairs: int, quick: bool, log) -> dict:
+# The middleware's and the executor's own knobs (issue 27), each against the baseline.
+# Values of the form {work} are filled in with the bench's work directory.
+KNOBS = {
+    'baseline (events executor, all topics)': ({}, []),
+    'Fast DDS publication mode SYNCHRONOUS': (
+        {'RMW_FASTRTPS_PUBLICATION_MODE': 'SYNCHRONOUS'}, []),
+    'Fast DDS publication mode ASYNCHRONOUS': (
+        {'RMW_FASTRTPS_PUBLICATION_MODE': 'ASYNCHRONOUS'}, []),
+    'shared-memory transport only (FASTDDS_BUILTIN_TRANSPORTS=SHM)': (
+        {'FASTDDS_BUILTIN_TRANSPORTS': 'SHM'}, []),
+    'shared-memory transport only (XML profile)': (
+        {'FASTRTPS_DEFAULT_PROFILES_FILE': '{work}/shm_only.xml'}, []),
+    'guidance in the plant\'s process (one executor)': ({}, ['--one-process', 'plant,guidance']),
+    'SingleThreadedExecutor (a wait set) for every node': (
+        {}, ['--set-scenario', 'executor=single']),
+    'no controller diagnostics (the lever to explain)': (
+        {}, ['--set-controller', 'publish_diagnostics=false']),
+}
+SHM_ONLY_PROFILE = '''<?xml version="1.0" encoding="UTF-8"?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor>
+      <transport_id>shm_only</transport_id>
+      <type>SHM</type>
+    </transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="shm_only" is_default_profile="true">
+    <rtps>
+      <userTransports><transport_id>shm_only</transport_id></userTransports>
+      <useBuiltinTransports>false</useBuiltinTransports>
+    </rtps>
+  </participant>
+</profiles>
+'''
+
+
+def measure_levers(work: str, pairs: int, quick: bool, log, levers=None) -> dict:
     """Each lever against the baseline, run in turn (baseline, lever, baseline, lever ...)
     ``pairs`` times: the machine's drift between consecutive runs (15 % here) would
     otherwise swamp the effect. Per lever: the median of the pair-by-pair RTF ratios
     lever / baseline (> 1: the lever is faster), its spread, and the median figures."""
-    baseline_name = next(iter(LEVERS))
+    levers = levers or LEVERS
+    baseline_name = next(iter(levers))
+    with open(os.path.join(work, 'shm_only.xml'), 'w', encoding='utf-8') as handle:
+        handle.write(SHM_ONLY_PROFILE)
     results = {}
-    for index, (name, (env_overrides, overrides)) in enumerate(LEVERS.items()):
+    for index, (name, (env_overrides, overrides)) in enumerate(levers.items()):
+        env_overrides = {key: value.format(work=work) for key, value in env_overrides.items()}
         if name == baseline_name:
             continue
         log(f'bench: lever {name} ({pairs} pairs) ...')
@@ -357,9 +410,15 @@ def measure_levers(work: str, pairs: int, quick: bool, log) -> dict:
                                              2.0 if quick else 10.0, args, env=env))
         ratios = [lever['rtf'] / base['rtf'] for base, lever in zip(runs['baseline'],
                                                                      runs['lever'])]
+
+        def cpu_per_step(run):
+            return sum(run['cpu_s'].values()) / run['steps']
+        cpu_ratios = [cpu_per_step(lever) / cpu_per_step(base)
+                      for base, lever in zip(runs['baseline'], runs['lever'])]
         results[name] = {
             'rtf_ratio_median': float(np.median(ratios)),
             'rtf_ratio_min': float(min(ratios)), 'rtf_ratio_max': float(max(ratios)),
+            'cpu_ratio_median': float(np.median(cpu_ratios)),
             'rtf': float(np.median([run['rtf'] for run in runs['lever']])),
             'rtf_baseline': float(np.median([run['rtf'] for run in runs['baseline']])),
             'cycle_median_ms': float(np.median([run['cycle_median_ms'] for run in runs['lever']])),
@@ -450,6 +509,10 @@ def write_lever_scenario(directory: str, overrides: list[str]) -> list[str]:
     if '--composed' in overrides:
         overrides = [item for item in overrides if item != '--composed']
         args.append('--composed')
+    if '--one-process' in overrides:
+        at = overrides.index('--one-process')
+        args += overrides[at:at + 2]
+        overrides = overrides[:at] + overrides[at + 2:]
     for flag, assignment in zip(overrides[::2], overrides[1::2]):
         key, value = assignment.split('=', 1)
         value = yaml.safe_load(value)
@@ -477,6 +540,9 @@ def main(argv=None) -> int:
     parser.add_argument('--levers', action='store_true', help='also measure the levers at 100 Hz')
     parser.add_argument('--pairs', type=int, default=3, metavar='N',
                         help='--levers: baseline/lever pairs per lever (default 3)')
+    parser.add_argument('--knobs', action='store_true',
+                        help="only the middleware's and executor's knobs at 100 Hz, each "
+                             'against the baseline in --pairs pairs')
     parser.add_argument('--live', action='store_true',
                         help='only the live view\'s cost: --pairs pairs of runs without and '
                              'with --live and a subscribed client')
@@ -492,6 +558,15 @@ def main(argv=None) -> int:
     domain_id, lock = acquire_domain_id('auto')
     figures = {'machine': {'cores': os.cpu_count(), 'python': sys.version.split()[0],
                            'load_average_1min': os.getloadavg()[0]}}
+    if args.knobs:
+        lock.close()
+        with tempfile.TemporaryDirectory(prefix='rlv_bench_') as work:
+            figures['levers_100hz'] = measure_levers(work, args.pairs, quick, log, KNOBS)
+        if args.json:
+            print(json.dumps(figures, indent=2))
+        else:
+            print('\n'.join(format_levers(figures)))
+        return 0
     if args.live:
         lock.close()
         with tempfile.TemporaryDirectory(prefix='rlv_bench_') as work:
@@ -548,6 +623,15 @@ def main(argv=None) -> int:
     return 0
 
 
+def format_levers(figures: dict) -> list[str]:
+    return [f"lever: {name}: RTF {lever['rtf_ratio_median']:.2f} x baseline "
+            f"({lever['rtf_ratio_min']:.2f}-{lever['rtf_ratio_max']:.2f}; rtf "
+            f"{lever['rtf']:.2f} vs {lever['rtf_baseline']:.2f}; CPU per step "
+            f"{lever['cpu_ratio_median']:.2f} x baseline; start-up {lever['startup_s']:.2f} vs "
+            f"{lever['startup_baseline_s']:.2f} s)"
+            for name, lever in figures.get('levers_100hz', {}).items()]
+
+
 def format_table(figures: dict) -> str:
     rows = [
         ('floor: ping-pong round trip, median / p99', 'ms',
@@ -581,6 +665,13 @@ def format_table(figures: dict) -> str:
         rows.append((f'per step at 100 Hz, {role}: CPU = compute + messaging; waiting', 'ms',
                      f"{part['cpu_ms']:.2f} = {part['compute_ms']:.2f} + "
                      f"{part['messaging_ms']:.2f}; {part['waiting_ms']:.2f}"))
+    for role, part in figures.get('step_budget_100hz', {}).items():
+        rows.append((f'per step at 100 Hz, {role}: CPU by thread', 'ms',
+                     ', '.join(f'{kind} {ms:.2f}' for kind, ms in part['threads_ms'].items()
+                               if ms >= 0.005)))
+        rows.append((f'per step at 100 Hz, {role}: context switches, voluntary / involuntary',
+                     '-', f"{part['voluntary_switches']:.1f} / "
+                          f"{part['involuntary_switches']:.1f}"))
     for key, label in (('plant_step_ms_100hz_python_10_substeps',
                         'plant step, pure Python, 10 RK4 sub-steps (before)'),
                        ('plant_step_ms_100hz_python', 'plant step, pure Python, 1 sub-step'),
@@ -602,17 +693,11 @@ def format_table(figures: dict) -> str:
         rows.append(('  of which graph / start-up / stepping / report', 's',
                      f"{figures['sil_graph_wall_s']:.2f} / {figures['sil_startup_s']:.2f} / "
                      f"{figures['sil_stepping_s']:.2f} / {figures['sil_report_s']:.2f}"))
-    for name, lever in figures.get('levers_100hz', {}).items():
-        rows.append((f'lever: {name}', 'x', f"RTF {lever['rtf_ratio_median']:.2f} x baseline "
-                                            f"({lever['rtf_ratio_min']:.2f}-"
-                                            f"{lever['rtf_ratio_max']:.2f}; rtf "
-                                            f"{lever['rtf']:.2f} vs {lever['rtf_baseline']:.2f}, "
-                                            f"start-up {lever['startup_s']:.2f} vs "
-                                            f"{lever['startup_baseline_s']:.2f} s)"))
     width = max(len(row[0]) for row in rows)
     lines = [f"machine: {figures['machine']['cores']} cores, Python "
              f"{figures['machine']['python']}, load {figures['machine']['load_average_1min']:.2f}"]
     lines += [f'{name:<{width}}  {value:>28}  {unit}' for name, unit, value in rows]
+    lines += format_levers(figures)
     lines.append('targets: ' + ', '.join(f'{name} {"met" if ok else "NOT met"}'
                                          for name, ok in figures['targets'].items()))
     return '\n'.join(lines)

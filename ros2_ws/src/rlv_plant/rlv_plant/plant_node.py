@@ -22,7 +22,7 @@ from rlv_common.controller_seat import SEAT_SETTLE_S, seat_nodes, seat_problems
 from rlv_common.lockstep import ReadyRoster, StartupGate, period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
-from rlv_common.peer import flush_publishers
+from rlv_common.peer import flush_publishers, reader_nodes
 from rlv_plant.plant_model import InvalidStateError
 from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
 from rlv_plant.stepper import OK, LockstepStepper, StepperConfig, format_value
@@ -87,7 +87,8 @@ class PlantNode(Node):
         self.create_subscription(String, contract.LOCKSTEP_READY.name, self.on_ready,
                                  contract.LOCKSTEP_READY.qos)
         self.gate = StartupGate(contract.PLANT, active_roles, self.publishers_by_topic,
-                                subscriptions)
+                                subscriptions,
+                                graph_readers=lambda name: reader_nodes(self, name))
         self.wall_clock = RosClock(clock_type=ClockType.STEADY_TIME)
         self.created_wall_s = time.monotonic()
         self.stepper = LockstepStepper(self.model, self, StepperConfig.from_values(values),

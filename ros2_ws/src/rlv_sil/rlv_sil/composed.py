@@ -84,9 +84,17 @@ def graph_node_classes() -> list[tuple[str, type]]:
 
 
 def composed_main(args=None):
-    """Console script ``composed``: the whole graph in this process."""
+    """Console script ``composed [--roles plant,guidance]``: the whole graph (or those of
+    its nodes) in this process."""
+    import sys
+
     from rlv_common.node_runtime import hard_exit, run_composed
-    hard_exit(run_composed(graph_node_classes(), args=args))
+    argv = sys.argv if args is None else args
+    roles = None
+    if '--roles' in argv[:argv.index('--ros-args') if '--ros-args' in argv else len(argv)]:
+        roles = argv[argv.index('--roles') + 1].split(',')
+    hard_exit(run_composed([(role, node_class) for role, node_class in graph_node_classes()
+                            if roles is None or role in roles], args=args))
 
 
 def run_graph(domain_id: int, plant: dict | None = None, guidance: dict | None = None,

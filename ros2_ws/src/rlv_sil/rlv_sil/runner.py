@@ -344,21 +344,36 @@ def node_commands(param_files: dict, guidance_replay: str | None,
 
 
 def composed_command(param_files: dict, guidance_replay: str | None,
-                     controller_command: str = '') -> list[str]:
-    """The one process of a composed run: every node's parameter file, keyed by node name."""
-    if controller_command:
-        raise ConfigurationError('--composed runs our four nodes in one process; an external '
+                     controller_command: str = '', roles=START_ORDER) -> list[str]:
+    """One process for ``roles`` (all four: a composed run): their parameter files, keyed by
+    node name."""
+    if controller_command and 'controller' in roles:
+        raise ConfigurationError('--composed runs our nodes in one process; an external '
                                  'controller (--controller-command) runs as its own process')
-    if guidance_replay:
+    if guidance_replay and 'guidance' in roles:
         raise ConfigurationError('--composed runs the guidance node; it does not take '
                                  '--guidance-replay (use the process graph)')
     try:
-        command = [executable_path('rlv_sil', 'composed'), '--ros-args']
+        command = [executable_path('rlv_sil', 'composed')]
     except ExecutableNotFound as error:
         raise ConfigurationError(str(error)) from None
-    for role in START_ORDER:
+    if tuple(roles) != START_ORDER:
+        command += ['--roles', ','.join(roles)]
+    command.append('--ros-args')
+    for role in roles:
         command += ['--params-file', param_files[role]]
     return command
+
+
+def process_group(composed: bool, one_process=()) -> tuple[str, ...]:
+    """The roles that share one process (none: every node its own), in start order."""
+    roles = START_ORDER if composed else tuple(one_process)
+    unknown = sorted(set(roles) - set(START_ORDER))
+    if unknown:
+        raise ConfigurationError(f'--one-process: unknown role(s) {unknown}; roles: '
+                                 f'{", ".join(START_ORDER)}')
+    group = tuple(role for role in START_ORDER if role in roles)
+    return group if len(group) > 1 else ()
 
 
 def summarise_run(run_dir: str, settings: RunSettings, wall_s: float,
@@ -420,9 +435,9 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
                  guidance_replay: str | None = None, recorder_params=(), report: bool = True,
                  composed: bool = False, on_start=None, on_nodes=None, on_progress=None,
                  on_summary=None, log=None, engine: str = 'graph',
-                 record: bool = True) -> RunOutcome:
-    """Fly ``scenario`` through the four-process graph (``composed``: one process) into
-    ``run_dir``.
+                 record: bool = True, one_process=()) -> RunOutcome:
+    """Fly ``scenario`` through the four-process graph (``composed``: one process;
+    ``one_process``: these roles in one process, the others in their own) into ``run_dir``.
 
     ``on_start(domain_id)`` runs once the graph is about to start,
     ``on_nodes({role: pid})`` once every node process is started (the soak
@@ -438,7 +453,8 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
         from rlv_sil.direct_engine import run_direct
         return run_direct(scenario, run_dir, record=record, report=report,
                           guidance_replay=guidance_replay, recorder_params=recorder_params,
-                          composed=composed, on_progress=on_progress, on_summary=on_summary,
+                          composed=composed or bool(one_process), on_progress=on_progress,
+                          on_summary=on_summary,
                           log=log)
     log = log or (lambda line: None)
     if os.path.exists(bag_directory(run_dir)):
@@ -451,9 +467,11 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     os.makedirs(status_dir, exist_ok=True)
     settings.write(run_dir)
     param_files = scenarios.write_parameter_files(settings, run_dir)
-    commands = (composed_command(param_files, guidance_replay, settings.controller_command)
-                if composed else
-                node_commands(param_files, guidance_replay, settings.controller_command))
+    group = process_group(composed, one_process)
+    commands = node_commands(param_files, guidance_replay, settings.controller_command)
+    if group:
+        commands[group[0]] = composed_command(param_files, guidance_replay,
+                                              settings.controller_command, group)
     try:
         domain, domain_lock = acquire_domain_id(domain_id)
     except DomainUnavailable as error:
@@ -467,12 +485,14 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
     processes: dict[str, NodeProcess] = {}
     interrupted = False
     try:
-        if composed:
-            # One process stands for every role: supervise() asks it about each.
-            graph = NodeProcess('plant', commands, env, os.path.join(run_dir, 'logs',
-                                'composed.log'), status_dir, keep_fds=(domain_lock.fileno(),))
-            processes = {role: graph for role in START_ORDER}
-        for role in () if composed else START_ORDER:
+        if group:
+            # One process stands for the roles of its group: supervise() asks it about each.
+            shared = NodeProcess('plant' if 'plant' in group else group[0], commands[group[0]],
+                                 env, os.path.join(run_dir, 'logs', 'composed.log' if composed
+                                                   else f'{"+".join(group)}.log'),
+                                 status_dir, keep_fds=(domain_lock.fileno(),))
+            processes = {role: shared for role in group}
+        for role in (role for role in START_ORDER if role not in group):
             nice = settings.nodes.get(role, {}).get('niceness', 0)
             external = role == 'controller' and settings.external_controller
             processes[role] = NodeProcess(role, commands[role], env,

@@ -67,6 +67,10 @@ def parse_args(argv):
     parser.add_argument('--composed', action='store_true',
                         help='run the four nodes in one process under one executor (as a '
                              'component container would; same topics and recording)')
+    parser.add_argument('--one-process', metavar='ROLES', type=lambda text: text.split(','),
+                        default=(), help='run these nodes in one process under one executor, '
+                                         'the others in their own (e.g. plant,guidance; '
+                                         '--composed: all four)')
     parser.add_argument('--engine', choices=ENGINES, default='graph',
                         help='graph (default): the four nodes as processes over ROS topics; '
                              'direct: the same plant, stepping rules, guidance and law in one '
@@ -212,6 +216,7 @@ def run(args) -> int:
     outcome = run_scenario(
         scenario, run_dir, domain_id=args.domain_id, guidance_replay=args.guidance_replay,
         recorder_params=args.recorder_param, report=not args.no_report, composed=args.composed,
+        one_process=args.one_process,
         engine=args.engine,
         on_start=lambda domain: print(f'sil: scenario {scenario.name} -> {run_dir} '
                                       f'(ROS_DOMAIN_ID={domain})', flush=True),

@@ -1,0 +1,149 @@
+"""``scripts/profile.sh``: where each node process's CPU goes during a lockstep run.
+
+One run of the graph (``sil.sh --no-report``, 100 Hz by default) with the sampling
+profiler py-spy attached to each of the four node processes with native frames
+(``--native``: the C and C++ under rclpy - rcl, rmw, Fast DDS, the type support - as well
+as the Python). Per process it writes the collapsed stacks (``DIR/<role>.txt``: what a
+flame graph is drawn from; ``flamegraph.pl`` or speedscope open it) and prints the samples
+by layer: each sample goes to the innermost frame that belongs to a known layer
+(``LAYERS``). py-spy samples only threads that run Python, and only while they run (idle
+waits are not sampled); the threads Fast DDS starts itself are in the run's per-thread CPU
+(``thread_cpu_s`` in each node's status file, the ``CPU by thread`` rows of
+``scripts/bench.sh``).
+
+    scripts/profile.sh [--duration 20] [--rate 100] [--sample-rate 100] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+ROLES = ('plant', 'guidance', 'controller', 'recorder')
+# (layer, pattern over one frame's text), innermost first wins; order matters only where
+# one frame matches two patterns.
+LAYERS = (
+    ('GIL hand-off', re.compile(r'take_gil|drop_gil|PyEval_RestoreThread|PyEval_SaveThread|'
+                                r'PyGILState|gil_scoped')),
+    ('serialisation (type support, CDR)', re.compile(
+        r'serializ|typesupport|TypeSupport|fastcdr|Cdr|convert_(from|to)_py')),
+    ('Fast DDS', re.compile(r'eprosima|fastdds|fastrtps', re.IGNORECASE)),
+    ('rmw', re.compile(r'\brmw_|rmw_fastrtps')),
+    ('rcl (wait sets, timers, take/publish)', re.compile(r'\brcl_|rcutils|\brcl::')),
+    ('rclpy C++ (pybind11, events executor)', re.compile(
+        r'_rclpy_pybind11|rclpy::|pybind11|EventsExecutor|events_executor')),
+    ('rclpy Python (executor, callbacks)', re.compile(r'rclpy/')),
+    ('our Python (nodes, stepping, law, plant, bag writer)', re.compile(r'rlv_')),
+    ('numpy', re.compile(r'numpy|_multiarray|ufunc')),
+    ('mcap, yaml, other Python libraries', re.compile(r'site-packages/')),
+    ('interpreter (CPython)', re.compile(r'python3\.\d+|_Py|Py[A-Z]\w+_')),
+)
+OTHER = 'other native (libc, libstdc++, kernel)'
+
+
+def layer_of(stack: str) -> str:
+    """The layer of one collapsed stack ('root;...;leaf'): its innermost known frame."""
+    for frame in reversed(stack.split(';')):
+        for layer, pattern in LAYERS:
+            if pattern.search(frame):
+                return layer
+    return OTHER
+
+
+def summarise(collapsed_path: str) -> dict[str, int]:
+    """Samples per layer of a py-spy ``--format raw`` file (lines 'stack count')."""
+    samples: dict[str, int] = {}
+    with open(collapsed_path, encoding='utf-8', errors='replace') as handle:
+        for line in handle:
+            stack, _, count = line.rstrip('\n').rpartition(' ')
+            if not stack or not count.isdigit():
+                continue
+            layer = layer_of(stack)
+            samples[layer] = samples.get(layer, 0) + int(count)
+    return dict(sorted(samples.items(), key=lambda item: -item[1]))
+
+
+def wait_for_pids(status_dir: str, timeout_s: float) -> dict[str, int]:
+    from rlv_common import status_file
+    deadline = time.monotonic() + timeout_s
+    pids: dict[str, int] = {}
+    while time.monotonic() < deadline and len(pids) < len(ROLES):
+        for role in ROLES:
+            pid = (status_file.read(status_dir, role) or {}).get('pid')
+            if pid:
+                pids[role] = pid
+        time.sleep(0.02)
+    return pids
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='scripts/profile.sh', description=__doc__.split('\n')[0])
+    parser.add_argument('--duration', type=float, default=20.0, help='simulated s (default 20)')
+    parser.add_argument('--rate', type=float, default=100.0, help='control rate, Hz')
+    parser.add_argument('--sample-rate', type=int, default=100, help="py-spy's samples per s")
+    parser.add_argument('--out', default=None, help='directory for the stacks and the run '
+                                                    '(default profiles/<UTC timestamp>)')
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    spy = shutil.which('py-spy') or os.path.join(os.path.dirname(sys.executable), 'py-spy')
+    if not os.path.exists(spy):
+        print('profile: error: py-spy not found (pinned in requirements.txt; '
+              'scripts/bootstrap.sh installs it)', file=sys.stderr)
+        return 2
+    out = os.path.abspath(args.out or os.path.join(
+        'profiles', time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())))
+    os.makedirs(out)
+    run_dir = os.path.join(out, 'run')
+    sil = subprocess.Popen([sys.executable, '-m', 'rlv_sil.sil_command', '--duration',
+                            str(args.duration), '--rate', str(args.rate), '--out', run_dir,
+                            '--no-report'], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           text=True, stdin=subprocess.DEVNULL)
+    spies = {}
+    try:
+        pids = wait_for_pids(os.path.join(run_dir, 'status'), 60.0)
+        for role, pid in pids.items():
+            spies[role] = subprocess.Popen(
+                [spy, 'record', '--pid', str(pid), '--native', '--rate', str(args.sample_rate),
+                 '--format', 'raw', '--output', os.path.join(out, f'{role}.txt')],
+                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _, stderr = sil.communicate(timeout=3600)
+    finally:
+        if sil.poll() is None:
+            sil.kill()
+            sil.communicate()
+        for process in spies.values():
+            try:
+                process.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+    if sil.returncode != 0:
+        print(f'profile: the run failed: {stderr.strip().splitlines()[-1:]}', file=sys.stderr)
+        return 1
+    with open(os.path.join(run_dir, 'summary.json'), encoding='utf-8') as handle:
+        summary = json.load(handle)
+    figures = {'rtf_stepping': summary['timing']['rtf_stepping'],
+               'steps': int(round(args.duration * args.rate)) + 1, 'layers': {}}
+    for role in ROLES:
+        path = os.path.join(out, f'{role}.txt')
+        if os.path.exists(path):
+            figures['layers'][role] = summarise(path)
+    with open(os.path.join(out, 'profile.json'), 'w', encoding='utf-8') as handle:
+        json.dump(figures, handle, indent=2)
+    print(f"profile: {out} (the profiled run's real-time factor "
+          f"{figures['rtf_stepping']:.2f}: sampling pauses each process)")
+    for role, layers in figures['layers'].items():
+        total = sum(layers.values()) or 1
+        print(f'{role}: {total} samples')
+        for layer, count in layers.items():
+            print(f'  {100.0 * count / total:5.1f} %  {layer}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,109 @@
+"""The graph's cost, measured (issue 27): per-thread CPU and context switches in each node's
+status, the profile's layers, and a graph whose guidance runs in the plant's process."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+
+import pytest
+from conftest import REFERENCE_DURATION_S, REPO_ROOT
+
+SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
+
+
+@pytest.mark.unit
+def test_threads_are_grouped_by_kind_and_their_cpu_is_this_process():
+    import threading
+    import time
+
+    from rlv_common.linux_workarounds import thread_cpu_seconds, thread_kind
+    assert thread_kind('dds.udp.7412') == 'dds.udp' and thread_kind('dds.ev.3') == 'dds.ev'
+    assert thread_kind('1234') == '1234'
+    stop = time.monotonic() + 0.3
+
+    def spin():
+        while time.monotonic() < stop:
+            pass
+    worker = threading.Thread(target=spin)
+    worker.start()
+    before = thread_cpu_seconds()
+    worker.join()
+    while time.monotonic() < stop + 0.2:
+        pass                                            # the main thread spins too
+    after = thread_cpu_seconds()
+    assert after['main'] - before.get('main', 0.0) >= 0.1
+    assert 'main' in after and all(seconds >= 0.0 for seconds in after.values())
+
+
+@pytest.mark.unit
+def test_a_sample_goes_to_its_innermost_known_layer(tmp_path):
+    from rlv_experiments.graph_profile import OTHER, layer_of, summarise
+    python = '<module> (rlv_plant/plant_node.py:10);spin (rclpy/executors.py:5)'
+    assert layer_of(python + ';_rclpy_pybind11.so!rclpy::EventsExecutor::spin;'
+                    'librmw_fastrtps_cpp.so!rmw_take;libfastrtps.so!eprosima::fastrtps::'
+                    'rtps::RTPSReader::take;libc.so.6!memcpy') == 'Fast DDS'
+    assert layer_of(python + ';step (rlv_plant/stepper.py:3)') == (
+        'our Python (nodes, stepping, law, plant, bag writer)')
+    assert layer_of(python + ';libpython3.11.so!take_gil') == 'GIL hand-off'
+    assert layer_of('libc.so.6!epoll_wait') == OTHER
+    collapsed = tmp_path / 'plant.txt'
+    collapsed.write_text(f'{python} 7\n{python};libpython3.11.so!take_gil 3\n')
+    assert summarise(str(collapsed)) == {'rclpy Python (executor, callbacks)': 7,
+                                         'GIL hand-off': 3}
+
+
+@pytest.mark.unit
+def test_process_groups_are_roles_in_start_order():
+    from rlv_common.params import ConfigurationError
+    from rlv_sil.runner import START_ORDER, process_group
+    assert process_group(True) == START_ORDER
+    assert process_group(False, ['guidance', 'plant']) == ('guidance', 'plant')
+    assert process_group(False, ['plant']) == ()
+    with pytest.raises(ConfigurationError, match='unknown role'):
+        process_group(False, ['plant', 'planner'])
+
+
+def test_guidance_in_the_plants_process_flies_the_same_run(tmp_path, reference_run):
+    out = tmp_path / 'run'
+    result = subprocess.run([SIL, '--duration', str(REFERENCE_DURATION_S), '--out', str(out),
+                             '--no-report', '--one-process', 'plant,guidance'],
+                            capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, result.stderr
+    assert (out / 'logs' / 'guidance+plant.log').exists()
+    digests = [json.loads((run / 'summary.json').read_text())['state_digest_sha256']
+               for run in (out, reference_run)]
+    assert digests[0] == digests[1]
+    from rlv_common import status_file
+    plant = status_file.read(str(out / 'status'), 'plant')
+    assert plant['voluntary_switches'] > 0 and plant['thread_cpu_s']['main'] > 0.0
+    assert any(kind.startswith('dds') for kind in plant['thread_cpu_s'])
+
+
+@pytest.mark.unit
+def test_a_recorder_matched_first_does_not_stand_in_for_an_unmatched_peer():
+    from rlv_common import contract
+    from rlv_common.lockstep import StartupGate
+
+    class Writer:
+        topic_name = contract.CLOCK.name
+
+        def __init__(self, matched):
+            self.matched = matched
+
+        def get_subscription_count(self):
+            return self.matched
+    roles = (contract.PLANT, contract.GUIDANCE, contract.RECORDER)
+    needed = contract.awaited_subscribers(contract.CLOCK, (contract.PLANT, contract.GUIDANCE))
+    # The recorder's reader is matched, the guidance's not yet; the graph shows both.
+    gate = StartupGate(contract.PLANT, roles, {contract.CLOCK: Writer(needed)}, {},
+                       graph_readers=lambda name: {'recorder', 'guidance'})
+    assert gate.unmatched() == [f'/clock has {needed}/{needed + 1} subscribers']
+    gate = StartupGate(contract.PLANT, roles, {contract.CLOCK: Writer(needed + 1)}, {},
+                       graph_readers=lambda name: {'recorder', 'guidance'})
+    assert gate.unmatched() == []
+    # A recorder the graph does not show yet is not waited for (it is optional).
+    gate = StartupGate(contract.PLANT, roles, {contract.CLOCK: Writer(needed)}, {},
+                       graph_readers=lambda name: {'guidance'})
+    assert gate.unmatched() == []
