@@ -118,7 +118,10 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
 
 
 # --------------------------------------------------------- (b, d, f) the graph
-def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), env=None) -> dict:
+def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), env=None,
+              checkout: str | None = None) -> dict:
+    """One graph run and its figures; ``checkout``: fly it with another checkout's
+    ``scripts/sil.sh`` (its own workspace and environment) instead of this one."""
     from rlv_analysis.run_data import (
         find_mcap,
         iter_raw_messages,
@@ -126,8 +129,10 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
         read_topics,
     )
     from rlv_common import contract, status_file
-    command = [sys.executable, '-m', 'rlv_sil.sil_command', '--rate', str(rate_hz), '--duration',
-               str(duration_s), '--out', out_dir, '--no-report', *extra_args]
+    sil = ([os.path.join(checkout, 'scripts', 'sil.sh')] if checkout
+           else [sys.executable, '-m', 'rlv_sil.sil_command'])
+    command = [*sil, '--rate', str(rate_hz), '--duration', str(duration_s), '--out', out_dir,
+               '--no-report', *extra_args]
     started = time.time_ns()
     result = subprocess.run(command, capture_output=True, text=True, env=env,
                             stdin=subprocess.DEVNULL, timeout=3600)
@@ -348,6 +353,7 @@ LEVERS = {
 }
 
 
+CHECKOUT = 'checkout'    # a lever's "environment" key: fly that arm with another checkout
 # The middleware's and the executor's own knobs (issue 27), each against the baseline.
 # Values of the form {work} are filled in with the bench's work directory.
 KNOBS = {
@@ -403,22 +409,38 @@ def measure_levers(work: str, pairs: int, quick: bool, log, levers=None) -> dict
         os.makedirs(directory)
         extra = write_lever_scenario(directory, overrides) if overrides else []
         runs = {'baseline': [], 'lever': []}
+        checkout = env_overrides.pop(CHECKOUT, None)
+        lever_env = dict(os.environ, **env_overrides)
+        if checkout:        # another checkout's environment is its own (scripts/env.sh)
+            lever_env = {key: value for key, value in lever_env.items()
+                         if not key.startswith(('AMENT_', 'COLCON_', 'PYTHONPATH'))}
+        arms = (('baseline', [], os.environ, None), ('lever', extra, lever_env, checkout))
+        # The CPU of a 1-step run of each arm is its start-up: subtracted, the rest is the
+        # CPU of stepping (a 10 s run's start-up is a quarter of its CPU).
+        startup_cpu_s = {label: sum(run_graph(os.path.join(directory, f'{label}_one_step'),
+                                              100.0, 0.01, args, env=env,
+                                              checkout=other)['cpu_s'].values())
+                         for label, args, env, other in arms}
         for pair in range(pairs):
-            for label, args, env in (('baseline', [], os.environ),
-                                     ('lever', extra, dict(os.environ, **env_overrides))):
+            for label, args, env, other in arms:
                 runs[label].append(run_graph(os.path.join(directory, f'{label}{pair}'), 100.0,
-                                             2.0 if quick else 10.0, args, env=env))
+                                             2.0 if quick else 10.0, args, env=env,
+                                             checkout=other))
         ratios = [lever['rtf'] / base['rtf'] for base, lever in zip(runs['baseline'],
                                                                      runs['lever'])]
 
-        def cpu_per_step(run):
-            return sum(run['cpu_s'].values()) / run['steps']
-        cpu_ratios = [cpu_per_step(lever) / cpu_per_step(base)
+        def stepping_cpu_ms(run, label):
+            return (sum(run['cpu_s'].values()) - startup_cpu_s[label]) * 1e3 / (run['steps'] - 1)
+        cpu_ratios = [stepping_cpu_ms(lever, 'lever') / stepping_cpu_ms(base, 'baseline')
                       for base, lever in zip(runs['baseline'], runs['lever'])]
         results[name] = {
             'rtf_ratio_median': float(np.median(ratios)),
             'rtf_ratio_min': float(min(ratios)), 'rtf_ratio_max': float(max(ratios)),
             'cpu_ratio_median': float(np.median(cpu_ratios)),
+            'stepping_cpu_ms': float(np.median([stepping_cpu_ms(run, 'lever')
+                                                for run in runs['lever']])),
+            'stepping_cpu_baseline_ms': float(np.median([stepping_cpu_ms(run, 'baseline')
+                                                         for run in runs['baseline']])),
             'rtf': float(np.median([run['rtf'] for run in runs['lever']])),
             'rtf_baseline': float(np.median([run['rtf'] for run in runs['baseline']])),
             'cycle_median_ms': float(np.median([run['cycle_median_ms'] for run in runs['lever']])),
@@ -543,6 +565,10 @@ def main(argv=None) -> int:
     parser.add_argument('--knobs', action='store_true',
                         help="only the middleware's and executor's knobs at 100 Hz, each "
                              'against the baseline in --pairs pairs')
+    parser.add_argument('--versus', metavar='CHECKOUT',
+                        help='only this checkout against another one (its scripts/sil.sh, '
+                             'bootstrapped), --pairs pairs at 100 Hz: real-time factor and '
+                             'stepping CPU per step')
     parser.add_argument('--live', action='store_true',
                         help='only the live view\'s cost: --pairs pairs of runs without and '
                              'with --live and a subscribed client')
@@ -558,10 +584,17 @@ def main(argv=None) -> int:
     domain_id, lock = acquire_domain_id('auto')
     figures = {'machine': {'cores': os.cpu_count(), 'python': sys.version.split()[0],
                            'load_average_1min': os.getloadavg()[0]}}
-    if args.knobs:
+    if args.knobs or args.versus:
         lock.close()
+        levers = KNOBS
+        if args.versus:
+            versus = os.path.abspath(args.versus)
+            if not os.path.isfile(os.path.join(versus, 'scripts', 'sil.sh')):
+                parser.error(f'--versus: {versus} is not a checkout of this project')
+            levers = {'baseline (this checkout)': ({}, []),
+                      f'the checkout {versus}': ({CHECKOUT: versus}, [])}
         with tempfile.TemporaryDirectory(prefix='rlv_bench_') as work:
-            figures['levers_100hz'] = measure_levers(work, args.pairs, quick, log, KNOBS)
+            figures['levers_100hz'] = measure_levers(work, args.pairs, quick, log, levers)
         if args.json:
             print(json.dumps(figures, indent=2))
         else:
@@ -626,8 +659,9 @@ def main(argv=None) -> int:
 def format_levers(figures: dict) -> list[str]:
     return [f"lever: {name}: RTF {lever['rtf_ratio_median']:.2f} x baseline "
             f"({lever['rtf_ratio_min']:.2f}-{lever['rtf_ratio_max']:.2f}; rtf "
-            f"{lever['rtf']:.2f} vs {lever['rtf_baseline']:.2f}; CPU per step "
-            f"{lever['cpu_ratio_median']:.2f} x baseline; start-up {lever['startup_s']:.2f} vs "
+            f"{lever['rtf']:.2f} vs {lever['rtf_baseline']:.2f}; stepping CPU "
+            f"{lever['stepping_cpu_ms']:.2f} vs {lever['stepping_cpu_baseline_ms']:.2f} ms/step, "
+            f"{lever['cpu_ratio_median']:.2f} x; start-up {lever['startup_s']:.2f} vs "
             f"{lever['startup_baseline_s']:.2f} s)"
             for name, lever in figures.get('levers_100hz', {}).items()]
 

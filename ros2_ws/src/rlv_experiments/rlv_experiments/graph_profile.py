@@ -6,8 +6,8 @@ profiler py-spy attached to each of the four node processes with native frames
 as the Python). Per process it writes the collapsed stacks (``DIR/<role>.txt``: what a
 flame graph is drawn from; ``flamegraph.pl`` or speedscope open it) and prints the samples
 by layer: each sample goes to the innermost frame that belongs to a known layer
-(``LAYERS``). py-spy samples only threads that run Python, and only while they run (idle
-waits are not sampled); the threads Fast DDS starts itself are in the run's per-thread CPU
+(``LAYERS``), and a sample blocked in a wait is left out (``WAITING``). py-spy samples only
+threads that run Python; the threads Fast DDS starts itself are in the run's per-thread CPU
 (``thread_cpu_s`` in each node's status file, the ``CPU by thread`` rows of
 ``scripts/bench.sh``).
 
@@ -45,11 +45,22 @@ LAYERS = (
     ('interpreter (CPython)', re.compile(r'python3\.\d+|_Py|Py[A-Z]\w+_')),
 )
 OTHER = 'other native (libc, libstdc++, kernel)'
+# A sample inside a blocking wait is not CPU: py-spy's idle filter sees only Python-level
+# waits, so a thread blocked in C++ (the events executor's condition variable) is sampled.
+WAITING = 'blocked in a wait (not CPU)'
+WAITS = re.compile(r'^(pthread_cond_(timed|clock)?wait|__futex\w*|futex\w*|epoll_wait|__poll|poll|'
+                   r'select|pselect\w*|nanosleep|clock_nanosleep|sem_(timed|clock)?wait)\b')
+UNRESOLVED = re.compile(r'^0x[0-9a-f]+ \(')
 
 
 def layer_of(stack: str) -> str:
-    """The layer of one collapsed stack ('root;...;leaf'): its innermost known frame."""
-    for frame in reversed(stack.split(';')):
+    """The layer of one collapsed stack ('root;...;leaf'): its innermost known frame, or
+    WAITING when the innermost named frame is a blocking wait."""
+    frames = stack.split(';')
+    named = next((frame for frame in reversed(frames) if not UNRESOLVED.match(frame)), '')
+    if WAITS.match(named):
+        return WAITING
+    for frame in reversed(frames):
         for layer, pattern in LAYERS:
             if pattern.search(frame):
                 return layer
@@ -138,10 +149,12 @@ def main(argv=None) -> int:
     print(f"profile: {out} (the profiled run's real-time factor "
           f"{figures['rtf_stepping']:.2f}: sampling pauses each process)")
     for role, layers in figures['layers'].items():
-        total = sum(layers.values()) or 1
-        print(f'{role}: {total} samples')
+        waiting = layers.get(WAITING, 0)
+        busy = sum(layers.values()) - waiting or 1
+        print(f'{role}: {busy} samples on CPU ({waiting} more blocked in a wait, left out)')
         for layer, count in layers.items():
-            print(f'  {100.0 * count / total:5.1f} %  {layer}')
+            if layer != WAITING:
+                print(f'  {100.0 * count / busy:5.1f} %  {layer}')
     return 0
 
 
