@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 
@@ -31,4 +32,8 @@ def test_bench_quick_emits_the_figures_as_json():
     budget = figures['step_budget_100hz']
     assert set(budget) == {'plant', 'guidance', 'controller', 'recorder'}
     for part in budget.values():
-        assert part['cpu_ms'] > 0 and part['compute_ms'] > 0
+        # A quick run steps 200 times: its stepping CPU (the run's minus a 1-step run's) is
+        # within the start-up's run-to-run spread, so only its presence is checked here.
+        assert math.isfinite(part['cpu_ms']) and part['compute_ms'] > 0
+        assert part['threads_ms'] and 'main' in part['threads_ms']
+        assert math.isfinite(part['voluntary_switches'] + part['involuntary_switches'])

@@ -107,3 +107,19 @@ def test_a_recorder_matched_first_does_not_stand_in_for_an_unmatched_peer():
     gate = StartupGate(contract.PLANT, roles, {contract.CLOCK: Writer(needed)}, {},
                        graph_readers=lambda name: {'guidance'})
     assert gate.unmatched() == []
+
+
+def test_the_profile_of_a_short_run_has_every_process_by_layer(tmp_path):
+    out = tmp_path / 'profile'
+    result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'profile.sh'), '--duration',
+                             '2', '--out', str(out)], capture_output=True, text=True,
+                            timeout=300, stdin=subprocess.DEVNULL)
+    if result.returncode != 0 and 'needs ptrace' in result.stderr:
+        pytest.skip(f'py-spy cannot attach here: {result.stderr.strip()}')
+    assert result.returncode == 0, result.stderr
+    figures = json.loads((out / 'profile.json').read_text())
+    assert set(figures['layers']) == {'plant', 'guidance', 'controller', 'recorder'}
+    for role, layers in figures['layers'].items():
+        assert sum(layers.values()) > 0, role
+        assert (out / f'{role}.txt').stat().st_size > 0
+    assert 'our Python (nodes, stepping, law, plant, bag writer)' in figures['layers']['plant']

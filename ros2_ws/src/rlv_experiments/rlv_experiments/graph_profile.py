@@ -133,8 +133,16 @@ def main(argv=None) -> int:
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
+    failed = {role: process.stderr.read().strip().splitlines()[-1:]
+              for role, process in spies.items()
+              if not os.path.exists(os.path.join(out, f'{role}.txt'))}
     if sil.returncode != 0:
         print(f'profile: the run failed: {stderr.strip().splitlines()[-1:]}', file=sys.stderr)
+        return 1
+    if failed or len(spies) < len(ROLES):
+        print(f'profile: py-spy did not profile {sorted(set(ROLES) - set(spies)) or ""} '
+              f'{failed or ""} (it needs ptrace: root, or kernel.yama.ptrace_scope 0)',
+              file=sys.stderr)
         return 1
     with open(os.path.join(run_dir, 'summary.json'), encoding='utf-8') as handle:
         summary = json.load(handle)
