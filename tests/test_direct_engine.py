@@ -196,7 +196,7 @@ def test_a_law_that_raises_is_the_runs_failure_and_the_steps_before_are_kept(tmp
                                                                              monkeypatch):
     from rlv_controller.laws import law_class
     law = law_class('cabftsmc')
-    original = law.step
+    original = law.step_values       # what the engine calls for a kernel law
     calls = {'n': 0}
 
     def failing(self, *args):
@@ -204,7 +204,7 @@ def test_a_law_that_raises_is_the_runs_failure_and_the_steps_before_are_kept(tmp
         if calls['n'] > 20:
             raise ZeroDivisionError('gain schedule')
         return original(self, *args)
-    monkeypatch.setattr(law, 'step', failing)
+    monkeypatch.setattr(law, 'step_values', failing)
     path = write_scenario(tmp_path, 'crash', duration_s=1.0)
     outcome = fly_direct(path, str(tmp_path / 'run'))
     assert outcome.exit_code == 1

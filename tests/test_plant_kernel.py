@@ -75,10 +75,17 @@ def test_a_step_disturbance_is_cut_at_its_time():
     assert model.config.disturbance.breakpoints_s(0.02, 0.03) == []
 
 
-def test_compiled_and_pure_python_paths_give_identical_states():
+@pytest.mark.parametrize('plant', [{}, {'aero_lift_scale': 1.13, 'aero_drag_scale': 0.91,
+                                           'aero_side_force_scale': 1.07}],
+                         ids=['reference', 'scaled_aerodynamics'])
+def test_compiled_and_pure_python_paths_give_identical_states(plant):
     pytest.importorskip('numba')
-    compiled = fly(1, 5.0, kernel='compiled')
-    assert np.array_equal(compiled, fly(1, 5.0, kernel='python'))
+    values = {spec.name: spec.default for spec in PARAMETERS}
+    assert build_plant_model(dict(values, kernel='compiled', **plant)).compiled is not None
+    compiled = fly(1, 5.0, kernel='compiled', **plant)
+    assert np.array_equal(compiled, fly(1, 5.0, kernel='python', **plant))
+    if plant:
+        assert not np.array_equal(compiled, fly(1, 5.0, kernel='compiled'))
 
 
 def test_the_compiled_path_serves_the_reference_plant_and_hands_edge_cases_back():

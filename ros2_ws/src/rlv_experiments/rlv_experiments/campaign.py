@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import os
 import shutil
 import signal
@@ -52,6 +53,7 @@ INFRASTRUCTURE_RETRIES = 1             # a run the bench failed (not the control
 STOP_WAIT_S = 30.0                      # Ctrl-C: time for running graphs to stop and report
 STOP_CHECK_S = 0.5                      # a worker's wait on the stop Event, per ask
 POLL_S = 0.25
+RESULTS_EVERY_S = 10.0      # results.parquet during a campaign (always at its end)
 PLAIN_PROGRESS_EVERY_S = 10.0
 
 
@@ -109,7 +111,24 @@ def _worker_name() -> str:
         return f'{socket.gethostname()}:{os.getpid()}'
 
 
+def prepare_direct_worker() -> None:
+    """A worker's one-time start for direct runs: the compiled kernels and every module a
+    run and its row import (seconds once, against ~0.4 s per run)."""
+    import scipy.signal  # noqa: F401 - the oscillation metric's filter, 1.3 s to import
+
+    from rlv_analysis import campaign_report, criteria  # noqa: F401 - imported to be ready
+    from rlv_sil.direct_engine import load_kernels
+    load_kernels()
+
+
 def run_task(task: dict) -> dict:
+    started = time.monotonic()
+    fields = _run_task(task)
+    fields['task_wall_s'] = time.monotonic() - started     # the run plus the worker's part
+    return fields
+
+
+def _run_task(task: dict) -> dict:
     """One run on a Dask worker: its result fields (status ok/aborted/infrastructure or
     interrupted, failure, metrics, verdicts, margins, digest, counts, wall time, worker).
 
@@ -548,7 +567,7 @@ class Campaign:
         write_atomic(os.path.join(self.out_dir, 'rows', f'{index:04d}.json'),
                      json.dumps(row, allow_nan=True))
         self.rows[index] = row
-        write_results(self.out_dir, self.rows)
+        self.refresh_results()
 
     def scenario_yaml(self, index: int) -> str:
         scenario = campaign_spec.apply_values(self.spec.base, self.samples[index],
@@ -573,7 +592,15 @@ class Campaign:
         write_atomic(os.path.join(self.out_dir, 'rows', f'{index:04d}.json'),
                       json.dumps(row, allow_nan=True))
         self.rows[index] = row
-        write_results(self.out_dir, self.rows)
+        self.refresh_results()
+
+    def refresh_results(self) -> None:
+        """results.parquet from the rows so far, at most every RESULTS_EVERY_S (rows/ holds
+        each run the moment it ends; rewriting the table per run would grow as runs^2)."""
+        now = time.monotonic()
+        if now - getattr(self, 'results_written_s', -math.inf) >= RESULTS_EVERY_S:
+            write_results(self.out_dir, self.rows)
+            self.results_written_s = now
 
     def counts(self) -> tuple[int, int, int]:
         results = [row for row in self.rows.values() if row['status'] in RESULT_STATUSES]
@@ -745,6 +772,9 @@ def run_campaign(args) -> int:
     except (ConnectionError, OSError) as error:
         print(f'campaign: error: {error}', file=sys.stderr)
         return EXIT_FAILED
+    if args.engine == 'direct':
+        # numba's cache loads once per worker process: part of starting the cluster.
+        client.run(prepare_direct_worker)
     cluster_s = time.monotonic() - started
     workers = len(client.nthreads())
     workers_text = f'{workers} worker{"" if workers == 1 else "s"}'

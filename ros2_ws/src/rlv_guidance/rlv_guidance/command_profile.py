@@ -45,6 +45,11 @@ class GuidanceProfile:
         return np.array([np.interp(time_s, self.time_s, self.command_rad[:, axis])
                          for axis in range(3)])
 
+    def commands_at(self, times_s) -> np.ndarray:
+        """``command_at`` of each time, (n, 3): numpy's interp element by element."""
+        return np.stack([np.interp(times_s, self.time_s, self.command_rad[:, axis])
+                         for axis in range(3)], axis=1)
+
 
 def resolve_profile_path(name_or_path: str) -> str:
     """A CSV path as given, or the path of a profile shipped in share/rlv_guidance/profiles."""

@@ -66,6 +66,11 @@ class ActuatorChain:
         self.lag_Nm = np.zeros(3)
         self.slewed_Nm = np.zeros(3)         # the slew limiter's own output
         self.last_applied_Nm = np.zeros(3)
+        # Which stages act at all: a stage that cannot change a value is skipped.
+        self._lagged = bool(np.any(self.bandwidth_hz > 0.0))
+        self._quantized = bool(np.any(self.quantum_Nm))
+        self._degrades = bool(np.any(np.isfinite(self.effectiveness_time_s)))
+        self._sticks = bool(np.any(np.isfinite(self.stuck_time_s)))
 
     def apply(self, commanded_Nm: np.ndarray, time_s: float, period_s: float) -> np.ndarray:
         """The torque acting over the step that starts at ``time_s`` (call once per step)."""
@@ -73,20 +78,21 @@ class ActuatorChain:
         if self.delay_steps:
             self.queue.append(command)
             command = self.queue.popleft()
-        lagged = np.any(self.bandwidth_hz > 0.0)
-        if lagged:
+        if self._lagged:
             a = np.where(self.bandwidth_hz > 0.0,
                          np.exp(-2.0 * math.pi * self.bandwidth_hz * period_s), 0.0)
             self.lag_Nm = a * self.lag_Nm + (1.0 - a) * command
             command = self.lag_Nm
         target = self.torque_limit.apply(command)
         applied = self.slewed_Nm = self.torque_rate_limit.apply(self.slewed_Nm, target, period_s)
-        if np.any(self.quantum_Nm):
+        if self._quantized:
             quantum = np.where(self.quantum_Nm > 0.0, self.quantum_Nm, 1.0)
             applied = np.where(self.quantum_Nm > 0.0, np.round(applied / quantum) * quantum,
                                applied)
-        applied = np.where(time_s >= self.effectiveness_time_s, applied * self.effectiveness,
-                           applied)
-        applied = np.where(time_s >= self.stuck_time_s, self.last_applied_Nm, applied)
+        if self._degrades:
+            applied = np.where(time_s >= self.effectiveness_time_s,
+                               applied * self.effectiveness, applied)
+        if self._sticks:
+            applied = np.where(time_s >= self.stuck_time_s, self.last_applied_Nm, applied)
         self.last_applied_Nm = applied
         return applied

@@ -48,7 +48,8 @@ class TorqueLimit:
     def apply(self, torque_Nm: np.ndarray) -> np.ndarray:
         if not self.active:
             return np.array(torque_Nm, dtype=float)
-        return np.clip(torque_Nm, self.lower_Nm, self.upper_Nm)
+        # np.clip's values, without its dispatch cost (this runs every step)
+        return np.minimum(np.maximum(torque_Nm, self.lower_Nm), self.upper_Nm)
 
     def saturated_axes(self, torque_Nm: np.ndarray) -> np.ndarray:
         """Boolean per axis: the command lies outside the limit."""
@@ -109,7 +110,7 @@ class ReferenceSinusoidDisturbance(Disturbance):
         phase = self.phase_rad
         value = self.amplitude_Nm * (1.0 + math.sin(math.pi * time_s / self.period1_s + phase)
                                      + math.sin(math.pi * time_s / self.period2_s + phase))
-        return np.full(3, value)
+        return np.array((value, value, value))
 
 
 class ConstantDisturbance(Disturbance):

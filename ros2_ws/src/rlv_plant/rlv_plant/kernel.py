@@ -31,7 +31,7 @@ import numpy as np
 
 from rlv_plant import atmosphere as standard_atmosphere
 from rlv_plant import six_dof
-from rlv_plant.aerodynamics import TableAerodynamics
+from rlv_plant.aerodynamics import ScaledAerodynamics, TableAerodynamics
 
 KERNELS = ('python', 'compiled')
 _DEFAULT_CACHE_DIR = os.path.join(
@@ -59,11 +59,18 @@ def _atmosphere_arrays():
             a._SPECIFIC_GAS_CONSTANT_JPKGK, a.HEAT_CAPACITY_RATIO, a.LOWER_ATMOSPHERE_TOP_M)
 
 
+def _tables_and_scales(aerodynamics):
+    """(the table model, (CL, CD, CY) scales) of a table model, scaled or not."""
+    if type(aerodynamics) is ScaledAerodynamics:
+        return aerodynamics.model, aerodynamics.scales
+    return aerodynamics, (1.0, 1.0, 1.0)
+
+
 class CompiledStep:
     """The kernel bound to one SixDofModel; ``None`` from ``for_model`` if it cannot serve."""
 
     def __init__(self, model: six_dof.SixDofModel, state: np.ndarray):
-        aero = model.aerodynamics
+        aero, scales = _tables_and_scales(model.aerodynamics)
         self.vehicle = (float(model.vehicle.mass_kg), float(model.vehicle.reference_area_m2))
         self.inertia = tuple(tuple(row) for row in model.inertia_rows)
         self.inertia_inv = tuple(tuple(row) for row in model.inertia_inv_rows)
@@ -71,7 +78,9 @@ class CompiledStep:
         self.atmosphere = _atmosphere_arrays()
         self.aero = (np.array(aero._lift.row_breakpoints), np.array(aero._lift.column_breakpoints),
                      np.array(aero._side_force.breakpoints), np.array(aero._lift.values),
-                     np.array(aero._drag.values), np.array(aero._side_force.values))
+                     np.array(aero._drag.values), np.array(aero._side_force.values),
+                     np.array(scales))
+        self._rk4 = None
         # Load and dispatch once now, off the stepping path: the plant builds its
         # model before it waits for its peers, so this overlaps with discovery.
         self._warm_up = threading.Thread(target=self._call, daemon=True, name='plant-kernel',
@@ -83,7 +92,7 @@ class CompiledStep:
         """``requested``: one of ``KERNELS``; None unless 'compiled' can serve ``model``."""
         if requested not in KERNELS:
             raise ValueError(f'plant kernel {requested!r}: expected one of {", ".join(KERNELS)}')
-        aero = model.aerodynamics
+        aero, _ = _tables_and_scales(model.aerodynamics)
         if (requested != 'compiled' or importlib.util.find_spec('numba') is None
                 or not model.translational
                 or not model.aerodynamic_forces or model.aerodynamic_moments
@@ -96,9 +105,13 @@ class CompiledStep:
 
     def integrate(self, state: np.ndarray, torque: np.ndarray, substeps: int, step_s: float):
         """(ok, state): ``torque`` is (substeps, 3, 3), total torque at t, t + h/2, t + h."""
-        self._warm_up.join()
+        if self._warm_up is not None:
+            self._warm_up.join()
+            self._warm_up = None
         return self._call(state, torque, substeps, step_s)
 
     def _call(self, state, torque, substeps, step_s):
-        return load()(state, torque, substeps, step_s, self.vehicle, self.inertia,
+        if self._rk4 is None:
+            self._rk4 = load()
+        return self._rk4(state, torque, substeps, step_s, self.vehicle, self.inertia,
                       self.inertia_inv, self.earth_rate, self.atmosphere, self.aero)

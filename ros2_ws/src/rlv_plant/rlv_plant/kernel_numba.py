@@ -90,7 +90,7 @@ def air(altitude, atmo):
 def derivative(x, tx, ty, tz, vehicle, inertia, inertia_inv, w, atmo, aero):
     """six_dof.SixDofModel.derivative for its kernel configuration; ok flag first."""
     mass, area = vehicle
-    alpha_bp, mach_bp, beta_bp, lift_table, drag_table, side_table = aero
+    alpha_bp, mach_bp, beta_bp, lift_table, drag_table, side_table, scales = aero
     out = np.empty(12)
     density, sound = air(x[0] - EARTH_RADIUS_M, atmo)
     if not math.isfinite(density):
@@ -106,10 +106,13 @@ def derivative(x, tx, ty, tz, vehicle, inertia, inertia_inv, w, atmo, aero):
         if row < 0 or column < 0 or index < 0:
             return False, out
         qs = qbar * area
-        lift = qs * bilinear(lift_table, row, row_fraction, column, column_fraction)
-        drag = qs * bilinear(drag_table, row, row_fraction, column, column_fraction)
-        side = qs * (side_table[index] + fraction * (side_table[index + 1]
-                                                     - side_table[index]))
+        # As ScaledAerodynamics: each coefficient times its scale (1.0 when unscaled).
+        lift = qs * (bilinear(lift_table, row, row_fraction, column, column_fraction)
+                     * scales[0])
+        drag = qs * (bilinear(drag_table, row, row_fraction, column, column_fraction)
+                     * scales[1])
+        side = qs * ((side_table[index] + fraction * (side_table[index + 1]
+                                                      - side_table[index])) * scales[2])
     rates = translational_rates(x[0], x[2], x[3], x[4], x[5], x[8], lift, drag, side,
                                 mass, w)
     rotation = rotational_rates(x, rates, True, w, tx, ty, tz, inertia, inertia_inv)

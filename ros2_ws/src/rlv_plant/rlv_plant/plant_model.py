@@ -175,14 +175,15 @@ class PlantModel:
         if self.compiled is None:
             return None
         disturbance = self.config.disturbance
-        torque = np.array([[applied_Nm + disturbance.torque_Nm(t) for t in times]
-                           for times in rk4_sample_times(start_s, duration_s, substeps)])
+        torque = applied_Nm + np.array([[disturbance.torque_Nm(t) for t in times]
+                                        for times in rk4_sample_times(start_s, duration_s,
+                                                                      substeps)])
         ok, result = self.compiled.integrate(state, torque, substeps, duration_s / substeps)
         return result if ok else None
 
     def check_state(self) -> None:
-        state = self.state
-        if not np.all(np.isfinite(state)):
+        state = self.state.tolist()     # Python floats: cheaper to test than numpy scalars
+        if not all(map(math.isfinite, state)):
             raise InvalidStateError('state is not finite (NaN or inf)')
         if abs(state[six_dof.BETA]) >= MAX_ABS_SIDESLIP_RAD:
             raise InvalidStateError(

@@ -11,6 +11,7 @@ through a narrow ``PlantOutput``; wall time comes in as float seconds.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Callable, Protocol
 
@@ -321,10 +322,11 @@ class LockstepStepper:
         elif not frame_ok:
             self.counters['rejected_wrong_frame'] += 1
             torque = self.last_valid_torque_Nm
-        elif not np.all(np.isfinite(torque)):
+        elif not (math.isfinite(torque_x) and math.isfinite(torque_y)
+                  and math.isfinite(torque_z)):
             self.counters['rejected_nonfinite'] += 1
             torque = self.last_valid_torque_Nm
-        elif np.max(np.abs(torque)) > self.config.max_abs_torque_Nm:
+        elif max(abs(torque_x), abs(torque_y), abs(torque_z)) > self.config.max_abs_torque_Nm:
             self.counters['rejected_absurd'] += 1
             torque = self.last_valid_torque_Nm
         else:

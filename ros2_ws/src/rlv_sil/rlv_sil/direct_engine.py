@@ -29,12 +29,35 @@ from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.params import ConfigurationError, validate_values
 from rlv_common.run_settings import RunSettings
 from rlv_controller.laws import law_class, make_law
+from rlv_controller.laws.kernel_law import KernelLaw
+from rlv_controller.laws.law_kernel import OUTPUTS as KERNEL_OUTPUTS
 from rlv_guidance.command_profile import ProfileError, load_profile, resolve_profile_path
 from rlv_plant.plant_model import InvalidStateError
 from rlv_plant.plant_parameters import build_plant_model
 from rlv_plant.stepper import ERROR, OK, LockstepStepper, StepperConfig, format_value
 
 ENGINE_LOG = 'direct.log'
+# (diagnostic, its offset in a kernel law's flat output)
+KERNEL_DIAGNOSTICS = tuple((name, 3 * index) for index, name in enumerate(KERNEL_OUTPUTS)
+                           if name in contract.CONTROLLER_DIAGNOSTICS)
+
+
+def load_kernels() -> None:
+    """Make a process ready to fly: load the compiled kernels (numba's disk cache, at their
+    first call) and the analysis modules, by flying a 0.1 s reference run in memory. A
+    campaign worker's first run would otherwise pay it (about 3 s)."""
+    import tempfile
+
+    from rlv_controller.laws import law_names
+    from rlv_sil import scenario as scenarios
+    for name in law_names():
+        law = law_class(name)
+        if issubclass(law, KernelLaw):
+            law({}, np.eye(3), 0.01, kernel='compiled').step_values(
+                (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    reference = scenarios.apply_overrides(scenarios.load_scenario('case2'), duration_s=0.1)
+    with tempfile.TemporaryDirectory(prefix='rlv_direct_') as work:
+        run_direct(reference, os.path.join(work, 'run'), record=False, report=False)
 
 
 def refusal(scenario, *, composed: bool = False, guidance_replay: str | None = None
@@ -55,6 +78,22 @@ def refusal(scenario, *, composed: bool = False, guidance_replay: str | None = N
         return '--guidance-replay replays bag messages into the graph; the direct engine ' \
                'replays the profile itself'
     return None
+
+
+_profiles: dict[tuple, object] = {}
+
+
+def cached_profile(path: str):
+    """``load_profile``, read once per file version in this process (a campaign worker
+    flies the same guidance file thousands of times)."""
+    try:
+        stat = os.stat(path)
+        key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
+    except OSError:
+        return load_profile(path)           # its own one-line error
+    if key not in _profiles:
+        _profiles[key] = load_profile(path)
+    return _profiles[key]
 
 
 class DirectRecording:
@@ -130,9 +169,11 @@ class DirectLoop:
         self.on_progress = on_progress
         warnings: list[str] = []
         try:
-            self.model = build_plant_model(plant, warnings.append)
+            # The compiled numerics where they can serve: bit-identical to the pure ones
+            # the graph's nodes run by default (tests/test_plant_kernel.py, test_law_kernel.py).
+            self.model = build_plant_model({**plant, 'kernel': 'compiled'}, warnings.append)
             period_ns = period_ns_from_rate(plant['control_rate_hz'])
-            self.profile = profile or load_profile(resolve_profile_path(
+            self.profile = profile or cached_profile(resolve_profile_path(
                 guidance['profile_file']))
             law = law_class(controller['controller'])
             gains = validate_values(tuple(law.PARAMETERS.values()),
@@ -140,7 +181,8 @@ class DirectLoop:
                                      if key in law.PARAMETERS}, 'controller')
             self.law = make_law(controller['controller'], gains,
                                 np.array(controller['nominal_inertia_kgm2']).reshape(3, 3),
-                                period_ns_from_rate(controller['control_rate_hz']) * 1e-9)
+                                period_ns_from_rate(controller['control_rate_hz']) * 1e-9,
+                                kernel='compiled')
         except InvalidStateError as error:
             raise ConfigurationError(f'plant: initial state: {error}') from None
         except (ValueError, ProfileError) as error:
@@ -159,6 +201,11 @@ class DirectLoop:
         self.measured: tuple = ()                 # the state it was sent last
         self.last_command_ns = round(guidance['duration_s'] * 1e9 / period_ns) * period_ns
         self.timer_driven = False
+        # Every step's command at once: numpy's interp gives each element what the
+        # guidance node's scalar command_at gives (the back-to-back tests hold it).
+        self.commands = [tuple(row) for row in self.profile.commands_at(
+            [step * period_ns * 1e-9 for step in range(self.last_command_ns // period_ns + 1)]
+        ).tolist()]
         self.stepper = LockstepStepper(self.model, self, StepperConfig.from_values(plant),
                                        period_ns, time.monotonic())
 
@@ -192,8 +239,10 @@ class DirectLoop:
         last = min(stamp_ns + self.lead_steps * self.period_ns, self.last_command_ns)
         first = max(self.commands_sent_to_ns, stamp_ns - self.period_ns) + self.period_ns
         for command_ns in range(first, max(last, stamp_ns) + 1, self.period_ns):
-            command = self.profile.command_at(command_ns * 1e-9)
-            self.commanded[command_ns] = tuple(command.tolist())
+            step = command_ns // self.period_ns
+            self.commanded[command_ns] = (self.commands[step] if step < len(self.commands) else
+                                          tuple(self.profile.command_at(command_ns * 1e-9)
+                                                .tolist()))
             self.recording.vector(contract.GUIDANCE_COMMAND, command_ns,
                                   self.commanded[command_ns])
             self.stepper.on_guidance_command(command_ns)
@@ -203,13 +252,19 @@ class DirectLoop:
         """``ControllerNode.compute`` for the state and command stamped ``stamp_ns``."""
         attitude, rate = self.measured
         command = self.commanded.pop(stamp_ns)
-        output = self.law.step(np.array(attitude), np.array(rate), np.array(command))
-        torque = tuple(np.asarray(output.torque_Nm, dtype=float).tolist())
+        if isinstance(self.law, KernelLaw):
+            values = self.law.step_values(attitude, rate, command)
+            torque = tuple(values[:3])
+            diagnostics = {name: tuple(values[at:at + 3]) for name, at in KERNEL_DIAGNOSTICS}
+        else:
+            output = self.law.step(np.array(attitude), np.array(rate), np.array(command))
+            torque = tuple(np.asarray(output.torque_Nm, dtype=float).tolist())
+            diagnostics = {key: tuple(np.asarray(output.diagnostics[key], dtype=float).tolist())
+                           for key in contract.CONTROLLER_DIAGNOSTICS}
         self.recording.vector(contract.TORQUE_COMMAND, stamp_ns, torque)
         if self.publish_diagnostics:
             for key, topic in contract.CONTROLLER_DIAGNOSTICS.items():
-                self.recording.vector(topic, stamp_ns, tuple(
-                    np.asarray(output.diagnostics[key], dtype=float).tolist()))
+                self.recording.vector(topic, stamp_ns, diagnostics[key])
         return torque
 
     # ------------------------------------------------------- PlantOutput
@@ -231,9 +286,14 @@ class DirectLoop:
         if not trajectory:
             return
         self.count(contract.GEODETIC)
-        # Built only for a bag: the analysis reads no geodetic value of a run in memory.
-        self.recording.message(contract.GEODETIC, self.navsat_fix(time_ns)
-                               if self.recording.bag is not None else None)
+        if self.recording.bag is None:
+            # A run in memory: the analysis reads none of these values, only their count.
+            self.recording.message(contract.GEODETIC, None)
+            for topic in (contract.FLIGHT_PATH, contract.AIR_DATA):
+                self.count(topic)
+                self.recording.counts[topic.name] += 1
+            return
+        self.recording.message(contract.GEODETIC, self.navsat_fix(time_ns))
         self.vector(contract.FLIGHT_PATH, time_ns, self.model.flight_path)
         air = self.model.air_data()
         self.vector(contract.AIR_DATA, time_ns,
@@ -255,8 +315,8 @@ class DirectLoop:
         self.vector(contract.DISTURBANCE_TORQUE, time_ns, disturbance)
 
     def vector(self, topic: contract.Topic, time_ns: int, vector) -> tuple:
-        values = tuple(float(value) for value in vector)
-        self.count(topic)
+        values = tuple(vector.tolist() if type(vector) is np.ndarray else map(float, vector))
+        self.published[topic.name] += 1
         self.recording.vector(topic, time_ns, values)
         return values
 

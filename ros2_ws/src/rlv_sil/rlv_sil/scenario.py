@@ -319,6 +319,7 @@ def write_parameter_files(settings: RunSettings, run_dir: str) -> dict[str, str]
     for node_name, values in settings.nodes.items():
         path = os.path.join(params_dir, f'{node_name}.yaml')
         with open(path, 'w', encoding='utf-8') as handle:
-            yaml.safe_dump({node_name: {'ros__parameters': values}}, handle, sort_keys=False)
+            yaml.dump({node_name: {'ros__parameters': values}}, handle, sort_keys=False,
+                      Dumper=getattr(yaml, 'CSafeDumper', yaml.SafeDumper))   # libyaml: ~10x
         files[node_name] = path
     return files

@@ -1,4 +1,4 @@
-"""Attitude control laws (pure numpy): the one registry and the factory.
+"""Attitude control laws (no ROS): the one registry and the factory.
 
 ``REGISTRY`` maps a law's name to its class or to an import path
 ``'package.module:Class'``; a path is imported only when the law is used, so
@@ -10,7 +10,7 @@ scenarios, ``--controller``) asks this module:
     law_names()                    registered names, in registration order
     LAWS                           live read-only mapping name -> law class
     law_class(name)                the class (imported on first use)
-    make_law(name, params, J0, dt) an instance with validated gains
+    make_law(name, params, J0, dt[, kernel]) an instance with validated gains
     register_law(name, target)     add a law at run time
 """
 
@@ -110,6 +110,13 @@ LAWS: Mapping[str, type[ControlLaw]] = _LawView()
 
 
 def make_law(name: str, params: dict | None, nominal_inertia_kgm2: np.ndarray,
-             control_period_s: float) -> ControlLaw:
-    """Instantiate the law registered as ``name`` (ValueError for an unknown name)."""
-    return law_class(name)(params, nominal_inertia_kgm2, control_period_s)
+             control_period_s: float, kernel: str = 'python') -> ControlLaw:
+    """Instantiate the law registered as ``name`` (ValueError for an unknown name).
+
+    ``kernel`` 'compiled': the numba-compiled step for a law that has one (a
+    ``kernel_law.KernelLaw``, bit-identical to its pure step); other laws run as written."""
+    from rlv_controller.laws.kernel_law import KernelLaw
+    cls = law_class(name)
+    if issubclass(cls, KernelLaw):
+        return cls(params, nominal_inertia_kgm2, control_period_s, kernel=kernel)
+    return cls(params, nominal_inertia_kgm2, control_period_s)

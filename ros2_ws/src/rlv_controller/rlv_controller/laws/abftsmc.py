@@ -66,21 +66,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
-from rlv_controller.laws.base import (
-    ControlLaw,
-    ControlOutput,
-    ParameterSpec,
-    boundary_sign,
-    check_odd_ratio,
-    dead_zone_adaptation,
-    kinematics_matrix_inverse,
-    sig,
-    table,
-)
-from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter
+from rlv_controller.laws import law_kernel as K
+from rlv_controller.laws.base import ParameterSpec, check_odd_ratio, table
+from rlv_controller.laws.filters import LevantDifferentiator
+from rlv_controller.laws.kernel_law import KernelLaw, kernel_vector
 
 
 def fast_terminal_manifold(loop: int, name: str, unit: str, per: str, linear, terminal,
@@ -159,125 +149,45 @@ INNER_FTSMC_PARAMETERS: dict[str, ParameterSpec] = table(
 )
 
 
-class FtsmcAttitudeLoop:
-    """Attitude loop of ABFTSMC/CABFTSMC: command filter, e1 differentiator,
-    virtual rate command omega_c = omega_eq + omega_n, adaptive rho1_hat, and
-    the second-order filter on omega_c."""
-
-    def __init__(self, params: dict[str, Any], period_s: float):
-        self.p = params
-        self.dt = period_s
-        self.a1 = params['q1'] / params['p1']
-        self.command_filter = SecondOrderFilter(params['command_filter_natural_frequency_radps'],
-                                                params['command_filter_damping'], period_s)
-        self.rate_filter = SecondOrderFilter(params['rate_filter_natural_frequency_radps'],
-                                             params['rate_filter_damping'], period_s)
-        self.differentiator = LevantDifferentiator(params['attitude_differentiator_lipschitz'],
-                                                   params['attitude_differentiator_boundary'],
-                                                   period_s,
-                                                   max_substep_s=params['internal_substep_s'])
-        self.reset()
-
-    def reset(self) -> None:
-        self.started = False
-        self.omega_n = np.zeros(3)
-        self.rho1 = float(self.p['rho1_initial'])
-        self.clipped = np.zeros(3, dtype=bool)
-
-    def start(self, attitude, body_rate, command) -> None:
-        # Bumpless start: filters begin at the current command and measured rate.
-        self.command_filter.reset(command)
-        self.rate_filter.reset(body_rate)
-        self.differentiator.reset(np.asarray(attitude) - np.asarray(command))
-        self.started = True
-
-    def rate_command(self, attitude, command):
-        """Return (omega_c, s1, e1) for this sample; call ``integrate`` afterwards."""
-        p = self.p
-        self.command_filter.update(command)
-        command_rate = self.command_filter.x2_mean   # unbiased by the input's staircase
-        self.command_rate = command_rate
-        e1 = np.asarray(attitude, dtype=float) - np.asarray(command, dtype=float)
-        e1_dot = self.differentiator.update(e1)
-        terminal = p['lambda11'] * e1 + p['lambda12'] * sig(e1, self.a1)
-        self.s1 = e1_dot + terminal
-        self.R_inv = kinematics_matrix_inverse(attitude[0], attitude[1])
-        feedforward = self.R_inv @ command_rate
-        feedback = self.omega_n - self.R_inv @ terminal
-        self.clipped = np.zeros(3, dtype=bool)
-        if p['rate_command_limit_enabled']:
-            # Only the corrective part is limited: the guidance feedforward (a bank
-            # reversal needs ~0.33 rad/s of roll rate) must pass unchanged.
-            limit = p['rate_command_limit_radps']
-            self.clipped = np.abs(feedback) > limit
-            feedback = np.clip(feedback, -limit, limit)
-        omega_c = feedforward + feedback
-        self.omega_c = omega_c
-        return omega_c, self.s1, e1
-
-    def filter_rate_command(self):
-        """Run the second-order filter on omega_c over this period; return (x1, x2).
-
-        The period means are returned: the reference the held torque should
-        track over the coming period (see ``SecondOrderFilter.update``).
-        """
-        self.rate_filter.update(self.omega_c)
-        return self.rate_filter.x1_mean.copy(), self.rate_filter.x2_mean.copy()
-
-    def integrate(self, saturated_axes: np.ndarray) -> None:
-        """Euler update of omega_n and rho1_hat over the period."""
-        p = self.p
-        hold = self.clipped | saturated_axes
-        switching = boundary_sign(self.s1, p['switching_boundary_s1'])
-        increment = -self.dt * (self.R_inv @ ((p['k1'] + self.rho1) * switching))
-        self.omega_n = self.omega_n + np.where(hold, 0.0, increment)
-        self.rho1 = dead_zone_adaptation(self.rho1, self.s1, p['delta1'], p['gamma1'], self.dt,
-                                         frozen=bool(np.any(saturated_axes)))
+def outer_values(params: dict[str, Any], period_s: float) -> dict[int, float]:
+    """The attitude loop's part of the kernel's parameters (``law_kernel.P_*``)."""
+    differentiator = LevantDifferentiator(params['attitude_differentiator_lipschitz'],
+                                          params['attitude_differentiator_boundary'], period_s,
+                                          max_substep_s=params['internal_substep_s'])
+    return {
+        **kernel_vector(K.P_LAMBDA11, params['lambda11']),
+        **kernel_vector(K.P_LAMBDA12, params['lambda12']),
+        K.P_A1: params['q1'] / params['p1'], **kernel_vector(K.P_K1, params['k1']),
+        K.P_PHI1: params['switching_boundary_s1'], K.P_GAMMA1: params['gamma1'],
+        K.P_DELTA1: params['delta1'],
+        K.P_E1_LIPSCHITZ: params['attitude_differentiator_lipschitz'],
+        K.P_E1_WIDTH: params['attitude_differentiator_boundary'],
+        K.P_LEVANT_LAMBDA0: differentiator.lambda0, K.P_LEVANT_LAMBDA1: differentiator.lambda1,
+        K.P_LEVANT_SUBSTEPS: differentiator.substeps, K.P_LEVANT_H: differentiator.h,
+        K.P_RATE_LIMIT_ON: params['rate_command_limit_enabled'],
+        **kernel_vector(K.P_RATE_LIMIT, params['rate_command_limit_radps']),
+        K.P_CONDITIONAL: params['conditional_integration'],
+        K.P_TORQUE_LIMIT: params['torque_limit_Nm'],
+    }
 
 
-class FtsmcLaw(ControlLaw):
-    """Frame of ABFTSMC and CABFTSMC: the shared attitude loop, then the law's
-    own inner loop (``start_inner``, ``inner_step``)."""
+class FtsmcLaw(KernelLaw):
+    """Frame of ABFTSMC and CABFTSMC: the shared attitude loop (``law_kernel.
+    ftsmc_rate_command``, ``ftsmc_integrate``), then the law's own rate loop."""
 
     @classmethod
     def check_params(cls, params):
         check_odd_ratio(params, 'q1', 'p1')
         check_odd_ratio(params, 'q2', 'p2')
 
-    def reset(self) -> None:
-        self.outer = FtsmcAttitudeLoop(self.params, self.dt)
-        self.a2 = self.params['q2'] / self.params['p2']
-        self.reset_inner()
+    def kernel_parameters(self) -> dict[int, float]:
+        return {**outer_values(self.params, self.dt), **self.inner_parameters()}
 
-    def reset_inner(self) -> None:
-        """Forget the inner loop's state."""
-
-    def start_inner(self) -> None:
-        """First sample after a reset: initialise the inner loop's filters."""
-
-    def inner_step(self, omega: np.ndarray, e2: np.ndarray, x2: np.ndarray):
-        """Return (torque, s2, frozen axes, [2 adaptive estimates], saturation degree)."""
+    def inner_parameters(self) -> dict[int, float]:
         raise NotImplementedError
 
-    def step(self, attitude_rad, body_rate_radps, command_rad) -> ControlOutput:
-        attitude = np.asarray(attitude_rad, dtype=float)
-        omega = np.asarray(body_rate_radps, dtype=float)
-        command = np.asarray(command_rad, dtype=float)
-        if not self.outer.started:
-            self.outer.start(attitude, omega, command)
-            self.start_inner()
-        omega_c, s1, _ = self.outer.rate_command(attitude, command)
-        x1, x2 = self.outer.filter_rate_command()
-        e2 = omega - x1
-        torque, s2, frozen, estimates, saturation_degree = self.inner_step(omega, e2, x2)
-        self.outer.integrate(frozen)
-        return ControlOutput(torque, {
-            's1': s1.copy(), 's2': s2.copy(), 'rate_command': omega_c.copy(),
-            'filtered_rate_command': x1, 'rate_error': e2.copy(),
-            'command_rate': self.outer.command_rate.copy(),
-            'adaptive_estimates': np.array([self.outer.rho1, *estimates]),
-            'saturation_degree': saturation_degree,
-        })
+    def initial_state(self, state) -> None:
+        state[K.ST_RHO1] = float(self.params['rho1_initial'])
 
 
 class ABFTSMC(FtsmcLaw):
@@ -285,32 +195,17 @@ class ABFTSMC(FtsmcLaw):
 
     NAME = 'abftsmc'
     PARAMETERS = {**OUTER_PARAMETERS, **INNER_FTSMC_PARAMETERS}
+    KERNEL = 'abftsmc_step'
 
-    def reset_inner(self) -> None:
+    def inner_parameters(self) -> dict[int, float]:
         p = self.params
-        self.rate_differentiator = LevantDifferentiator(
-            p['rate_differentiator_lipschitz'], p['rate_differentiator_boundary'], self.dt,
-            max_substep_s=p['internal_substep_s'])
-        self.u_n = np.zeros(3)
-        self.rho2 = float(p['rho2_initial'])
+        return {**kernel_vector(K.P_LAMBDA21, p['lambda21']),
+                **kernel_vector(K.P_LAMBDA22, p['lambda22']), K.P_A2: p['q2'] / p['p2'],
+                **kernel_vector(K.P_K2, p['k2']), K.P_PHI2: p['switching_boundary_s2'],
+                K.P_GAMMA2: p['gamma2'], K.P_DELTA2: p['delta2'],
+                K.P_E2_LIPSCHITZ: p['rate_differentiator_lipschitz'],
+                K.P_E2_WIDTH: p['rate_differentiator_boundary']}
 
-    def start_inner(self) -> None:
-        self.rate_differentiator.reset(np.zeros(3))
-
-    def inner_step(self, omega, e2, x2):
-        p = self.params
-        e2_dot = self.rate_differentiator.update(e2)
-        terminal = p['lambda21'] * e2 + p['lambda22'] * sig(e2, self.a2)
-        s2 = e2_dot + terminal
-        u_eq = np.cross(omega, self.J0 @ omega) + self.J0 @ (x2 - terminal)
-        torque = u_eq + self.u_n
-
-        saturated = np.zeros(3, dtype=bool)
-        if p['conditional_integration']:
-            saturated = np.abs(torque) > p['torque_limit_Nm']
-        switching = boundary_sign(s2, p['switching_boundary_s2'])
-        increment = -self.dt * (self.J0 @ ((p['k2'] + self.rho2) * switching))
-        self.u_n = self.u_n + np.where(saturated, 0.0, increment)
-        self.rho2 = dead_zone_adaptation(self.rho2, s2, p['delta2'], p['gamma2'], self.dt,
-                                         frozen=bool(np.any(saturated)))
-        return torque, s2, saturated, (self.rho2, 0.0), np.ones(3)
+    def initial_state(self, state) -> None:
+        super().initial_state(state)
+        state[K.ST_RHO2] = float(self.params['rho2_initial'])

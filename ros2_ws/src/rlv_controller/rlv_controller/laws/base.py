@@ -1,4 +1,4 @@
-"""Common interface of the attitude control laws (pure numpy, no ROS).
+"""Common interface of the attitude control laws (no ROS).
 
 A law is a class derived from :class:`ControlLaw` with a ``PARAMETERS`` table
 of ``rlv_common.params.ParameterSpec`` rows (the bench's one schema; per-axis gains are
@@ -95,32 +95,6 @@ def kinematics_matrix_inverse(alpha_rad: float, beta_rad: float) -> np.ndarray:
 def sig(x: np.ndarray, exponent: float) -> np.ndarray:
     """sig(x)^a = |x|^a sign(x), elementwise."""
     return np.abs(x) ** exponent * np.sign(x)
-
-
-def boundary_sign(s: np.ndarray, width: float) -> np.ndarray:
-    """sign(s) outside the boundary layer |s| <= width, s / width inside it (width 0: sign).
-
-    Used in the integrated switching terms: a relay inside a loop with lag (the
-    filter on omega_c, the differentiators, the rate loop) sustains a limit cycle
-    (controller README, "Steady-state oscillation"); inside the layer the
-    switching becomes a finite-gain integral action.
-    """
-    if width <= 0.0:
-        return np.sign(s)
-    return np.clip(s / width, -1.0, 1.0)
-
-
-def dead_zone_adaptation(estimate: float, sliding: np.ndarray, dead_zone: float, rate: float,
-                         period_s: float, frozen: bool = False) -> float:
-    """One Euler step of the dead-zone adaptive law (seed eq. 56).
-
-    estimate' = rate |sliding| if |sliding| > dead_zone else 0 (|.| the Euclidean
-    norm); ``frozen`` (anti-windup) holds the estimate.
-    """
-    norm = float(np.linalg.norm(sliding))
-    if norm > dead_zone and not frozen:
-        return estimate + period_s * rate * norm
-    return estimate
 
 
 def terminal_attractor(error: np.ndarray, linear_gain: np.ndarray, terminal_gain: np.ndarray,

@@ -20,23 +20,16 @@ adaptive_estimates diagnostic: zeros (no adaptation); saturation_degree: ones.
 
 from __future__ import annotations
 
-import numpy as np
-
+from rlv_controller.laws import law_kernel as K
 from rlv_controller.laws.abftsmc import OUTER_PARAMETERS
-from rlv_controller.laws.base import (
-    ControlLaw,
-    ControlOutput,
-    ParameterSpec,
-    kinematics_matrix_inverse,
-    table,
-)
-from rlv_controller.laws.filters import SecondOrderFilter
+from rlv_controller.laws.base import ParameterSpec, table
+from rlv_controller.laws.kernel_law import KernelLaw, kernel_vector
 
 _SHARED = ('command_filter_natural_frequency_radps', 'command_filter_damping',
            'rate_filter_natural_frequency_radps', 'rate_filter_damping')
 
 
-class BOSMC(ControlLaw):
+class BOSMC(KernelLaw):
     """Baseline with linear manifolds and sign switching (it chatters)."""
 
     NAME = 'bosmc'
@@ -52,35 +45,9 @@ class BOSMC(ControlLaw):
         *(OUTER_PARAMETERS[name] for name in _SHARED),
     )
 
-    def reset(self) -> None:
-        p = self.params
-        self.command_filter = SecondOrderFilter(p['command_filter_natural_frequency_radps'],
-                                                p['command_filter_damping'], self.dt)
-        self.rate_filter = SecondOrderFilter(p['rate_filter_natural_frequency_radps'],
-                                             p['rate_filter_damping'], self.dt)
-        self.started = False
+    KERNEL = 'bosmc_step'
 
-    def step(self, attitude_rad, body_rate_radps, command_rad) -> ControlOutput:
+    def kernel_parameters(self) -> dict[int, float]:
         p = self.params
-        attitude = np.asarray(attitude_rad, dtype=float)
-        omega = np.asarray(body_rate_radps, dtype=float)
-        command = np.asarray(command_rad, dtype=float)
-        if not self.started:
-            self.command_filter.reset(command)
-            self.rate_filter.reset(omega)
-            self.started = True
-        self.command_filter.update(command)
-        command_rate = self.command_filter.x2_mean
-        e1 = attitude - command
-        omega_c = kinematics_matrix_inverse(attitude[0], attitude[1]) @ (
-            command_rate - p['c1'] * e1 - p['eta1'] * np.sign(e1))
-        self.rate_filter.update(omega_c)
-        x1, x2 = self.rate_filter.x1_mean, self.rate_filter.x2_mean
-        e2 = omega - x1
-        torque = np.cross(omega, self.J0 @ omega) + self.J0 @ (
-            x2 - p['c2'] * e2 - p['eta2'] * np.sign(e2))
-        return ControlOutput(torque, {
-            's1': e1, 's2': e2.copy(), 'rate_command': omega_c, 'filtered_rate_command': x1.copy(),
-            'rate_error': e2.copy(), 'command_rate': command_rate.copy(),
-            'adaptive_estimates': np.zeros(3), 'saturation_degree': np.ones(3),
-        })
+        return {**kernel_vector(K.P_C1, p['c1']), **kernel_vector(K.P_ETA1, p['eta1']),
+                **kernel_vector(K.P_C2, p['c2']), **kernel_vector(K.P_ETA2, p['eta2'])}

@@ -58,13 +58,12 @@ of the limit, controller README, "Saturation mechanism"):
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
-import numpy as np
-
+from rlv_controller.laws import law_kernel as K
 from rlv_controller.laws.abftsmc import OUTER_PARAMETERS, FtsmcLaw
-from rlv_controller.laws.base import ParameterSpec, dead_zone_adaptation, sig, table
+from rlv_controller.laws.base import ParameterSpec, table
+from rlv_controller.laws.kernel_law import kernel_vector
 
 # Our additions to the outer loop that CABFTSMC switches on (controller README,
 # "Saturation mechanism").
@@ -75,6 +74,7 @@ class CABFTSMC(FtsmcLaw):
     """Saturation-aware law (paper's Case 2); the default controller."""
 
     NAME = 'cabftsmc'
+    KERNEL = 'cabftsmc_step'
     PARAMETERS = table(
         *(replace(spec, default=True) if spec.name in ON_IN_CABFTSMC else spec
           for spec in OUTER_PARAMETERS.values()),
@@ -120,30 +120,16 @@ class CABFTSMC(FtsmcLaw):
                              f"{params['inv_theta_initial']} must not "
                              f"exceed 'inv_theta_max' = {params['inv_theta_max']}")
 
-    def reset_inner(self) -> None:
-        self.rho3 = float(self.params['rho3_initial'])
-        self.beta = float(self.params['inv_theta_initial'])
-
-    def inner_step(self, omega, e2, x2):
+    def inner_parameters(self) -> dict[int, float]:
         p = self.params
-        switching = (p['k3'] + self.rho3) * e2 / (np.abs(e2) + p['epsilon'])
-        stabilising = p['lambda21'] * e2 + p['lambda22'] * sig(e2, self.a2) + switching
-        torque = (np.cross(omega, self.J0 @ omega) + self.J0 @ x2
-                  - self.beta * (self.J0 @ stabilising))
+        return {**kernel_vector(K.P_LAMBDA21, p['lambda21']),
+                **kernel_vector(K.P_LAMBDA22, p['lambda22']), K.P_A2: p['q2'] / p['p2'],
+                **kernel_vector(K.P_K2, p['k3']), K.P_PHI2: p['epsilon'],
+                K.P_GAMMA2: p['gamma3'], K.P_DELTA2: p['delta3'], K.P_GAMMA4: p['gamma4'],
+                K.P_DELTA4: p['delta4'], K.P_BETA_BOUND_ON: p['inv_theta_bound_enabled'],
+                K.P_BETA_MAX: p['inv_theta_max'], K.P_LEAKAGE: p['inv_theta_leakage_per_s']}
 
-        u_max = p['torque_limit_Nm']
-        magnitude = np.abs(torque)
-        theta = np.where(magnitude > u_max, u_max / np.maximum(magnitude, 1e-300), 1.0)
-        saturated = theta < 1.0
-        frozen = saturated if p['conditional_integration'] else np.zeros(3, dtype=bool)
-
-        self.rho3 = dead_zone_adaptation(self.rho3, e2, p['delta3'], p['gamma3'], self.dt,
-                                         frozen=bool(np.any(frozen)))
-        if np.any(saturated):
-            self.beta = dead_zone_adaptation(self.beta, e2, p['delta4'], p['gamma4'], self.dt)
-        else:
-            # The leakage solved exactly over the period: never below 1 for any sigma4.
-            self.beta = 1.0 + (self.beta - 1.0) * math.exp(-p['inv_theta_leakage_per_s'] * self.dt)
-        if p['inv_theta_bound_enabled']:
-            self.beta = min(self.beta, p['inv_theta_max'])
-        return torque, e2, frozen, (self.rho3, self.beta), theta
+    def initial_state(self, state) -> None:
+        super().initial_state(state)
+        state[K.ST_RHO2] = float(self.params['rho3_initial'])
+        state[K.ST_BETA] = float(self.params['inv_theta_initial'])

@@ -1,4 +1,4 @@
-"""Command filter and robust differentiator used by the laws (pure numpy).
+"""Command filter and robust differentiator used by the laws.
 
 Both hold their input constant over a control period (zero-order hold, as the
 controller only sees samples); the linear filter is integrated exactly, the
@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from rlv_controller.laws.law_kernel import filter_axis, levant_axis
 
 
 def matrix_exponential(matrix: np.ndarray) -> np.ndarray:
@@ -82,6 +84,12 @@ class SecondOrderFilter:
             transitions[index] = matrix_exponential(generator * self.period_s)
         return transitions
 
+    def kernel_rows(self) -> list[float]:
+        """The transition as ``law_kernel.filter_axis`` takes it: per element, the rows
+        (x1, x2, integral of x1) times the columns (x1, x2, input)."""
+        return [float(self._phi[index, row, column]) for index in range(self.size)
+                for row in (0, 1, 3) for column in (0, 1, 2)]
+
     def update(self, input_value) -> tuple[np.ndarray, np.ndarray]:
         """Advance one period with ``input_value`` held; return the new (x1, x2).
 
@@ -90,29 +98,21 @@ class SecondOrderFilter:
         within each period, so its end value is biased low for a ramp (to 0.82
         of the slope at wf = 150 rad/s, 10 ms); the period mean
         (x1_end - x1_start) / period is not, and is what a torque held over the
-        period should use.
+        period should use. The arithmetic is the laws' (``law_kernel.filter_axis``).
         """
-        u = np.asarray(input_value, dtype=float)
-        x1_start = self.x1
-        augmented = np.stack((self.x1, self.x2, np.broadcast_to(u, (self.size,)),
-                              np.zeros(self.size)), axis=1)
-        advanced = np.einsum('nij,nj->ni', self._phi, augmented)
-        x1, x2 = advanced[:, 0], advanced[:, 1]
-        self.x1, self.x2 = x1, x2
-        self.x1_mean = advanced[:, 3] / self.period_s
-        self.x2_mean = (x1 - x1_start) / self.period_s
-        return x1.copy(), x2.copy()
+        held = np.broadcast_to(np.asarray(input_value, dtype=float), (self.size,))
+        rows = self.kernel_rows()
+        values = [filter_axis(rows, 9 * index, float(self.x1[index]), float(self.x2[index]),
+                              float(held[index]), self.period_s) for index in range(self.size)]
+        self.x1, self.x2, self.x1_mean, self.x2_mean = (np.array(column)
+                                                        for column in zip(*values))
+        return self.x1.copy(), self.x2.copy()
 
     def frequency_response(self, frequency_radps: float) -> complex:
         """Continuous-time transfer x1/input = wf^2 / (s^2 + 2 zeta wf s + wf^2) (element 0)."""
         s = 1j * frequency_radps
         wf, zeta = self.wf[0], self.zeta[0]
         return wf ** 2 / (s * s + 2.0 * zeta * wf * s + wf ** 2)
-
-
-def saturation(x: np.ndarray, width: float) -> np.ndarray:
-    """sat(x / width): linear inside the boundary layer, +-1 outside."""
-    return np.clip(x / width, -1.0, 1.0)
 
 
 class LevantDifferentiator:
@@ -161,15 +161,9 @@ class LevantDifferentiator:
 
     def update(self, sample) -> np.ndarray:
         """Feed the sample of f, integrate one period with it held; return z1 (df/dt)."""
-        f = np.asarray(sample, dtype=float)
-        z0, z1 = self.z0, self.z1
-        root_l = np.sqrt(self.L)
-        h = self.h
-        for _ in range(self.substeps):
-            e = z0 - f
-            s = saturation(e, self.phi)
-            z0 = z0 + h * (-self.lambda0 * root_l * np.sqrt(np.maximum(np.abs(e), self.phi)) * s
-                           + z1)
-            z1 = z1 + h * (-self.lambda1 * self.L * s)
-        self.z0, self.z1 = z0, z1
-        return z1.copy()
+        f = np.broadcast_to(np.asarray(sample, dtype=float), (self.size,))
+        values = [levant_axis(float(self.z0[index]), float(self.z1[index]), float(f[index]),
+                              float(self.L[index]), self.phi, self.lambda0, self.lambda1,
+                              self.substeps, self.h) for index in range(self.size)]
+        self.z0, self.z1 = (np.array(column) for column in zip(*values))
+        return self.z1.copy()
