@@ -522,6 +522,7 @@ class Campaign:
         self.until_halfwidth: float | None = None    # adaptive stopping (--until-halfwidth)
         self.stopped_early: dict | None = None
         self.samples = campaign_spec.sample(spec)
+        self.scenario_texts: dict[int, str] = {}
         self.stop_event = f'rlv-campaign-stop-{os.getpid()}-{time.time_ns()}'
 
     def run_dir(self, index: int, confirming: bool = False) -> str:
@@ -570,9 +571,14 @@ class Campaign:
         self.refresh_results()
 
     def scenario_yaml(self, index: int) -> str:
-        scenario = campaign_spec.apply_values(self.spec.base, self.samples[index],
-                                              f'{self.spec.name}-{index:04d}')
-        return yaml.safe_dump(scenario.document(), sort_keys=False)
+        """The run's scenario file, made once (write_scenarios writes it, submit sends it)."""
+        if index not in self.scenario_texts:
+            scenario = campaign_spec.apply_values(self.spec.base, self.samples[index],
+                                                  f'{self.spec.name}-{index:04d}')
+            self.scenario_texts[index] = yaml.dump(
+                scenario.document(), sort_keys=False,
+                Dumper=getattr(yaml, 'CSafeDumper', yaml.SafeDumper))   # libyaml: ~10x
+        return self.scenario_texts[index]
 
     def write_scenarios(self) -> None:
         for index in range(self.spec.runs):
@@ -781,7 +787,8 @@ def run_campaign(args) -> int:
     previous = campaign.counts()[0]
     print(f'campaign: {spec.name}: {spec.runs} runs ({spec.runs - previous} to do) -> {out_dir} '
           f'on {args.scheduler or "a local cluster (127.0.0.1)"}, {workers_text}, '
-          f'{sum(client.nthreads().values())} graphs at a time', flush=True)
+          f'{sum(client.nthreads().values())} '
+          f'{"graphs" if args.engine == "graph" else "runs"} at a time', flush=True)
     confirm_s = 0.0
     try:
         interrupted = campaign.run(client, Progress(spec.runs))

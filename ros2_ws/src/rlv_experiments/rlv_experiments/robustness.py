@@ -1,8 +1,9 @@
 """``scripts/robustness.sh``: the robustness margins non-ideal sensors and actuators reveal.
 
 For each law (CABFTSMC, ABFTSMC, BOSMC) on Case 2, through the whole graph
-(``rlv_sil.runner``), the edge of tracking (``scripts/sil.sh``'s verdict: |e| < 0.5 deg
-after 8 s on every channel) along four axes, one non-ideality at a time:
+(``rlv_sil.runner``; ``--engine direct``: the direct engine, the same digests), the edge
+of tracking (``scripts/sil.sh``'s verdict: |e| < 0.5 deg after 8 s on every channel) along
+four axes, one non-ideality at a time:
 
 - the largest measurement delay, to the step (``measurement_delay_steps``);
 - the lowest actuator bandwidth, to 10 % (``actuator_bandwidth_hz``, every axis);
@@ -37,8 +38,9 @@ RESOLUTION = 1.1            # the continuous edges, to 10 %
 class Flights:
     """Flies (law, plant overrides) through the graph once each; remembers the verdicts."""
 
-    def __init__(self, work_dir: str, duration_s: float, log):
+    def __init__(self, work_dir: str, duration_s: float, log, engine: str = 'graph'):
         self.work_dir, self.duration_s, self.log = work_dir, duration_s, log
+        self.engine = engine
         self.flown: list[dict] = []
 
     def fly(self, law: str, plant: dict) -> dict:
@@ -50,7 +52,8 @@ class Flights:
         scenario = scenarios.apply_overrides(scenarios.load_scenario('case2'), controller=law,
                                              duration_s=self.duration_s, plant=plant)
         run_dir = os.path.join(self.work_dir, f'run_{len(self.flown):03d}')
-        outcome = run_scenario(scenario, run_dir, report=False)
+        outcome = run_scenario(scenario, run_dir, report=False, engine=self.engine,
+                               record=self.engine == 'graph')
         metrics = (outcome.summary or {}).get('metrics') or {}
         tracking = metrics.get('tracking', {})
         oscillation = [metrics['torque'][axis].get('steady_oscillation_pp_Nm')
@@ -146,13 +149,18 @@ def commit_of_tree() -> str:
     return head + (' with uncommitted changes' if dirty else '')
 
 
+ENGINE_WORDS = {'graph': 'each through the whole graph: plant, guidance, controller, recorder',
+                'direct': 'each in the direct engine, whose state digests are the graph\'s '
+                          '(docs/design.md §11)'}
+
+
 def render(results: dict, command: str, flown: int, duration_s: float, commit: str,
-           date: str) -> str:
+           date: str, engine: str = 'graph') -> str:
     lines = [
         '# Robustness margins: non-ideal sensors and actuators on Case 2', '',
         f'Made by `{command}` at commit {commit} on {date} ({flown} runs of '
-        f'{duration_s:g} s, each through the whole graph: plant, guidance, controller, '
-        f'recorder). One non-ideality at a time; everything else is the reference scenario '
+        f'{duration_s:g} s, {ENGINE_WORDS[engine]}). One non-ideality at a time; '
+        f'everything else is the reference scenario '
         f'(J = 1.2 J0, the reference disturbance, |u| <= 3e5 N m). "Tracks" is '
         f'`scripts/sil.sh`\'s verdict: |e| < 0.5 deg after 8 s on every channel.', '',
         '| law | largest measurement delay | lowest actuator bandwidth | largest noise '
@@ -225,6 +233,8 @@ def main(argv=None) -> int:
     parser.add_argument('--out', default=os.path.join('docs', 'robustness.md'))
     parser.add_argument('--laws', default=','.join(LAWS))
     parser.add_argument('--duration', type=float, default=20.0, metavar='S')
+    parser.add_argument('--engine', choices=sorted(ENGINE_WORDS), default='graph',
+                        help='graph (default) or direct: the same digests, ~50x faster')
     parser.add_argument('--render-only', action='store_true',
                         help="rewrite the report from OUT's JSON (the runs it holds), flying "
                              "nothing")
@@ -236,7 +246,8 @@ def main(argv=None) -> int:
     else:
         laws = [law for law in args.laws.split(',') if law]
         work_dir = tempfile.mkdtemp(prefix='robustness-')
-        flights = Flights(work_dir, args.duration, lambda line: print(line, flush=True))
+        flights = Flights(work_dir, args.duration, lambda line: print(line, flush=True),
+                          args.engine)
         try:
             results = {law: margins(flights, law) for law in laws}
         finally:
@@ -244,13 +255,15 @@ def main(argv=None) -> int:
         words = sys.argv[1:] if argv is None else list(argv)
         saved = {'command': ' '.join(['scripts/robustness.sh', *words]),
                  'commit': commit_of_tree(), 'duration_s': args.duration,
+                 'engine': args.engine,
                  'date': f'{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d}',
                  'margins': results, 'runs': flights.flown}
         with open(json_path, 'w', encoding='utf-8') as handle:
             json.dump(saved, handle, indent=1, default=str)
     with open(args.out, 'w', encoding='utf-8') as handle:
         handle.write(render(saved['margins'], saved['command'], len(saved['runs']),
-                            saved['duration_s'], saved['commit'], saved['date']))
+                            saved['duration_s'], saved['commit'], saved['date'],
+                            saved.get('engine', 'graph')))
     print(f'robustness: wrote {args.out} ({len(saved["runs"])} runs)', flush=True)
     return 0
 

@@ -49,6 +49,7 @@ from rlv_analysis.reproduction.plan import (
     limit_text,
 )
 from rlv_analysis.reproduction.results import RunResult
+from rlv_analysis.run_data import series_digest
 
 DESIGN_REFERENCE = 'docs/design.md §5 (Reference scenario)'
 CASE_SECTIONS = (('case1', 'Case 1: ABFTSMC without torque limit', 'case1'),
@@ -110,7 +111,9 @@ def git_text(directory: str = '.') -> str | None:
     commit = git('rev-parse', '--short', 'HEAD')
     if not commit:
         return None
-    dirty = git('status', '--porcelain', '--untracked-files=no')
+    # The code that made the report: generated documents being rewritten do not count.
+    dirty = git('status', '--porcelain', '--untracked-files=no', '--', 'ros2_ws', 'scripts',
+                'campaigns')
     return f'commit {commit}' + (' with uncommitted changes' if dirty else '')
 
 
@@ -248,17 +251,22 @@ def header_section(report: Report) -> list[str]:
 
 def scenario_section(runs: dict[str, RunResult]) -> list[str]:
     reference = runs.get('case2') or next(iter(runs.values()))
-    plant = reference.record.settings.nodes.get('plant', {})
+    nodes = reference.record.settings.nodes
+    plant = nodes.get('plant', {})
 
     def value(key, default='—'):
         return report_mod._value_text(plant.get(key, default))
+
+    def controller_value(key, default='—'):
+        return report_mod._value_text(nodes.get('controller', {}).get(key, default))
     return [
         '## Scenario', '',
         'The paper\'s numerical tables (vehicle data, gains, initial state) are not available '
         '(its extracted text lost every number), so these runs use the project\'s own reference '
         f'scenario, {DESIGN_REFERENCE}, with the parameter values below as read back from the '
         'parameter files of the Case 2 run:', '',
-        f"- nominal inertia J0 (controller's model) `{value('nominal_inertia_kgm2')}` kg m² "
+        f"- nominal inertia J0 (controller's model) `{controller_value('nominal_inertia_kgm2')}`"
+        " kg m² "
         f"(row-major); true inertia J = J0 (1 + {value('inertia_error_scale')}) in the plant",
         f"- disturbance `{value('disturbance_model')}`, amplitude "
         f"{value('disturbance_amplitude_Nm')} N m: d(t) = a (1 + sin(πt/125) + sin(πt/250)) "
@@ -436,6 +444,9 @@ def run_data(run: RunResult) -> dict:
     request = {k: v for k, v in run.request.items() if k not in ('run_dir', 'log_path')}
     return {'scenario': run.spec.base, 'request': request, 'exit_code': run.exit_code,
             'wall_s': run.wall_s, 'failure': run.failure,
+            # what tests/test_reproduction_fresh.py flies again
+            'state_digest_sha256': (series_digest(run.record.series)
+                                    if run.record is not None else None),
             'plant_final_status': run.final_status, 'metrics': run.metrics,
             'rate_tracking': rate_tracking(run), 'chattering': chattering(run)}
 
