@@ -41,6 +41,8 @@ DISPERSED_PLANT = {
     'actuator_delay_steps': 1, 'actuator_bandwidth_hz': 12.0, 'actuator_quantum_Nm': 50.0,
     'actuator_effectiveness': [1.0, 0.7, 1.0], 'actuator_effectiveness_time_s': 1.0,
     'torque_drop_probability': 0.05, 'torque_drop_seed': 3,
+    'actuator_stuck_time_s': [100.0, 100.0, 1.2],
+    'aero_lift_scale': 1.08, 'aero_drag_scale': 0.93, 'aero_side_force_scale': 1.05,
 }
 
 

@@ -46,8 +46,11 @@ at rest at the measured rate, the e1 differentiator at e1 with zero derivative
 (so e1' = 0 on that sample) and the e2 differentiator at zero; omega_n and u_n
 start at zero, rho_hat at ``rho*_initial``.
 
-OUR additions to the paper (each switchable, default OFF for ABFTSMC so that
-this law stays the paper's; CABFTSMC switches them on):
+OUR additions to the paper. Two are ON by default here, so the shipped ABFTSMC is not
+the paper's sign-switching law: the boundary layers ``switching_boundary_s1`` phi1 and
+``switching_boundary_s2`` phi2 (0 gives the paper's sign) and the Levant differentiators'
+linear continuation inside their layer (``filters.LevantDifferentiator``, not
+switchable). The next two are OFF here and ON in CABFTSMC:
 - ``rate_command_limit_enabled``: elementwise magnitude limit
   (``rate_command_limit_radps``) on the corrective part of omega_c,
   omega_n - R^-1 (lambda11 e1 + lambda12 sig(e1)^(q1/p1)); the feedforward
