@@ -46,7 +46,6 @@ def test_the_reproduction_holds_the_case_2_digest_head_flies(tmp_path):
                                                  ('edge', 'edge', None)])
 def test_a_committed_campaign_holds_the_digest_head_flies(tmp_path, name, spec_name, runs):
     import pyarrow.parquet as pq
-
     from rlv_experiments import campaign_spec
     spec = campaign_spec.load_spec(os.path.join(ROOT, 'campaigns', f'{spec_name}.yaml'), runs)
     rows = pq.read_table(os.path.join(ROOT, 'docs', 'campaigns', name, 'results.parquet'),
