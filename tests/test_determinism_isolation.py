@@ -58,7 +58,8 @@ def test_lockstep_is_identical_under_cpu_load(tmp_path):
 
 def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
     out = tmp_path / 'interrupted'
-    sil = subprocess.Popen([SIL, '--duration', '60', '--out', str(out), '--no-report'],
+    # Long enough that it cannot end by itself before the Ctrl-C, however fast it flies.
+    sil = subprocess.Popen([SIL, '--duration', '600', '--out', str(out), '--no-report'],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            stdin=subprocess.DEVNULL)
     try:
@@ -78,7 +79,7 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
         assert make_reader(stream).get_summary() is not None, 'finalized'
     from rlv_analysis.run_data import load_series
     series, statuses = load_series(str(out))
-    assert 100 < series.time_s.size < 6001
+    assert 100 < series.time_s.size < 60001
     from rlv_common import contract
     assert contract.status_state(statuses[-1]) == contract.RUN_INTERRUPTED
     assert (out / 'FAILED').exists()
@@ -155,7 +156,8 @@ def test_a_failed_bootstrap_stops_every_wrapper_with_its_error(tmp_path, script)
 def test_a_killed_runner_takes_its_nodes_along(tmp_path):
     """No orphan node may stay on the run's ROS domain (it would cross-talk later)."""
     out = tmp_path / 'orphans'
-    sil = subprocess.Popen([SIL, '--duration', '60', '--out', str(out), '--no-report'],
+    # Long enough that it cannot end by itself before the Ctrl-C, however fast it flies.
+    sil = subprocess.Popen([SIL, '--duration', '600', '--out', str(out), '--no-report'],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                            stdin=subprocess.DEVNULL)
     children = []

@@ -21,17 +21,19 @@ def test_threads_are_grouped_by_kind_and_their_cpu_is_this_process():
     from rlv_common.linux_workarounds import thread_cpu_seconds, thread_kind
     assert thread_kind('dds.udp.7412') == 'dds.udp' and thread_kind('dds.ev.3') == 'dds.ev'
     assert thread_kind('1234') == '1234'
-    stop = time.monotonic() + 0.3
+    give_up = time.monotonic() + 10.0
 
     def spin():
-        while time.monotonic() < stop:
+        # Until this thread has had 0.3 s of CPU itself: a loaded machine gives less per
+        # second of wall time, never less CPU than that.
+        start = time.thread_time()
+        while time.thread_time() - start < 0.3 and time.monotonic() < give_up:
             pass
+    before = thread_cpu_seconds()
     worker = threading.Thread(target=spin)
     worker.start()
-    before = thread_cpu_seconds()
     worker.join()
-    while time.monotonic() < stop + 0.2:
-        pass                                            # the main thread spins too
+    spin()                                              # the main thread spins too
     after = thread_cpu_seconds()
     assert after['main'] - before.get('main', 0.0) >= 0.1
     assert 'main' in after and all(seconds >= 0.0 for seconds in after.values())
