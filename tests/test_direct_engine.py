@@ -102,6 +102,7 @@ def test_the_reference_run_has_the_graphs_digest_in_the_direct_engine(reference_
     ('case1', {}), ('case1_bosmc', {}), ('case1c', {}),
     ('dispersed', {'plant': DISPERSED_PLANT}),
     ('dispersed_abftsmc', {'plant': DISPERSED_PLANT, 'controller': 'abftsmc'}),
+    ('dispersed_paper', {'plant': DISPERSED_PLANT, 'preset': 'paper'}),
 ])
 def test_graph_and_direct_engine_give_the_same_digest(tmp_path, scenario, keys):
     base = scenario if not keys else 'case2'

@@ -27,16 +27,21 @@ def flown_digest(scenario, tmp_path) -> str:
     return outcome.summary['state_digest_sha256']
 
 
-def test_the_reproduction_holds_the_case_2_digest_head_flies(tmp_path):
+@pytest.mark.parametrize('key', ['case2', 'paper_case2'])
+def test_the_reproduction_holds_the_case_2_digest_head_flies(tmp_path, key):
     with open(os.path.join(ROOT, 'docs', 'reproduction', 'results.json'),
               encoding='utf-8') as handle:
-        case2 = json.load(handle)['runs']['case2']
-    request = case2['request']
+        case2 = json.load(handle)['runs'].get(key, {})
+    request = case2.get('request', {})
+    if not request:
+        pytest.fail(f'docs/reproduction has no {key} run: run scripts/reproduce.sh',
+                    pytrace=False)
     limit = request['law_torque_limit_Nm']
     scenario = scenarios.apply_overrides(
         scenarios.load_scenario(request['base']), duration_s=request['duration_s'],
         plant=request['plant'], controller_gains=request['controller_gains'],
-        law_torque_limit='plant' if limit is None else limit)
+        law_torque_limit='plant' if limit is None else limit,
+        preset=request.get('preset', 'bench'))
     if flown_digest(scenario, tmp_path) != case2.get('state_digest_sha256'):
         pytest.fail('docs/reproduction is stale: run scripts/reproduce.sh', pytrace=False)
 

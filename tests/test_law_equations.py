@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix
-from rlv_controller.laws import make_law
+from rlv_controller.laws import law_class, make_law
 
 T = 0.01                 # control period (s)
 SUBSTEPS = 10            # internal_substep_s = 1 ms: Euler steps of the Levant differentiators
@@ -89,8 +89,8 @@ class Levant:
     """z0' = -1.5 L^(1/2) max(|e|, phi)^(1/2) sat(e/phi) + z1, z1' = -1.1 L sat(e/phi),
     e = z0 - f, f held; SUBSTEPS explicit Euler steps per period; returns z1 ~ f'."""
 
-    def __init__(self, lipschitz, phi, z0):
-        self.L, self.phi = lipschitz, phi
+    def __init__(self, lipschitz, phi, z0, continuation=True):
+        self.L, self.phi, self.continuation = lipschitz, phi, continuation
         self.z0, self.z1 = np.array(z0, dtype=float), np.zeros(3)
 
     def period(self, f):
@@ -98,12 +98,19 @@ class Levant:
         for _ in range(SUBSTEPS):
             e = self.z0 - f
             sat = np.clip(e / self.phi, -1.0, 1.0)
+            # The seed's eq. 54 keeps |e|^(1/2) inside the layer; the bench continues it.
+            magnitude = np.maximum(np.abs(e), self.phi) if self.continuation else np.abs(e)
             self.z0, self.z1 = (
                 self.z0 + h * (-1.5 * math.sqrt(self.L)
-                               * np.sqrt(np.maximum(np.abs(e), self.phi)) * sat
+                               * np.sqrt(magnitude) * sat
                                + self.z1),
                 self.z1 + h * (-1.1 * self.L * sat))
         return self.z1.copy()
+
+
+def saturated_sign(s, phi):
+    """sat(s / phi): s / phi inside the layer, sign(s) outside; phi = 0 is the seed's sign."""
+    return np.sign(s) if phi == 0.0 else np.clip(s / phi, -1.0, 1.0)
 
 
 def adapted(estimate, vector, dead_zone, rate, frozen=False):
@@ -123,7 +130,8 @@ class AttitudeLoop:
         self.rate_filter = Filter(p['rate_filter_natural_frequency_radps'],
                                   p['rate_filter_damping'], rate)
         self.e1_differentiator = Levant(p['attitude_differentiator_lipschitz'],
-                                        p['attitude_differentiator_boundary'], attitude - command)
+                                        p['attitude_differentiator_boundary'], attitude - command,
+                                        p['differentiator_linear_continuation'])
         self.omega_n, self.rho1 = np.zeros(3), p['rho1_initial']
 
     def sample(self, attitude, command):
@@ -141,7 +149,7 @@ class AttitudeLoop:
 
     def integrate(self, frozen):
         p = self.p
-        layer = np.clip(self.s1 / p['switching_boundary_s1'], -1.0, 1.0)   # sat(s1 / phi1)
+        layer = saturated_sign(self.s1, p['switching_boundary_s1'])      # sat(s1 / phi1)
         step = -T * self.R_inv @ ((p['k1'] + self.rho1) * layer)
         self.omega_n = self.omega_n + np.where(self.clipped | frozen, 0.0, step)
         self.rho1 = adapted(self.rho1, self.s1, p['delta1'], p['gamma1'], np.any(frozen))
@@ -153,14 +161,15 @@ def truth_abftsmc(p, samples):
         if outer is None:
             outer = AttitudeLoop(p, attitude, rate, command)
             e2_differentiator = Levant(p['rate_differentiator_lipschitz'],
-                                       p['rate_differentiator_boundary'], np.zeros(3))
+                                       p['rate_differentiator_boundary'], np.zeros(3),
+                                       p['differentiator_linear_continuation'])
         x1, x2 = outer.sample(attitude, command)
         e2 = rate - x1
         terminal = p['lambda21'] * e2 + p['lambda22'] * sig(e2, p['q2'] / p['p2'])
         s2 = e2_differentiator.period(e2) + terminal
         torque = np.cross(rate, J0 @ rate) + J0 @ (x2 - terminal) + u_n
         u_n = u_n - T * J0 @ ((p['k2'] + rho2)
-                              * np.clip(s2 / p['switching_boundary_s2'], -1.0, 1.0))
+                              * saturated_sign(s2, p['switching_boundary_s2']))
         rho2 = adapted(rho2, s2, p['delta2'], p['gamma2'])
         outer.integrate(np.zeros(3, dtype=bool))
         yield torque, dict(s1=outer.s1, s2=s2, rate_error=e2, theta=np.ones(3),
@@ -178,11 +187,14 @@ def truth_cabftsmc(p, samples):
                        + (p['k3'] + rho3) * e2 / (np.abs(e2) + p['epsilon']))
         torque = np.cross(rate, J0 @ rate) + J0 @ x2 - beta * J0 @ stabilising
         theta = np.minimum(1.0, p['torque_limit_Nm'] / np.abs(torque))
-        frozen = theta < 1.0
+        saturated = theta < 1.0
+        frozen = saturated & p['conditional_integration']
         rho3 = adapted(rho3, e2, p['delta3'], p['gamma3'], np.any(frozen))
-        if np.any(frozen):       # saturated: beta_hat rises; else it leaks back to 1
+        # The bench: beta_hat rises while saturated, else leaks back to 1; the seed's
+        # beta_hat (paper preset) rises whenever |e2| > delta4 and never leaks.
+        if np.any(saturated) or not p['inv_theta_gated']:
             beta = adapted(beta, e2, p['delta4'], p['gamma4'])
-        else:
+        if not np.any(saturated) and p['inv_theta_leakage_per_s'] > 0.0:
             beta = 1.0 + (beta - 1.0) * math.exp(-p['inv_theta_leakage_per_s'] * T)
         outer.integrate(frozen)
         yield torque, dict(s1=outer.s1, s2=e2, rate_error=e2, theta=theta,
@@ -230,12 +242,15 @@ def close(actual, expected, what, floor=1e-10):
                                err_msg=what)
 
 
-def check_against_truth(name, case):
-    """Step a fresh law through the case's samples, comparing every output with the
-    truth; return the law's parameters and the truth of the last sample."""
-    law = make_law(name, OVERRIDES[name], J0, T)
+def check_against_truth(name, case, preset='bench'):
+    """Step a fresh law (of ``preset``) through the case's samples, comparing every output
+    with the truth; return the law's parameters and the truth of the last sample."""
+    gains = {**law_class(name).preset_gains(preset), **OVERRIDES[name]}
+    law = make_law(name, gains, J0, T)
     p = dict(law.params)
-    assert all(p[key] == value for key, value in OVERRIDES[name].items())
+    assert all(p[key] == value for key, value in gains.items())
+    if preset == 'paper':
+        return check_steps(name, case, law, p)
     if name != 'bosmc':          # the switches the truth above assumes (the shipped ones)
         assert (p['conditional_integration'] == (name == 'cabftsmc')
                 == p['rate_command_limit_enabled'])
@@ -244,6 +259,10 @@ def check_against_truth(name, case):
     if name != 'bosmc':          # the truth divides by the boundary layers
         assert p['switching_boundary_s1'] > 0.0
         assert name == 'cabftsmc' or p['switching_boundary_s2'] > 0.0
+    return check_steps(name, case, law, p)
+
+
+def check_steps(name, case, law, p):
     samples = [(np.radians(attitude), np.array(rate), np.radians(command))
                for attitude, rate, command in SAMPLES[case]]
     for k, (truth, inputs) in enumerate(zip(TRUTH[name](p, samples), samples)):
@@ -290,3 +309,16 @@ def test_the_cases_leave_the_dead_zones_and_saturate(name):
         p, expected = check_against_truth(name, 'large_rate_error')
         assert np.any(expected['theta'] < 1.0) and p['torque_limit_Nm'] == TORQUE_LIMIT_NM
         assert expected['estimates'][2] > p['inv_theta_initial']
+
+
+@pytest.mark.parametrize('case', sorted(SAMPLES))
+@pytest.mark.parametrize('name', ['abftsmc', 'cabftsmc'])
+def test_the_paper_preset_matches_the_seed_equations(name, case):
+    """Every addition off: sign switching in the integrals, the Levant differentiator with
+    |e|^(1/2) inside its layer, beta_hat rising whenever |e2| > delta4 and never leaking."""
+    p, expected = check_against_truth(name, case, preset='paper')
+    assert p['switching_boundary_s1'] == 0.0 and not p['differentiator_linear_continuation']
+    if name == 'cabftsmc':
+        assert not p['inv_theta_gated'] and p['inv_theta_leakage_per_s'] == 0.0
+        # beta_hat never comes back down without the leakage
+        assert expected['estimates'][2] >= p['inv_theta_initial']

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from rlv_common.reference_vehicle import nominal_inertia_matrix
-from rlv_controller.laws import make_law
+from rlv_controller.laws import law_class, make_law
 
 pytestmark = pytest.mark.unit     # no ROS graph
 pytest.importorskip('numba')
@@ -29,6 +29,10 @@ CASES = {
                      'torque_limit_Nm': 1e5, 'rho2_initial': 0.3}],
     'bosmc': [{}, {'eta1': [0.0, 0.02, 0.05], 'c2': 4.0}],
 }
+# The paper preset: every addition off (the seed's Levant differentiator, beta_hat rising
+# whenever |e2| > delta4 and never leaking), the CABFTSMC one with a limit it hits.
+CASES['cabftsmc'].append({**law_class('cabftsmc').preset_gains('paper'), 'torque_limit_Nm': 5e4})
+CASES['abftsmc'].append(law_class('abftsmc').preset_gains('paper'))
 
 
 def samples(seed: int, count: int):

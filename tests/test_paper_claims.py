@@ -185,9 +185,14 @@ def test_reproduce_quick_writes_the_report_with_a_claims_table(tmp_path):
     assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
     text = (out / 'README.md').read_text(encoding='utf-8')
     assert '## Claims' in text
-    assert '| # | claim | paper | measured here | agrees | why |' in text
-    rows = re.findall(r'^\| (\w+) \| .* \| \*\*(yes|partly|no)\*\* \| .* \|$', text, re.M)
-    assert {row[0] for row in rows} >= {'1a', '1b', '1c', '2a', '2b', '3', '4a', '4b', '4c'}
+    assert '| # | preset | claim | paper | measured here | agrees | why |' in text
+    rows = re.findall(r'^\| (\w+) \| (paper|bench) \| .* \| \*\*(yes|partly|no)\*\* \| .* \|$',
+                      text, re.M)
+    for preset in ('paper', 'bench'):
+        assert {row[0] for row in rows if row[1] == preset} >= {
+            '1a', '1b', '1c', '2a', '2b', '3', '4a', '4b', '4c', '4d'}
+    assert "## The paper's stability conditions against this scenario" in text
+    assert 'Assumption 8' in text and 'Remark 10' in text
     for name in re.findall(r'\]\(figures/([^)]+)\)', text):
         assert (out / 'figures' / name).stat().st_size > 0, name
     assert len(list((out / 'figures').glob('fig*.png'))) >= 5
@@ -201,4 +206,6 @@ def test_reproduce_quick_writes_the_report_with_a_claims_table(tmp_path):
         b = fresh['channels'][name]['settling_time_s']
         assert a == b or math.isclose(a, b)
         assert f'{b:.2f}' in text
-    assert {c['id']: c['verdict'] for c in results['claims']} == dict(rows)
+    assert {(c['id'], c['preset']): c['verdict'] for c in results['claims']} == {
+        (row[0], row[1]): row[2] for row in rows}
+    assert {'case2', 'paper_case2', 'case1', 'paper_case1'} <= set(results['conditions'])

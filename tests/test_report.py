@@ -227,10 +227,10 @@ def fake_runner(source, calls, fail_first=(), invalid=()):
     """run_scenario that copies ``source``; the first call of a base in ``fail_first``
     fails outside the control loop, a base in ``invalid`` stops on plant validity."""
     def run_scenario(base, run_dir, *, duration_s, plant, controller_gains,
-                     law_torque_limit_Nm, log_path):
+                     law_torque_limit_Nm, log_path, preset):
         calls.append({'base': base, 'run_dir': run_dir, 'duration_s': duration_s,
                       'plant': plant, 'controller_gains': controller_gains,
-                      'law_torque_limit_Nm': law_torque_limit_Nm})
+                      'law_torque_limit_Nm': law_torque_limit_Nm, 'preset': preset})
         with open(log_path, 'w', encoding='utf-8') as log:
             log.write(f'fake run of {base}\n')
         if base in fail_first and sum(c['run_dir'] == run_dir for c in calls) == 1:
@@ -251,8 +251,10 @@ def test_reproduction_through_an_injected_runner(case2_run, tmp_path):
     runner = fake_runner(case2_run, calls, fail_first=('case1_bosmc',), invalid=('case1c',))
     assert reproduction.main(['--quick', '--out', str(out), '--work-dir', str(work)],
                              run_scenario=runner) == 0
-    bases = [c['base'] for c in calls]
+    bases = [c['base'] for c in calls if c['preset'] == 'bench']
     assert bases.count('case1_bosmc') == 2 and bases.count('case1c') == 1
+    paper = sorted(c['base'] for c in calls if c['preset'] == 'paper')
+    assert paper == ['case1', 'case1c', 'case2', 'case2_long']     # BOSMC has no additions
     assert (work / 'case1_bosmc.failed-1').is_dir()
     mismatch = [c for c in calls if c['law_torque_limit_Nm'] is not None]
     assert len(mismatch) == 1 and mismatch[0]['law_torque_limit_Nm'] == TORQUE_LIMIT_NM
@@ -267,6 +269,8 @@ def test_reproduction_through_an_injected_runner(case2_run, tmp_path):
         assert_png(out / 'figures' / name, min_bytes=1000)
     results = json.loads((out / 'results.json').read_text(encoding='utf-8'))
     assert results['runs']['case1c']['failure'].startswith('plant state invalid')
+    assert {c['preset'] for c in results['claims']} == {'paper', 'bench'}
+    assert results['runs']['paper_case2']['request']['preset'] == 'paper'
     rows = results['sensitivity']['limit']
     assert sorted(r['law_torque_limit_Nm'] is not None for r in rows) == [False, False, True]
     # --reuse: every run is read back, none is run again.

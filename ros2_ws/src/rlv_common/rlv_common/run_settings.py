@@ -41,6 +41,7 @@ class RunSettings:
     law_torque_limit_differs_from_plant: bool    # set so on purpose (law_torque_limit_Nm)
     nodes: dict[str, dict] = field(default_factory=dict)   # node name -> its parameters
     controller_command: str = ''    # an external controller under test (docs/interface.md)
+    preset: str = 'bench'           # the law's gain set ('' for an external controller)
 
     @property
     def external_controller(self) -> bool:
@@ -53,7 +54,8 @@ class RunSettings:
     @property
     def label(self) -> str:
         """How figures and tables name the run."""
-        return f'{self.controller.upper()} ({self.scenario})'
+        preset = ', paper preset' if self.preset == 'paper' else ''
+        return f'{self.controller.upper()} ({self.scenario}{preset})'
 
     def summary_fields(self) -> dict:
         """What summary.json says of the run's settings (one writer: the runner's)."""
@@ -64,7 +66,8 @@ class RunSettings:
                 'control_rate_hz': self.control_rate_hz, 'duration_s': self.duration_s,
                 'torque_limit': self.torque_limits.text,
                 'law_torque_limit_Nm': self.law_torque_limit_Nm,
-                'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant}
+                'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant,
+                'preset': self.preset}
 
     def to_document(self) -> dict:
         return {'format_version': FORMAT_VERSION, 'scenario': self.scenario,
@@ -74,7 +77,8 @@ class RunSettings:
                 'guidance': self.guidance, 'torque_limits': self.torque_limits.to_document(),
                 'law_torque_limit_Nm': self.law_torque_limit_Nm,
                 'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant,
-                'controller_command': self.controller_command, 'nodes': self.nodes}
+                'controller_command': self.controller_command, 'preset': self.preset,
+                'nodes': self.nodes}
 
     @classmethod
     def from_document(cls, document: dict) -> 'RunSettings':

@@ -8,6 +8,8 @@ controller and recorder as separate processes):
 - ``case1c``       ABFTSMC with the reference limit applied by clipping at the plant
 - ``case2``        CABFTSMC with the limit (paper Case 2, the reference scenario)
 - ``case2_long``   Case 2 on the 60 s profile with three bank reversals
+- ``paper_case1``, ``paper_case1c``, ``paper_case2``, ``paper_case2_long``: the same with the
+  paper preset (every addition of the bench off; BOSMC has none)
 - a sensitivity sweep of Case 2 (torque limit, with the law informed of it and, as
   separate rows, still designing for the reference limit; inertia error) and an
   outer-gain check of Case 1c (unless ``--skip-sweep``)
@@ -93,7 +95,8 @@ def call_runner(run_scenario, spec: RunSpec, run_dir: str, log_path: str):
     """One attempt; exit code 130 (the runner was interrupted) stops everything."""
     outcome = run_scenario(spec.base, run_dir, duration_s=float(spec.duration_s),
                            plant=dict(spec.plant), controller_gains=dict(spec.controller_gains),
-                           law_torque_limit_Nm=spec.law_torque_limit_Nm, log_path=log_path)
+                           law_torque_limit_Nm=spec.law_torque_limit_Nm, preset=spec.preset,
+                           log_path=log_path)
     if outcome.exit_code == EXIT_INTERRUPTED:
         raise KeyboardInterrupt
     return outcome
@@ -226,17 +229,19 @@ def build_report(args, specs, out_dir, work_dir, done, dropped, started, t0) -> 
     return render.Report(argv=args.argv, quick=args.quick, out_dir=out_dir, work_dir=work_dir,
                          results=list(done.values()), runs=runs, sweeps=sweeps, claims=claims,
                          rows=rows, figures=written, dropped=dropped, started=started,
-                         total_s=time.monotonic() - t0)
+                         total_s=time.monotonic() - t0,
+                         conditions=render.evaluate_conditions(runs))
 
 
 def run_scenario(base: str, run_dir: str, *, duration_s: float, plant: dict,
-                 controller_gains: dict, law_torque_limit_Nm: float | None, log_path: str):
+                 controller_gains: dict, law_torque_limit_Nm: float | None, log_path: str,
+                 preset: str = 'bench'):
     """One reproduction run: ``base`` with overrides, through the four-process graph."""
     from rlv_sil import scenario as scenarios
     from rlv_sil.runner import run_scenario as run_graph
     scenario = scenarios.apply_overrides(
         scenarios.load_scenario(base), duration_s=duration_s, plant=plant,
-        controller_gains=controller_gains,
+        controller_gains=controller_gains, preset=preset,
         law_torque_limit='plant' if law_torque_limit_Nm is None else law_torque_limit_Nm)
     with open(log_path, 'w', encoding='utf-8') as log:
         def write(line: str) -> None:

@@ -58,11 +58,17 @@ def controllers() -> tuple[str, ...]:
     return tuple(law_names())
 
 
+def presets() -> tuple[str, ...]:
+    """The laws' gain sets (rlv_controller.laws.PRESETS)."""
+    from rlv_controller.laws import PRESETS
+    return PRESETS
+
+
 def scenario_parameters() -> dict[str, ParameterSpec]:
     """The scenario's keys: one table (controller choices are the laws registered now)."""
     from rlv_recording.recorder_node import PARAMETERS as RECORDER
 
-    from rlv_controller.laws import DEFAULT_LAW
+    from rlv_controller.laws import DEFAULT_LAW, DEFAULT_PRESET
     from rlv_plant.plant_parameters import PARAMETERS as PLANT
     plant = table(*PLANT)
     recorder = table(*RECORDER)
@@ -72,6 +78,9 @@ def scenario_parameters() -> dict[str, ParameterSpec]:
         *(plant[key] for key in RUN_KEYS),
         ParameterSpec('guidance', 'reference', 'guidance profile: a shipped name or a CSV path'),
         ParameterSpec('controller', DEFAULT_LAW, 'control law', choices=controllers()),
+        ParameterSpec('preset', DEFAULT_PRESET, "the law's gain set: bench (as shipped) or "
+                      "paper (every addition of the bench off, docs/design.md section 6, "
+                      '"Presets"); controller_gains apply over it', choices=presets()),
         ParameterSpec('controller_command', '', 'an external controller under test, started '
                       'in place of ours: a command line split as a shell would (no shell), '
                       'given --ros-args -p use_sim_time:=true; it speaks docs/interface.md'),
@@ -105,6 +114,7 @@ class Scenario:
     realtime_factor: float
     guidance: str
     controller: str
+    preset: str                            # the law's gain set (rlv_controller.laws.PRESETS)
     law_torque_limit_Nm: float | None      # None: the law designs for the plant's limit
     guidance_lead_steps: int | None        # None: the guidance node's command_lead_steps
     plant: dict
@@ -133,6 +143,9 @@ def validate(values: dict, where: str) -> Scenario:
     if checked['controller_command'] and checked['controller_gains']:
         raise ConfigurationError(f'{where}: controller_gains: an external controller '
                                  f'(controller_command) takes no gains of ours')
+    if checked['controller_command'] and checked['preset'] != rows['preset'].default:
+        raise ConfigurationError(f"{where}: preset {checked['preset']!r}: an external "
+                                 f'controller (controller_command) takes no preset of ours')
     for section, owned in RUNNER_OWNED.items():
         for key in owned:
             if key in checked[section]:
@@ -172,7 +185,7 @@ def load_scenario(name_or_file: str) -> Scenario:
     path = scenario_path(name_or_file)
     try:
         with open(path, encoding='utf-8') as handle:
-            data = yaml.safe_load(handle)
+            data = yaml.load(handle, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))
     except yaml.YAMLError as error:
         raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
     if not isinstance(data, dict):
@@ -186,7 +199,7 @@ def load_scenario(name_or_file: str) -> Scenario:
 def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration_s=None,
                     rate_hz=None, torque_limit=None, mode=None, law_torque_limit=None,
                     plant=None, controller_gains=None, controller_command=None, live=None,
-                    live_port=None) -> Scenario:
+                    live_port=None, preset=None) -> Scenario:
     """Command-line options (and derived runs' overrides) win over the scenario file.
 
     ``plant`` / ``controller_gains`` are merged over the scenario's own;
@@ -204,6 +217,7 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
     for key, value in (('controller', controller), ('guidance', guidance),
                        ('duration_s', duration_s), ('control_rate_hz', rate_hz),
                        ('mode', mode), ('controller_command', controller_command),
+                       ('preset', preset),
                        ('live', live), ('live_port', live_port)):
         if value is not None:
             values[key] = value
@@ -256,7 +270,8 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
     law_bound = (plant_bound if scenario.law_torque_limit_Nm is None
                  else scenario.law_torque_limit_Nm)
     law = law_class(scenario.controller)
-    controller_values = {**scenario.controller_gains, 'controller': scenario.controller,
+    controller_values = {**law.preset_gains(scenario.preset), **scenario.controller_gains,
+                         'controller': scenario.controller,
                          'control_rate_hz': scenario.control_rate_hz}
     if 'torque_limit_Nm' in law.PARAMETERS:
         # One setting: the law designs for what the plant applies, unless told otherwise.
@@ -284,7 +299,8 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
         nodes[role] = {**validate_values(tables[role], values, role), 'use_sim_time': True}
     return RunSettings(
         scenario=scenario.name, description=scenario.description,
-        controller='external' if external else scenario.controller, mode=scenario.mode,
+        controller='external' if external else scenario.controller,
+        preset='' if external else scenario.preset, mode=scenario.mode,
         control_rate_hz=scenario.control_rate_hz, duration_s=scenario.duration_s,
         realtime_factor=scenario.realtime_factor, guidance=scenario.guidance,
         torque_limits=limits, law_torque_limit_Nm=float(law_bound),

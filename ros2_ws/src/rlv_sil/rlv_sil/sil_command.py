@@ -41,6 +41,10 @@ def parse_args(argv):
                              'CABFTSMC with the 3e5 N m limit)')
     parser.add_argument('--controller', choices=scenarios.controllers(),
                         help='control law (the registered laws of rlv_controller.laws)')
+    parser.add_argument('--preset', choices=scenarios.presets(),
+                        help="the law's gain set: bench (as shipped, the default) or paper "
+                             "(every addition of the bench off; the scenario's controller_gains "
+                             'still apply over it)')
     parser.add_argument('--guidance', help='guidance profile: shipped name or CSV file')
     parser.add_argument('--duration', type=float, metavar='S', help='simulated duration in s')
     parser.add_argument('--rate', type=float, metavar='HZ', help='control rate in Hz')
@@ -200,7 +204,8 @@ def run(args) -> int:
         scenarios.load_scenario(args.scenario), controller=args.controller,
         guidance=args.guidance, duration_s=args.duration, rate_hz=args.rate,
         torque_limit=args.torque_limit, mode=args.mode, law_torque_limit=args.law_torque_limit,
-        controller_command=args.controller_command, live=args.live, live_port=args.live_port)
+        controller_command=args.controller_command, live=args.live, live_port=args.live_port,
+        preset=args.preset)
     try:
         profile = load_profile(resolve_profile_path(scenario.guidance))
     except ProfileError as error:

@@ -1,7 +1,9 @@
 """The paper's claims (docs/design.md §8 (Paper claims)), judged on the recorded runs.
 
 One function per claim, each returning ``{id, claim, paper, measured, verdict, why}``
-with verdict yes / partly / no. Every measured number comes from the runs'
+with verdict yes / partly / no; ``evaluate_claims`` judges each on the runs of both
+presets (``paper``: every addition of the bench off; ``bench``: the shipped laws) and
+tags it with ``preset``. Every measured number comes from the runs'
 recordings (metrics: :func:`rlv_analysis.metrics.compute_metrics`, docs/design.md §7
 (Metrics)); the module-level constants below are the claims' thresholds, and
 tests/test_paper_claims.py imports them.
@@ -23,7 +25,9 @@ from rlv_analysis.reproduction.results import RunResult
 PAPER_CASE1_SETTLING_S = {'alpha': 2.2, 'beta': 3.2, 'sigma': 3.0}
 # Acceptance thresholds used for the verdicts (the claims are qualitative beyond these).
 CASE1_SETTLING_BOUND_S = 4.0      # "about 2-3.5 s": every channel within 4 s
-CHATTER_RATIO_MIN = 10.0          # BOSMC torque total variation >= 10x ABFTSMC's
+CASE1_SETTLING_MARGIN_S = 1.0     # 1a: within +-1 s of the paper's figure, faster or slower
+CHATTER_RATIO_MIN = 10.0          # BOSMC torque total variation >= 10x ABFTSMC's; 4d: the
+                                  # smooth law's oscillation <= 1/10 of BOSMC's
 DIVERGED_ERROR_DEG = 5.0          # Case 1c: |e| beyond this after the Case 1 settling time
 LOSS_CHECK_FROM_S = 4.0           # ... counted from this time on
 ENVELOPE_WINDOW_S = 2.0           # Case 1c: error envelope after LOSS_CHECK_FROM_S and at the end
@@ -32,7 +36,6 @@ STEADY_FROM_S = 4.0               # chattering in the steady state: t >= this (a
 TRANSIENT_END_S = 5.0             # "saturates only in the transient": last saturation before
 RATE_BAND_DEGPS = 0.5             # rate tracking: last exit from a +-0.5 deg/s band
 LIMIT_TOLERANCE = 1e-9            # relative: the applied torque never exceeds the limit
-SMOOTH_OSCILLATION_MAX_PERCENT = 1.0   # 4d: steady-state torque oscillation <= 1 % of the limit
 
 
 # --------------------------------------------------------------------------- text
@@ -221,25 +224,28 @@ def claim(id_, text, paper, measured, verdict, why) -> dict:
 
 
 def claim_1a(c1: RunResult) -> dict:
+    """Settling within CASE1_SETTLING_MARGIN_S of the paper's figure on every channel, faster
+    or slower (yes); settled but outside that margin (partly); a channel unsettled (no)."""
     paper = PAPER_CASE1_SETTLING_S
     settle = channel_settling(c1)
-    ok = all(v is not None and v <= CASE1_SETTLING_BOUND_S for v in settle)
-    faster = ok and all(v < paper[n] for v, n in zip(settle, CHANNELS))
-    diffs = [paper[n] - v for v, n in zip(settle, CHANNELS) if v is not None]
-    if faster:
-        why = (f'tracks on every channel within {CASE1_SETTLING_BOUND_S:g} s, but '
-               f'{min(diffs):.1f}–{max(diffs):.1f} s faster than the paper: the gains, '
-               'aerodynamics and initial state are this bench\'s own (docs/design.md §5 '
-               '(Reference scenario)); the paper\'s tables are unavailable')
-    elif ok:
-        why = f'every channel within {CASE1_SETTLING_BOUND_S:g} s'
+    settled = all(v is not None for v in settle)
+    offsets = [v - paper[n] for v, n in zip(settle, CHANNELS) if v is not None]
+    within = settled and all(abs(d) <= CASE1_SETTLING_MARGIN_S for d in offsets)
+    shown = ', '.join(f'{d:+.1f}' for d in offsets)
+    if within:
+        why = f'every channel within ±{CASE1_SETTLING_MARGIN_S:g} s of the paper ({shown} s)'
+    elif settled:
+        why = (f'every channel settles, but not within ±{CASE1_SETTLING_MARGIN_S:g} s of the '
+               f'paper ({shown} s): the gains, aerodynamics and initial state are this '
+               'bench\'s own (docs/design.md §5 (Reference scenario)); the paper\'s tables '
+               'are unavailable')
     else:
-        why = 'a channel did not settle within the bound'
+        why = 'a channel did not settle'
     return claim('1a', 'Case 1 (ABFTSMC, uncertainty + disturbance, no limit): '
                        'α, β, σ track in about 2–3.5 s',
                  ' / '.join(f'{paper[n]:g} s' for n in CHANNELS),
                  triple(settle, '.2f') + f' s (±{metrics_mod.SETTLING_BAND_DEG:g}° band)',
-                 ('partly' if faster else 'yes') if ok else 'no', why)
+                 'yes' if within else ('partly' if settled else 'no'), why)
 
 
 def claim_1b(c1: RunResult) -> dict:
@@ -282,11 +288,12 @@ def claim_2a(c1: RunResult, bo: RunResult) -> dict:
                f'{CHATTER_RATIO_MIN:g}× required); ABFTSMC integrates its switching term '
                '(continuous ω_c and u). Over the whole run the ratio is smaller because '
                'both laws swing through the same large transient')
-    elif tracks:
-        why = ('tracks, but the steady-state torque total variation ratio is below '
-               f'{CHATTER_RATIO_MIN:g}×')
-    else:
-        why = 'BOSMC did not settle'
+    elif not chatters:
+        why = ('BOSMC\'s steady-state torque does not vary ≥ '
+               f'{CHATTER_RATIO_MIN:g}× more per second than ABFTSMC\'s on every axis')
+    elif chatters:
+        why = (f'the steady-state torque varies {min(ratio_u):.0f}× more per second, but BOSMC '
+               'did not settle')
     return claim('2a', 'BOSMC tracks, but its rates and torques chatter; ABFTSMC\'s are '
                        'continuous', 'qualitative (comparison figures)',
                  'BOSMC settles ' + triple(channel_settling(bo)) + ' s; total variation per '
@@ -294,7 +301,7 @@ def claim_2a(c1: RunResult, bo: RunResult) -> dict:
                  + triple(ratio_u, '.1f', '—') + '×, body rates '
                  + triple(ratio_w, '.1f', '—') + '× (whole run, transient included: '
                  'torque ' + triple(whole_u, '.1f', '—') + '×)',
-                 'yes' if tracks and chatters else ('partly' if tracks else 'no'), why)
+                 'yes' if tracks and chatters else ('partly' if chatters else 'no'), why)
 
 
 def claim_2b(c1: RunResult, bo: RunResult) -> dict:
@@ -335,6 +342,8 @@ def gain_check_text(gain_runs: list[RunResult]) -> str:
 
 
 def claim_3(c1c: RunResult, gain_runs: list[RunResult]) -> dict:
+    """Tracking lost (yes), unless other outer gains on the same plant keep it (partly:
+    the outcome depends on the gains); tracking kept (no)."""
     late = max_error_from(c1c, LOSS_CHECK_FROM_S)
     stopped, end = aborted(c1c), end_time(c1c)
     lost = stopped or (worst(late) is not None and worst(late) > DIVERGED_ERROR_DEG)
@@ -346,14 +355,19 @@ def claim_3(c1c: RunResult, gain_runs: list[RunResult]) -> dict:
            f'the run completed ({end:.0f} s), the α error envelope going from '
            f'{f2(early[0], ".1f")}° ({LOSS_CHECK_FROM_S:g}–{window_end:g} s) to '
            f'{f2(final[0], ".1f")}° (last {ENVELOPE_WINDOW_S:g} s)')
+    tracking_gains = [run for run in gain_runs if not diverges(run)]
+    depends = lost and bool(tracking_gains)
     return claim('3', f'ABFTSMC with the {LIMIT_TEXT} N m limit applied by plain clipping '
                       'fails to track (diverges)', 'diverges',
                  f'max |e| for t ≥ {LOSS_CHECK_FROM_S:g} s: ' + triple(late, '.1f', '—')
                  + f'°; {"plant stopped" if stopped else "run completed"}; '
                  f'peak commanded {sci(max(peak_command(c1c)))} N m',
-                 'yes' if lost else 'no',
+                 ('partly' if depends else 'yes') if lost else 'no',
                  (f'the commanded torque winds up far beyond what the clipped actuator '
-                  f'delivers; {how}' if lost else
+                  f'delivers; {how}'
+                  + (f'; but {len(tracking_gains)} of {len(gain_runs)} outer gain sets keep '
+                     'tracking, so divergence is not a property of the law alone'
+                     if depends else '') if lost else
                   'tracking survived the clipping with these gains') + gain_check_text(gain_runs))
 
 
@@ -379,16 +393,19 @@ def claim_4b(c2: RunResult) -> dict:
     within = all(v <= LIMIT_NM * (1 + LIMIT_TOLERANCE) for v in applied)
     sat_times = [c2.metrics['torque'][a]['time_in_saturation_s'] for a in AXES]
     transient = all(v is None or v <= TRANSIENT_END_S for v in last)
+    saturates = any(v is not None for v in last) and max(sat_times) > 0.0
+    ok = saturates and transient and within
     return claim('4b', 'Case 2 saturates only in the transient',
                  'saturation in the initial stage only',
                  'time in saturation ' + triple(sat_times) + ' s, last saturated at '
                  + triple(last, '.2f', 'never') + ' s (roll/pitch/yaw); peak applied '
                  + ' / '.join(sci(v) for v in applied) + ' N m',
-                 'yes' if transient and within else 'no',
-                 f'all saturation ends before {TRANSIENT_END_S:g} s; the plant never applies '
-                 'more than the limit' if transient and within else
-                 'saturation outside the first seconds' if within else
-                 'applied torque above the limit')
+                 'yes' if ok else 'no',
+                 f'it saturates, and all saturation ends before {TRANSIENT_END_S:g} s; the '
+                 'plant never applies more than the limit' if ok else
+                 'applied torque above the limit' if not within else
+                 'it never saturates: the limit was not exercised' if not saturates else
+                 'saturation outside the first seconds')
 
 
 def claim_4c(c1: RunResult, c2: RunResult) -> dict:
@@ -404,30 +421,35 @@ def claim_4c(c1: RunResult, c2: RunResult) -> dict:
                  'not slower on every channel')
 
 
-def claim_4d(c2: RunResult) -> dict:
-    percent = oscillation_percent(c2)
-    torque = c2.metrics['torque']
+def claim_4d(c2: RunResult, bo: RunResult) -> dict:
+    """Smooth: on every axis the steady-state oscillation of Case 2's torque (peak-to-peak
+    less its content below the cutoff) is at most 1/CHATTER_RATIO_MIN of BOSMC's (the
+    sign-switching law of the paper's comparison, Case 1) - a threshold set by the
+    chattering law, not by the fix."""
+    torque, reference = c2.metrics['torque'], bo.metrics['torque']
     pp = [torque[a]['steady_oscillation_pp_Nm'] for a in AXES]
+    bosmc_pp = [reference[a]['steady_oscillation_pp_Nm'] for a in AXES]
+    percent = oscillation_percent(c2)
     hz = [torque[a]['steady_oscillation_frequency_Hz'] for a in AXES]
     windows = c2.metrics['steady_oscillation']['windows_s']
-    known = bool(windows) and all(v is not None for v in percent)
-    smooth = known and max(percent) <= SMOOTH_OSCILLATION_MAX_PERCENT
+    known = (bool(windows) and all(v is not None for v in pp + bosmc_pp))
+    fractions = [a / b if b > 0 else math.inf for a, b in zip(pp, bosmc_pp)] if known else []
+    smooth = known and max(fractions) <= 1.0 / CHATTER_RATIO_MIN
     cutoff = c2.metrics['steady_oscillation']['cutoff_Hz']
     return claim('4d', 'Case 2: the control inputs are smooth in the steady state',
                  '"the behaviors of three control inputs are smooth" (Fig. 4(e))',
                  'peak-to-peak of u less its content below '
                  f'{cutoff:g} Hz: ' + ' / '.join(sci(v) for v in pp) + ' N m = '
-                 + triple(percent, '.2f', '—') + ' % of the limit (roll/pitch/yaw; dominant '
+                 + triple(percent, '.2f', '—') + ' % of the limit (dominant '
                  + triple(hz, '.1f', '—') + ' Hz) over '
-                 + ', '.join(f'{a:.1f}–{b:.1f} s' for a, b in windows),
+                 + ', '.join(f'{a:.1f}–{b:.1f} s' for a, b in windows)
+                 + '; of BOSMC\'s (Case 1) ' + ' / '.join(sci(v) for v in bosmc_pp)
+                 + ' N m: ' + triple([100.0 * f for f in fractions], '.2f', '—') + ' %',
                  'yes' if smooth else 'no',
-                 f'every axis within {SMOOTH_OSCILLATION_MAX_PERCENT:g} % of the limit: the '
-                 'integrated switching term of ω_n has a boundary layer (controller README, '
-                 '"Steady-state oscillation"); what remains is the guidance and disturbance '
-                 'content just above the cutoff' if smooth else
+                 f'every axis oscillates by at most 1/{CHATTER_RATIO_MIN:g} of the '
+                 'sign-switching BOSMC\'s' if smooth else
                  'no steady-state window (not settled)' if not known else
-                 f'an axis oscillates by more than {SMOOTH_OSCILLATION_MAX_PERCENT:g} % of '
-                 'the limit')
+                 f'an axis oscillates by more than 1/{CHATTER_RATIO_MIN:g} of BOSMC\'s')
 
 
 def claim_5(long: RunResult) -> dict:
@@ -442,24 +464,50 @@ def claim_5(long: RunResult) -> dict:
                  'maneuvers' if ok else 'the tracking bound is exceeded between maneuvers')
 
 
-def evaluate_claims(runs: dict[str, RunResult], gain_runs: list[RunResult]) -> list[dict]:
-    """Each claim whose runs are there, in the paper's order."""
+# The runs each preset's claims are judged on: case -> run key. BOSMC is the same law in
+# both presets (it has no additions).
+PRESET_RUNS = {
+    'paper': {'case1': 'paper_case1', 'case1_bosmc': 'case1_bosmc', 'case1c': 'paper_case1c',
+              'case2': 'paper_case2', 'case2_long': 'paper_case2_long'},
+    'bench': {key: key for key in ('case1', 'case1_bosmc', 'case1c', 'case2', 'case2_long')},
+}
+
+
+def claims_of(runs: dict[str, RunResult], gain_runs: list[RunResult]) -> list[dict]:
+    """Each claim whose runs are there (keyed by case), in the paper's order."""
     checks = (
         (('case1',), claim_1a), (('case1',), claim_1b), (('case1',), claim_1c),
         (('case1', 'case1_bosmc'), claim_2a), (('case1', 'case1_bosmc'), claim_2b),
         (('case1c',), lambda c1c: claim_3(c1c, gain_runs)),
         (('case2',), claim_4a), (('case2',), claim_4b), (('case1', 'case2'), claim_4c),
-        (('case2',), claim_4d),
+        (('case2', 'case1_bosmc'), claim_4d),
         (('case2_long',), claim_5),
     )
     return [check(*(runs[key] for key in keys)) for keys, check in checks
             if all(key in runs for key in keys)]
 
 
+def evaluate_claims(runs: dict[str, RunResult], gain_runs: list[RunResult]) -> list[dict]:
+    """Every claim on the paper preset's runs, then on the bench's (the gain check is the
+    bench's: it varies the shipped gains)."""
+    judged = []
+    for preset, keys in PRESET_RUNS.items():
+        cases = {case: runs[key] for case, key in keys.items() if key in runs}
+        for item in claims_of(cases, gain_runs if preset == 'bench' else []):
+            if preset == 'bench' and item['id'] == '2a':
+                item['why'] += ('; this row compares the bench\'s ABFTSMC, whose boundary '
+                                'layers φ1, φ2 smooth it further: the paper row (sign '
+                                'switching as the seed writes it) is the claim\'s test')
+            judged.append({**item, 'preset': preset})
+    return judged
+
+
 def claims_table(claims: list[dict]) -> list[str]:
-    lines = ['| # | claim | paper | measured here | agrees | why |',
-             '|---|---|---|---|---|---|']
-    for c in claims:
-        lines.append(f"| {c['id']} | {cell(c['claim'])} | {cell(c['paper'])} | "
-                     f"{cell(c['measured'])} | **{c['verdict']}** | {cell(c['why'])} |")
+    lines = ['| # | preset | claim | paper | measured here | agrees | why |',
+             '|---|---|---|---|---|---|---|']
+    order = {c['id']: index for index, c in enumerate(claims)}
+    for c in sorted(claims, key=lambda c: (order[c['id']], c.get('preset') != 'paper')):
+        lines.append(f"| {c['id']} | {c.get('preset', 'bench')} | {cell(c['claim'])} | "
+                     f"{cell(c['paper'])} | {cell(c['measured'])} | **{c['verdict']}** | "
+                     f"{cell(c['why'])} |")
     return lines

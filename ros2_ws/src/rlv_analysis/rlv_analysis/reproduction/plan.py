@@ -17,6 +17,8 @@ from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 LIMIT_NM = TORQUE_LIMIT_NM          # the paper's actuator limit, per axis
 REFERENCE_INERTIA_ERROR = 0.2       # Case 2's inertia error scale (J = J0 (1 + 0.2))
 CASE_KEYS = ('case1', 'case1_bosmc', 'case1c', 'case2', 'case2_long')
+# The cases again with the paper preset (every addition of the bench off); BOSMC has none.
+PAPER_CASE_KEYS = ('paper_case1', 'paper_case1c', 'paper_case2', 'paper_case2_long')
 
 
 def limit_text(value: float) -> str:
@@ -36,6 +38,7 @@ class RunSpec:
     plant: dict = field(default_factory=dict)              # overrides of the scenario's plant
     controller_gains: dict = field(default_factory=dict)   # overrides of its gains
     law_torque_limit_Nm: float | None = None   # None: the law designs for the plant's limit
+    preset: str = 'bench'         # the law's gain set (rlv_controller.laws.PRESETS)
     group: str = 'case'           # case | limit | inertia | gains | saturation
     value: object = None          # the swept value (group != case)
     same_as: str | None = None    # sweep point identical to an earlier run: reuse it
@@ -49,7 +52,8 @@ class RunSpec:
         """The keyword arguments of ``run_scenario`` for this run."""
         return {'base': self.base, 'run_dir': run_dir, 'duration_s': float(self.duration_s),
                 'plant': dict(self.plant), 'controller_gains': dict(self.controller_gains),
-                'law_torque_limit_Nm': self.law_torque_limit_Nm, 'log_path': log_path}
+                'law_torque_limit_Nm': self.law_torque_limit_Nm, 'preset': self.preset,
+                'log_path': log_path}
 
 
 # Case 2 with the bench's additions to CABFTSMC switched off one at a time and together
@@ -84,7 +88,7 @@ def inertia_key(value: float) -> str:
 
 
 def case_specs(case_s: float, long_s: float) -> list[RunSpec]:
-    return [
+    cases = [
         RunSpec('case1', 'Case 1: ABFTSMC, no torque limit', 'case1', case_s),
         RunSpec('case1_bosmc', 'Case 1: BOSMC baseline, no torque limit', 'case1_bosmc', case_s),
         RunSpec('case1c', f'Case 1c: ABFTSMC, {LIMIT_TEXT} N m limit by clipping at the plant',
@@ -93,6 +97,10 @@ def case_specs(case_s: float, long_s: float) -> list[RunSpec]:
         RunSpec('case2_long', 'Case 2 on the long profile (bank reversals)', 'case2_long',
                 long_s),
     ]
+    paper = [RunSpec(f'paper_{spec.key}', f'{spec.title}, paper preset', spec.base,
+                     spec.duration_s, preset='paper')
+             for spec in cases if f'paper_{spec.key}' in PAPER_CASE_KEYS]
+    return cases + paper
 
 
 def limit_specs(limits, sweep_s: float, case_s: float) -> list[RunSpec]:

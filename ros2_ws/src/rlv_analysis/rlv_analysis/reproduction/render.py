@@ -6,6 +6,7 @@ paper's own figures are constants.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -19,6 +20,7 @@ from rlv_analysis import metrics as metrics_mod
 from rlv_analysis import report as report_mod
 from rlv_analysis.metrics import AXES
 from rlv_analysis.report_figures import RATE_SYMBOLS
+from rlv_analysis.reproduction import conditions as conditions_mod
 from rlv_analysis.reproduction.claims import (
     DIVERGED_ERROR_DEG,
     LOSS_CHECK_FROM_S,
@@ -56,7 +58,13 @@ CASE_SECTIONS = (('case1', 'Case 1: ABFTSMC without torque limit', 'case1'),
                  ('bosmc', 'Case 1: BOSMC chattering (vs ABFTSMC)', 'case1_bosmc'),
                  ('case1c', 'Case 1c: ABFTSMC with the limit applied by clipping', 'case1c'),
                  ('case2', 'Case 2: CABFTSMC with the limit', 'case2'),
-                 ('long', 'Case 2 on the long profile (several bank reversals)', 'case2_long'))
+                 ('long', 'Case 2 on the long profile (several bank reversals)', 'case2_long'),
+                 ('paper_case1', 'Case 1, paper preset: ABFTSMC as the seed writes it',
+                  'paper_case1'),
+                 ('paper_case1c', 'Case 1c, paper preset', 'paper_case1c'),
+                 ('paper_case2', 'Case 2, paper preset: CABFTSMC as the seed writes it',
+                  'paper_case2'),
+                 ('paper_long', 'Case 2 on the long profile, paper preset', 'paper_case2_long'))
 
 
 @dataclass
@@ -75,6 +83,7 @@ class Report:
     dropped: list
     started: str
     total_s: float
+    conditions: dict = None   # run key -> [conditions.Condition] (the laws' assumptions)
 
 
 # --------------------------------------------------------------------------- environment
@@ -281,7 +290,10 @@ def scenario_section(runs: dict[str, RunResult]) -> list[str]:
         'controller only commands; a saturation-aware law designs for the plant\'s limit)',
         '- gains: the shipped sets, the defaults of each law\'s `PARAMETERS` table '
         '(`rlv_controller/laws/`; the paper\'s gains are unavailable), unchanged except in '
-        'the Case 1c gain check', '',
+        'the Case 1c gain check; the `paper_*` runs fly the same gains with the `paper` '
+        'preset, every addition of the bench switched to the seed\'s law (sign switching in '
+        'the integrals, the seed\'s differentiator, β̂ rising whenever ‖e2‖ > δ4 and never '
+        'leaking; the table of docs/design.md §6)', '',
         'Metric definitions (rlv_analysis.metrics, docs/design.md §7 (Metrics)): settling time '
         f'= last exit from a ±{metrics_mod.SETTLING_BAND_DEG:g}° band before the first command '
         'maneuver; steady error = RMS / max after settling; chattering index = total variation '
@@ -322,6 +334,8 @@ def case_sections(report: Report) -> list[str]:
         lines.append('')
         if key == 'case1_bosmc' and 'case1' in report.runs:
             lines += chattering_table(report.runs['case1'], run)
+        if key == 'paper_case1' and 'case1_bosmc' in report.runs:
+            lines += chattering_table(run, report.runs['case1_bosmc'])
     return lines
 
 
@@ -369,12 +383,48 @@ def sensitivity_section(report: Report) -> list[str]:
     return lines
 
 
+CONDITION_RUNS = (('case2', 'Case 2, CABFTSMC, bench preset'),
+                  ('paper_case2', 'Case 2, CABFTSMC, paper preset'),
+                  ('case1', 'Case 1, ABFTSMC, bench preset'),
+                  ('paper_case1', 'Case 1, ABFTSMC, paper preset'))
+
+
+def evaluate_conditions(runs: dict[str, RunResult]) -> dict[str, list]:
+    """The stability conditions of each law's case runs (``conditions.law_conditions``)."""
+    return {key: conditions_mod.law_conditions(runs[key]) for key, _ in CONDITION_RUNS
+            if key in runs}
+
+
+def conditions_section(report: Report) -> list[str]:
+    if not report.conditions:
+        return []
+    lines = ['## The paper\'s stability conditions against this scenario', '',
+             'Each assumption the seed\'s theorems rest on, with the bound the flown scenario '
+             'requires (its disturbance, the 20 % inertia error, the torque limit, computed '
+             'along the recorded run by `rlv_analysis.reproduction.conditions`) beside what the '
+             'law brings: the shipped gain plus the peak of its adaptive estimate, or the '
+             'shipped constant. The lumped uncertainty Δ is exact, from the true model: '
+             'Δ = J⁻¹(u + d − ω × Jω) − J0⁻¹(u − ω × J0ω), the part of ω̇ the controller\'s '
+             'model J0 does not predict. "required" is the maximum over the whole run (a '
+             'theorem needs its assumption at every instant); "how" gives the value after '
+             'the transient where it differs much. Where a condition does not hold, the '
+             'tracking shown above comes from the linear and terminal terms of the '
+             'manifolds (and, for CABFTSMC, from the limit on ω_c\'s corrective part), not '
+             'from the switching gains the proofs rely on.', '']
+    for key, title in CONDITION_RUNS:
+        if key in report.conditions:
+            lines += [f'### {title} (run `{key}`)', '']
+            lines += conditions_mod.conditions_table(report.conditions[key]) + ['']
+    return lines
+
+
 def call_text(request: dict) -> str:
     """A run_scenario request as a Python call (paths relative to the working directory)."""
     args = {**request, 'run_dir': display_path(request['run_dir']),
             'log_path': display_path(request['log_path'])}
     keywords = ', '.join(f'{k}={args[k]!r}' for k in ('duration_s', 'plant', 'controller_gains',
-                                                      'law_torque_limit_Nm', 'log_path'))
+                                                      'law_torque_limit_Nm', 'preset',
+                                                      'log_path') if k in args)
     return f"run_scenario({args['base']!r}, {args['run_dir']!r}, {keywords})"
 
 
@@ -418,10 +468,16 @@ def runs_section(report: Report) -> list[str]:
 def render(report: Report) -> str:
     lines = header_section(report) + scenario_section(report.runs)
     lines += ['## Claims', '',
+              'Each claim is judged twice: on the `paper` preset (the laws as the seed writes '
+              'them: every addition of the bench off) and on the `bench` preset (the shipped '
+              'laws). BOSMC has no additions: both presets use the same BOSMC run. Claim 3\'s '
+              'gain check varies the shipped gains, so it informs the bench rows only. '
               'Verdicts: **yes** = the claim holds here; **partly** = it holds qualitatively but '
-              'a figure differs from the paper; **no** = it does not hold here. Triples are '
-              'α / β / σ (angles) or roll / pitch / yaw (torques, rates).', '']
+              'a figure differs from the paper, or it holds only for some gains; **no** = it '
+              'does not hold here. Triples are α / β / σ (angles) or roll / pitch / yaw '
+              '(torques, rates).', '']
     lines += claims_table(report.claims) + ['']
+    lines += conditions_section(report)
     lines += case_sections(report) + sensitivity_section(report) + runs_section(report)
     return '\n'.join(lines)
 
@@ -457,6 +513,8 @@ def results_data(report: Report) -> dict:
             'total_wall_s': report.total_s, 'machine': machine_text(), 'source': git_text(),
             'quick': report.quick, 'claims': report.claims, 'sensitivity': report.rows,
             'missing': report.dropped,
+            'conditions': {key: [dataclasses.asdict(row) for row in rows]
+                           for key, rows in (report.conditions or {}).items()},
             'runs': {r.spec.key: run_data(r) for r in report.results}}
 
 

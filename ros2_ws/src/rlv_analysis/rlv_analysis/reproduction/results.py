@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from rlv_analysis.reproduction.plan import CASE_KEYS, RunSpec
+from rlv_analysis.reproduction.plan import CASE_KEYS, PAPER_CASE_KEYS, RunSpec
 from rlv_analysis.run_data import RunDataError
 from rlv_analysis.run_record import load_run
 
@@ -56,7 +56,7 @@ def load_record(result: RunResult) -> None:
 def collect(specs: list[RunSpec], done: dict[str, RunResult]):
     """The cases by key, and the sweep members per group (a point equal to a case is
     that case's run, relabelled with the point's spec)."""
-    runs = {key: done[key] for key in CASE_KEYS if key in done}
+    runs = {key: done[key] for key in (*CASE_KEYS, *PAPER_CASE_KEYS) if key in done}
     sweeps: dict[str, list[RunResult]] = {}
     for spec in specs:
         if spec.group == 'case' or (spec.same_as or spec.key) not in done:

@@ -11,6 +11,7 @@ scenarios, ``--controller``) asks this module:
     LAWS                           live read-only mapping name -> law class
     law_class(name)                the class (imported on first use)
     make_law(name, params, J0, dt[, kernel]) an instance with validated gains
+    law_class(name).preset_gains(preset)  the gains of a preset (PRESETS: bench, paper)
     register_law(name, target)     add a law at run time
 """
 
@@ -22,6 +23,9 @@ from collections.abc import Iterator, Mapping
 import numpy as np
 
 from rlv_controller.laws.base import (
+    DEFAULT_PRESET,
+    PRESETS,
+    Addition,
     ControlLaw,
     ControlOutput,
     ParameterSpec,
@@ -37,8 +41,9 @@ REGISTRY: dict[str, type[ControlLaw] | str] = {
 
 DEFAULT_LAW = 'cabftsmc'
 
-__all__ = ['REGISTRY', 'DEFAULT_LAW', 'LAWS', 'law_names', 'law_class', 'make_law',
-           'register_law', 'ControlLaw', 'ControlOutput', 'ParameterSpec', 'validate_params']
+__all__ = ['REGISTRY', 'DEFAULT_LAW', 'PRESETS', 'DEFAULT_PRESET', 'Addition', 'LAWS',
+           'law_names', 'law_class', 'make_law', 'register_law', 'additions_table',
+           'ControlLaw', 'ControlOutput', 'ParameterSpec', 'validate_params']
 
 
 def law_names() -> tuple[str, ...]:
@@ -120,3 +125,22 @@ def make_law(name: str, params: dict | None, nominal_inertia_kgm2: np.ndarray,
     if issubclass(cls, KernelLaw):
         return cls(params, nominal_inertia_kgm2, control_period_s, kernel=kernel)
     return cls(params, nominal_inertia_kgm2, control_period_s)
+
+
+def additions_table() -> list[str]:
+    """docs/design.md's table of every law's additions, on or off in each preset (a test
+    keeps the document equal to it)."""
+    def shown(value) -> str:
+        return ('on' if value else 'off') if isinstance(value, bool) else f'{value:g}'
+    lines = ['| law | addition (parameter) | what it does | `bench` | `paper` |',
+             '|---|---|---|---|---|']
+    for name in law_names():
+        law = law_class(name)
+        for addition in law.ADDITIONS:
+            bench = law.PARAMETERS[addition.parameter].default
+            what = addition.what.replace('|', '\\|')
+            lines.append(f'| {name} | `{addition.parameter}` | {what} | '
+                         f'{shown(bench)} | {shown(addition.paper_value)} |')
+        if not law.ADDITIONS:
+            lines.append(f'| {name} | none | the paper\'s law in both presets | — | — |')
+    return lines

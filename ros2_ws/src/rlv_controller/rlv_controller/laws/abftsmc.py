@@ -46,11 +46,12 @@ at rest at the measured rate, the e1 differentiator at e1 with zero derivative
 (so e1' = 0 on that sample) and the e2 differentiator at zero; omega_n and u_n
 start at zero, rho_hat at ``rho*_initial``.
 
-OUR additions to the paper. Two are ON by default here, so the shipped ABFTSMC is not
-the paper's sign-switching law: the boundary layers ``switching_boundary_s1`` phi1 and
-``switching_boundary_s2`` phi2 (0 gives the paper's sign) and the Levant differentiators'
-linear continuation inside their layer (``filters.LevantDifferentiator``, not
-switchable). The next two are OFF here and ON in CABFTSMC:
+OUR additions to the paper (``ADDITIONS``; the ``paper`` preset switches every one off).
+Three are ON by default here, so the shipped ABFTSMC is not the paper's sign-switching
+law: the boundary layers ``switching_boundary_s1`` phi1 and ``switching_boundary_s2`` phi2
+(0 gives the paper's sign) and the Levant differentiators' linear continuation inside
+their layer (``differentiator_linear_continuation``, ``filters.LevantDifferentiator``).
+The next two are OFF here and ON in CABFTSMC:
 - ``rate_command_limit_enabled``: elementwise magnitude limit
   (``rate_command_limit_radps``) on the corrective part of omega_c,
   omega_n - R^-1 (lambda11 e1 + lambda12 sig(e1)^(q1/p1)); the feedforward
@@ -71,7 +72,7 @@ from typing import Any
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 from rlv_controller.laws import law_kernel as K
-from rlv_controller.laws.base import ParameterSpec, check_odd_ratio, table
+from rlv_controller.laws.base import Addition, ParameterSpec, check_odd_ratio, table
 from rlv_controller.laws.filters import LevantDifferentiator
 from rlv_controller.laws.kernel_law import KernelLaw, kernel_vector
 
@@ -99,6 +100,17 @@ def fast_terminal_manifold(loop: int, name: str, unit: str, per: str, linear, te
     )
 
 
+# The bench's additions to the attitude loop, shared by ABFTSMC and CABFTSMC.
+OUTER_ADDITIONS = (
+    Addition('switching_boundary_s1', 0.0, 'boundary layer phi1 on the switching term of '
+             'omega_n (the seed integrates sign(s1), eq. 18)'),
+    Addition('differentiator_linear_continuation', False, "the Levant differentiators' "
+             '|e|^(1/2) held at phi^(1/2) inside their layer (seed eq. 54 keeps |e|^(1/2))'),
+    Addition('rate_command_limit_enabled', False, 'limit on the corrective part of omega_c'),
+    Addition('conditional_integration', False, 'omega_n, u_n and the adaptive laws frozen on an '
+             'axis while the command exceeds torque_limit_Nm'),
+)
+
 # Shared by ABFTSMC and CABFTSMC: command processing and the attitude loop.
 OUTER_PARAMETERS: dict[str, ParameterSpec] = table(
     *fast_terminal_manifold(1, 'attitude', 'rad', 'per channel', [1.1, 0.5, 1.1],
@@ -124,6 +136,9 @@ OUTER_PARAMETERS: dict[str, ParameterSpec] = table(
                   'differentiator (rad)', minimum=1e-9, maximum=1.0),
     ParameterSpec('internal_substep_s', 1e-3, 'longest internal Euler step of the Levant '
                   'differentiators (s)', minimum=1e-5, maximum=0.1),
+    ParameterSpec('differentiator_linear_continuation', True, 'OUR addition: the Levant '
+                  "differentiators hold |e|^(1/2) at phi^(1/2) inside their layer (linear there); "
+                  "off: the seed's eq. 54"),
     ParameterSpec('rate_command_limit_enabled', False, 'OUR addition: limit the corrective part '
                   'of omega_c to rate_command_limit_radps'),
     ParameterSpec('rate_command_limit_radps', [0.12, 0.12, 0.12], 'magnitude limit of the '
@@ -156,7 +171,9 @@ def outer_values(params: dict[str, Any], period_s: float) -> dict[int, float]:
     """The attitude loop's part of the kernel's parameters (``law_kernel.P_*``)."""
     differentiator = LevantDifferentiator(params['attitude_differentiator_lipschitz'],
                                           params['attitude_differentiator_boundary'], period_s,
-                                          max_substep_s=params['internal_substep_s'])
+                                          max_substep_s=params['internal_substep_s'],
+                                          linear_continuation=params[
+                                              'differentiator_linear_continuation'])
     return {
         **kernel_vector(K.P_LAMBDA11, params['lambda11']),
         **kernel_vector(K.P_LAMBDA12, params['lambda12']),
@@ -171,6 +188,7 @@ def outer_values(params: dict[str, Any], period_s: float) -> dict[int, float]:
         **kernel_vector(K.P_RATE_LIMIT, params['rate_command_limit_radps']),
         K.P_CONDITIONAL: params['conditional_integration'],
         K.P_TORQUE_LIMIT: params['torque_limit_Nm'],
+        K.P_LEVANT_CONTINUATION: params['differentiator_linear_continuation'],
     }
 
 
@@ -198,6 +216,9 @@ class ABFTSMC(FtsmcLaw):
 
     NAME = 'abftsmc'
     PARAMETERS = {**OUTER_PARAMETERS, **INNER_FTSMC_PARAMETERS}
+    ADDITIONS = (*OUTER_ADDITIONS,
+                 Addition('switching_boundary_s2', 0.0, 'boundary layer phi2 on the switching '
+                          'term of u_n (the seed integrates sign(s2), eq. 30)'))
     KERNEL = 'abftsmc_step'
 
     def inner_parameters(self) -> dict[int, float]:

@@ -114,6 +114,19 @@ def fast_terminal_reaching_time(error0: float, linear_gain: float, terminal_gain
         linear_gain * ratio)
 
 
+PRESETS = ('bench', 'paper')     # a law's gain sets: as shipped, or every addition off
+DEFAULT_PRESET = 'bench'
+
+
+@dataclass(frozen=True)
+class Addition:
+    """One of the bench's additions to a law of the paper: the parameter that switches it,
+    the value that gives the paper's law (the ``paper`` preset) and what it does."""
+    parameter: str
+    paper_value: Any
+    what: str
+
+
 class ControlLaw(abc.ABC):
     """Attitude control law: (attitude, body rate, command) -> commanded torque.
 
@@ -124,6 +137,18 @@ class ControlLaw(abc.ABC):
 
     NAME: ClassVar[str] = 'abstract'
     PARAMETERS: ClassVar[dict[str, ParameterSpec]] = {}
+    # The bench's additions to the paper's law (docs/design.md, "Presets"): the ``paper``
+    # preset sets each to its paper value; ``bench`` keeps the PARAMETERS defaults.
+    ADDITIONS: ClassVar[tuple[Addition, ...]] = ()
+
+    @classmethod
+    def preset_gains(cls, preset: str) -> dict[str, Any]:
+        """The gains ``preset`` sets over the defaults (ValueError for an unknown name)."""
+        if preset not in PRESETS:
+            raise ValueError(f'unknown preset {preset!r}; available: {", ".join(PRESETS)}')
+        if preset == 'bench':
+            return {}
+        return {addition.parameter: addition.paper_value for addition in cls.ADDITIONS}
 
     def __init__(self, params: dict | None, nominal_inertia_kgm2: np.ndarray,
                  control_period_s: float):

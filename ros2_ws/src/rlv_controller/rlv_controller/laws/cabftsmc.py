@@ -41,9 +41,14 @@ is e2 (the sliding variable of this inner loop);
 knowledge ``torque_limit_Nm`` of the actuator; ``adaptive_estimates`` is
 [rho1_hat (rad/s^2), rho3_hat (rad/s^2), beta_hat = estimate of 1/theta_min (-)].
 
-OUR additions to the paper (switchable; the first two default ON here, kept
-because without them Case 2 saturates twice as long or oscillates by up to 6 %
-of the limit, controller README, "Saturation mechanism"):
+OUR additions to the paper (``ADDITIONS``, every one switchable; the ``paper`` preset
+switches them all off). ABFTSMC's attitude-loop additions (the boundary layer phi1, the
+Levant differentiator's linear continuation) are on here too, and so are beta_hat's
+gating (``inv_theta_gated``: it rises only while some theta_i < 1, theta computed from
+the known ``torque_limit_Nm``, where the seed's premise is an unknown theta_min) and its
+leakage back to 1 (``inv_theta_leakage_per_s``). The first two below default ON here,
+kept because without them Case 2 saturates twice as long or oscillates by up to 6 %
+of the limit (controller README, "Saturation mechanism"):
 - ``rate_command_limit_enabled``: elementwise limit on the corrective part of
   omega_c (``rate_command_limit_radps``, the guidance feedforward passes), sized
   so that the limited torque can still stop the vehicle; omega_n is held on a
@@ -61,8 +66,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 from rlv_controller.laws import law_kernel as K
-from rlv_controller.laws.abftsmc import OUTER_PARAMETERS, FtsmcLaw
-from rlv_controller.laws.base import ParameterSpec, table
+from rlv_controller.laws.abftsmc import OUTER_ADDITIONS, OUTER_PARAMETERS, FtsmcLaw
+from rlv_controller.laws.base import Addition, ParameterSpec, table
 from rlv_controller.laws.kernel_law import kernel_vector
 
 # Our additions to the outer loop that CABFTSMC switches on (controller README,
@@ -75,6 +80,15 @@ class CABFTSMC(FtsmcLaw):
 
     NAME = 'cabftsmc'
     KERNEL = 'cabftsmc_step'
+    ADDITIONS = (
+        *OUTER_ADDITIONS,
+        Addition('inv_theta_gated', False, 'beta_hat rises only while some theta_i < 1, theta '
+                 'computed from a known u_max (the seed: theta_min unknown, beta_hat rises '
+                 'whenever |e2| > delta4)'),
+        Addition('inv_theta_leakage_per_s', 0.0, 'beta_hat leaks back to 1 while nothing '
+                 'saturates (the seed\'s beta_hat only rises)'),
+        Addition('inv_theta_bound_enabled', False, 'upper bound inv_theta_max on beta_hat'),
+    )
     PARAMETERS = table(
         *(replace(spec, default=True) if spec.name in ON_IN_CABFTSMC else spec
           for spec in OUTER_PARAMETERS.values()),
@@ -107,8 +121,12 @@ class CABFTSMC(FtsmcLaw):
                       'inv_theta_max'),
         ParameterSpec('inv_theta_max', 2.0, 'upper bound of beta_hat (-)', minimum=1.0,
                       maximum=1000.0),
-        ParameterSpec('inv_theta_leakage_per_s', 1.0, 'rate sigma4 at which beta_hat returns to '
-                      '1 while nothing saturates (1/s)', minimum=0.0, maximum=1e3),
+        ParameterSpec('inv_theta_leakage_per_s', 1.0, 'OUR addition: rate sigma4 at which '
+                      'beta_hat returns to 1 while nothing saturates; 0 = off (1/s)',
+                      minimum=0.0, maximum=1e3),
+        ParameterSpec('inv_theta_gated', True, 'OUR addition: beta_hat rises only while some '
+                      'theta_i < 1, theta from the known torque_limit_Nm; off: the seed\'s law, '
+                      'rising whenever |e2| > delta4 (theta_min unknown)'),
     )
 
     @classmethod
@@ -127,7 +145,8 @@ class CABFTSMC(FtsmcLaw):
                 **kernel_vector(K.P_K2, p['k3']), K.P_PHI2: p['epsilon'],
                 K.P_GAMMA2: p['gamma3'], K.P_DELTA2: p['delta3'], K.P_GAMMA4: p['gamma4'],
                 K.P_DELTA4: p['delta4'], K.P_BETA_BOUND_ON: p['inv_theta_bound_enabled'],
-                K.P_BETA_MAX: p['inv_theta_max'], K.P_LEAKAGE: p['inv_theta_leakage_per_s']}
+                K.P_BETA_MAX: p['inv_theta_max'], K.P_LEAKAGE: p['inv_theta_leakage_per_s'],
+                K.P_BETA_GATED: p['inv_theta_gated']}
 
     def initial_state(self, state) -> None:
         super().initial_state(state)

@@ -127,21 +127,24 @@ class LevantDifferentiator:
     (units of f per s^2), ``boundary_width`` phi (units of f) replaces sign()
     by a saturation to suppress chattering of z1. Outside the layer this is
     Levant's differentiator exactly; inside it the square-root term is
-    continued linearly (our choice: with |e|^(1/2) kept inside, the damping
-    would vanish at e = 0), so there it is a linear observer with
-    wn = sqrt(lambda1 L / phi) and damping lambda0 / (2 sqrt(lambda1)) = 0.72.
+    continued linearly (our choice, ``linear_continuation``; off gives the seed's
+    |e|^(1/2) sat(e/phi) there: its damping vanishes at e = 0), so there it is a
+    linear observer with wn = sqrt(lambda1 L / phi) and damping
+    lambda0 / (2 sqrt(lambda1)) = 0.72.
     Explicit Euler sub-steps of at most ``max_substep_s`` with f held over the
     period.
     """
 
     def __init__(self, lipschitz, boundary_width, period_s: float, size: int = 3,
-                 lambda0: float = 1.5, lambda1: float = 1.1, max_substep_s: float = 1.0e-3):
+                 lambda0: float = 1.5, lambda1: float = 1.1, max_substep_s: float = 1.0e-3,
+                 linear_continuation: bool = True):
         self.L = np.broadcast_to(np.asarray(lipschitz, dtype=float), (size,)).copy()
         self.phi = float(boundary_width)
         if np.any(self.L <= 0.0) or self.phi <= 0.0 or lambda0 <= 0.0 or lambda1 <= 0.0:
             raise ValueError('differentiator gains must be positive')
         self.lambda0 = float(lambda0)
         self.lambda1 = float(lambda1)
+        self.linear_continuation = bool(linear_continuation)
         self.size = size
         self.period_s = float(period_s)
         self.substeps = substeps_for(self.period_s, max_substep_s)
@@ -164,6 +167,7 @@ class LevantDifferentiator:
         f = np.broadcast_to(np.asarray(sample, dtype=float), (self.size,))
         values = [levant_axis(float(self.z0[index]), float(self.z1[index]), float(f[index]),
                               float(self.L[index]), self.phi, self.lambda0, self.lambda1,
-                              self.substeps, self.h) for index in range(self.size)]
+                              self.substeps, self.h, self.linear_continuation)
+                  for index in range(self.size)]
         self.z0, self.z1 = (np.array(column) for column in zip(*values))
         return self.z1.copy()

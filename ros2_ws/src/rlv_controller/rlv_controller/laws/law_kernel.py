@@ -65,9 +65,11 @@ P_GAMMA2, P_DELTA2 = 46, 47                  # ABFTSMC gamma2, delta2 / CABFTSMC
 P_E2_LIPSCHITZ, P_E2_WIDTH = 48, 49          # ABFTSMC
 P_GAMMA4, P_DELTA4 = 48, 49                  # CABFTSMC (same places: one law each)
 P_BETA_BOUND_ON, P_BETA_MAX, P_LEAKAGE = 50, 51, 52
+P_LEVANT_CONTINUATION = 53   # 1.0: the Levant differentiators' linear continuation (ours)
+P_BETA_GATED = 54            # 1.0: beta_hat rises only while some theta_i < 1 (ours)
 # BOSMC: its own gains after J0 and the period
 P_C1, P_ETA1, P_C2, P_ETA2 = 10, 13, 16, 19
-PARAMETER_SIZE = 53
+PARAMETER_SIZE = 55
 
 FILTER_SIZE = 27         # 3 axes x 3 rows x 3 columns
 COMMAND_FILTER, RATE_FILTER = 0, FILTER_SIZE
@@ -123,14 +125,17 @@ def filter_axis(phi, at, x1, x2, held_input, period_s):
     return new_x1, new_x2, integral / period_s, (new_x1 - x1) / period_s
 
 
-def levant_axis(z0, z1, signal, lipschitz, width, lambda0, lambda1, substeps, h):
-    """One period of the Levant differentiator on one axis with ``signal`` held: (z0, z1)."""
+def levant_axis(z0, z1, signal, lipschitz, width, lambda0, lambda1, substeps, h,
+                continuation):
+    """One period of the Levant differentiator on one axis with ``signal`` held: (z0, z1).
+    ``continuation``: |e|^(1/2) held at width^(1/2) inside the layer (ours; the seed's
+    eq. 54 keeps |e|^(1/2) there)."""
     root = math.sqrt(lipschitz)
     for _ in range(substeps):
         error = z0 - signal
         layer = unit_clip(error / width)
         magnitude = abs(error)
-        if magnitude < width:
+        if continuation and magnitude < width:
             magnitude = width            # linear continuation inside the layer
         z0, z1 = (z0 + h * (-lambda0 * root * math.sqrt(magnitude) * layer + z1),
                   z1 + h * (-lambda1 * lipschitz * layer))
@@ -193,7 +198,8 @@ def ftsmc_rate_command(state, p, phi, x, out):
         e1 = x[X_ATTITUDE + axis] - x[X_COMMAND + axis]
         z0, z1 = levant_axis(state[ST_E1_Z0 + axis], state[ST_E1_Z1 + axis], e1,
                              p[P_E1_LIPSCHITZ], p[P_E1_WIDTH], p[P_LEVANT_LAMBDA0],
-                             p[P_LEVANT_LAMBDA1], int(p[P_LEVANT_SUBSTEPS]), p[P_LEVANT_H])
+                             p[P_LEVANT_LAMBDA1], int(p[P_LEVANT_SUBSTEPS]), p[P_LEVANT_H],
+                             p[P_LEVANT_CONTINUATION] != 0.0)
         state[ST_E1_Z0 + axis] = z0
         state[ST_E1_Z1 + axis] = z1
         terminal[axis] = p[P_LAMBDA11 + axis] * e1 + p[P_LAMBDA12 + axis] * sig(e1, p[P_A1])
@@ -266,7 +272,8 @@ def abftsmc_step(state, p, phi, x, out):
         e2 = x[X_RATE + axis] - means[axis]
         z0, z1 = levant_axis(state[ST_E2_Z0 + axis], state[ST_E2_Z1 + axis], e2,
                              p[P_E2_LIPSCHITZ], p[P_E2_WIDTH], p[P_LEVANT_LAMBDA0],
-                             p[P_LEVANT_LAMBDA1], int(p[P_LEVANT_SUBSTEPS]), p[P_LEVANT_H])
+                             p[P_LEVANT_LAMBDA1], int(p[P_LEVANT_SUBSTEPS]), p[P_LEVANT_H],
+                             p[P_LEVANT_CONTINUATION] != 0.0)
         state[ST_E2_Z0 + axis] = z0
         state[ST_E2_Z1 + axis] = z1
         terminal = p[P_LAMBDA21 + axis] * e2 + p[P_LAMBDA22 + axis] * sig(e2, p[P_A2])
@@ -332,9 +339,9 @@ def cabftsmc_step(state, p, phi, x, out):
     e2_norm = norm3(out, OUT_S2)
     state[ST_RHO2] = dead_zone_step(state[ST_RHO2], e2_norm, p[P_DELTA2], p[P_GAMMA2], period,
                                     conditional and any_saturated)
-    if any_saturated:
+    if any_saturated or p[P_BETA_GATED] == 0.0:
         beta = dead_zone_step(beta, e2_norm, p[P_DELTA4], p[P_GAMMA4], period, False)
-    else:
+    if not any_saturated and p[P_LEAKAGE] > 0.0:
         # The leakage solved exactly over the period: never below 1 for any sigma4.
         beta = 1.0 + (beta - 1.0) * math.exp(-p[P_LEAKAGE] * period)
     if p[P_BETA_BOUND_ON] != 0.0 and beta > p[P_BETA_MAX]:
