@@ -56,16 +56,19 @@ class RunSpec:
                 'log_path': log_path}
 
 
-# Case 2 with the bench's additions to CABFTSMC switched off one at a time and together
-# (controller README, "Saturation mechanism"): key -> (label, gain overrides).
+# Case 2 with the bench's two anti-windup additions to CABFTSMC switched off one at a time
+# and together (controller README, "Saturation mechanism"); beta_hat stays as shipped (its
+# gating and leakage are on; the paper preset's runs switch every addition off):
+# key -> (label, gain overrides).
 ADDITIONS_OFF = {'rate_command_limit_enabled': False, 'conditional_integration': False}
 SATURATION_VARIANTS = {
     'shipped': ('shipped CABFTSMC', {}),
     'no_rate_limit': ('rate-command limit off', {'rate_command_limit_enabled': False}),
     'no_conditional_integration': ('conditional integration off',
                                    {'conditional_integration': False}),
-    'paper_alone': ('all additions off: the paper\'s compensation alone', dict(ADDITIONS_OFF)),
-    'no_compensation': ('all additions off, β̂ fixed at 1 (γ4 = 0)',
+    'anti_windup_off': ('both off: β̂\'s compensation alone (gated, leaking, as shipped)',
+                        dict(ADDITIONS_OFF)),
+    'no_compensation': ('both off, β̂ fixed at 1 (γ4 = 0)',
                         {**ADDITIONS_OFF, 'gamma4': 0.0}),
 }
 

@@ -362,13 +362,14 @@ def sensitivity_section(report: Report) -> list[str]:
                              lambda row: f"{row['value']:+.0%}") + ['']
     lines += figure_lines(report.figures.get('sweep', []))
     if rows.get('saturation'):
-        lines += ['### The saturation mechanism: the bench\'s additions switched off', '',
-                  'Case 2 with the additions of CABFTSMC (the rate-command limit, conditional '
-                  'integration) off one at a time and together, so that the paper\'s adaptive '
-                  'compensation of the saturation degree (β̂, the estimate of 1/ϑ_min) works '
-                  'alone; the last row also fixes β̂ = 1 (no compensation). β̂ rises while an '
-                  'axis saturates and leaks back to 1 once none does (controller README, '
-                  '"Saturation mechanism").', '']
+        lines += ['### The saturation mechanism: the anti-windup additions switched off', '',
+                  'Case 2 with the two anti-windup additions of CABFTSMC (the rate-command '
+                  'limit, conditional integration) off one at a time and together, so that the '
+                  'adaptive compensation of the saturation degree (β̂, the estimate of 1/ϑ_min) '
+                  'works alone; the last row also fixes β̂ = 1 (no compensation). β̂ is as '
+                  'shipped in these rows: it rises while an axis saturates and leaks back to 1 '
+                  'once none does (controller README, "Saturation mechanism"); the '
+                  '`paper_case2` run has every addition off, β̂\'s gating and leakage too.', '']
         lines += saturation_table(rows['saturation']) + ['', 'Fig. 4e (Case 2 section) plots '
                                                            'β̂ of these runs.', '']
     if rows.get('gains'):
