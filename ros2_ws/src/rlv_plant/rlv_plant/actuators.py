@@ -79,8 +79,9 @@ class ActuatorChain:
             self.queue.append(command)
             command = self.queue.popleft()
         if self._lagged:
-            a = np.where(self.bandwidth_hz > 0.0,
-                         np.exp(-2.0 * math.pi * self.bandwidth_hz * period_s), 0.0)
+            # math.exp per axis: numpy's vectorised exp may round otherwise on AVX-512.
+            a = np.array([math.exp(-2.0 * math.pi * bandwidth * period_s) if bandwidth > 0.0
+                          else 0.0 for bandwidth in self.bandwidth_hz.tolist()])
             self.lag_Nm = a * self.lag_Nm + (1.0 - a) * command
             command = self.lag_Nm
         target = self.torque_limit.apply(command)

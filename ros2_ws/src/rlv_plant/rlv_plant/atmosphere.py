@@ -303,10 +303,12 @@ def _build_upper_grid():
     interval = np.clip(np.searchsorted(node_altitude, fine, side='right') - 1,
                        0, len(node_altitude) - 2)
     weight = (depth - node_depth[interval]) / (node_depth[interval + 1] - node_depth[interval])
-    log_node_pressure = np.log(node_pressure)
+    # math.log, not np.log: numpy's vectorised log (SVML on AVX-512) may round otherwise.
+    log_node_pressure = np.array([math.log(value) for value in node_pressure])
     log_pressure = log_node_pressure[interval] + weight * (
         log_node_pressure[interval + 1] - log_node_pressure[interval])
-    log_density = log_pressure + np.log(molar_mass / (GAS_CONSTANT_JPKMOLK * temperature))
+    log_density = log_pressure + np.array([math.log(value) for value in
+                                           molar_mass / (GAS_CONSTANT_JPKMOLK * temperature)])
     keep = slice(None, None, _HYDROSTATIC_SUBSTEPS)
     return fine[keep], log_pressure[keep], log_density[keep]
 

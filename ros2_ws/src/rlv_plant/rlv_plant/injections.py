@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rlv_common import small_matrix
+
 
 @dataclass(frozen=True)
 class TorqueLimit:
@@ -223,10 +225,12 @@ def true_inertia(nominal_kgm2: np.ndarray, error_scale: float = 0.0,
     if error_matrix_kgm2 is not None:
         inertia = inertia + np.asarray(error_matrix_kgm2, dtype=float)
     if perturbation is not None and np.any(np.asarray(perturbation, dtype=float) != 0.0):
-        half = 0.5 * symmetric_from_elements(perturbation)
-        eigenvalues, vectors = np.linalg.eigh(half)
-        congruence = (vectors * np.exp(eigenvalues)) @ vectors.T
-        inertia = congruence @ inertia @ congruence
+        # Scalar arithmetic in a fixed order (rlv_common.small_matrix), not eigh and BLAS
+        # products: the same inertia, to the bit, on every machine.
+        congruence = small_matrix.exponential(
+            small_matrix.as_rows(0.5 * symmetric_from_elements(perturbation)))
+        inertia = np.array(small_matrix.product(
+            small_matrix.product(congruence, small_matrix.as_rows(inertia)), congruence))
         inertia = 0.5 * (inertia + inertia.T)     # exact symmetry after rounding
     return inertia
 

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rlv_common import reference_vehicle
+from rlv_common import reference_vehicle, small_matrix
 
 EARTH_MU_M3PS2 = 3.986004418e14       # WGS-84 gravitational parameter
 EARTH_RADIUS_M = 6_371_000.0          # spherical Earth, mean radius
@@ -103,7 +103,8 @@ class SixDofModel:
                  aerodynamic_moments: bool = False):
         self.inertia = validate_inertia(inertia_kgm2)
         self.inertia_rows = self.inertia.tolist()
-        self.inertia_inv_rows = np.linalg.inv(self.inertia).tolist()
+        # Not np.linalg.inv: LAPACK's kernel, and its last bits, depend on the CPU.
+        self.inertia_inv_rows = small_matrix.inverse3(self.inertia_rows)
         self.vehicle = vehicle
         self.atmosphere = atmosphere
         self.aerodynamics = aerodynamics

@@ -12,25 +12,14 @@ import math
 
 import numpy as np
 
+from rlv_common import small_matrix
 from rlv_controller.laws.law_kernel import filter_axis, levant_axis
 
 
 def matrix_exponential(matrix: np.ndarray) -> np.ndarray:
-    """exp(matrix) by scaling and squaring of a Taylor series (small dense matrices).
-
-    Avoids importing scipy in the controller process (about 0.3 s of start-up).
-    """
-    norm = float(np.max(np.sum(np.abs(matrix), axis=1)))
-    squarings = max(0, int(math.ceil(math.log2(norm))) + 4) if norm > 0 else 0
-    scaled = matrix / (2.0 ** squarings)
-    result = np.eye(matrix.shape[0])
-    term = np.eye(matrix.shape[0])
-    for order in range(1, 20):
-        term = term @ scaled / order
-        result = result + term
-    for _ in range(squarings):
-        result = result @ result
-    return result
+    """exp(matrix) (``rlv_common.small_matrix.exponential``: the same bits on every machine,
+    where numpy's products go to the CPU's BLAS kernel; no scipy import either)."""
+    return np.array(small_matrix.exponential(small_matrix.as_rows(matrix)))
 
 
 def substeps_for(period_s: float, max_substep_s: float) -> int:
