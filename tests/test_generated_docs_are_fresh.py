@@ -8,6 +8,7 @@ the digest fails here until the document is regenerated.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 
@@ -56,6 +57,10 @@ def test_a_committed_campaign_holds_the_digest_head_flies(tmp_path, name, spec_n
     rows = pq.read_table(os.path.join(ROOT, 'docs', 'campaigns', name, 'results.parquet'),
                          columns=['run', 'state_digest']).to_pylist()
     first = min(rows, key=lambda row: row['run'])
+    if spec.sampling == 'random':
+        # A random-sampled run's values depend on (spec, seed, index) alone: draw only the
+        # runs up to the first (10,000 draws take half a minute).
+        spec = dataclasses.replace(spec, runs=first['run'] + 1)
     scenario = campaign_spec.apply_values(spec.base, campaign_spec.sample(spec)[first['run']],
                                           f'{spec.name}-{first["run"]:04d}')
     if flown_digest(scenario, tmp_path) != first['state_digest']:
