@@ -36,14 +36,26 @@ def run_dir(reference_run):
     return reference_run
 
 
-def published_counts(run_dir) -> dict[str, int]:
+def plant_counts(run_dir) -> tuple[dict[str, int], dict[str, int]]:
+    """What the bag must hold, from the plant's final status: exactly what the plant
+    published, and at least what it received of its peers' topics (a peer's last message
+    may reach the recorder after the plant wrote its final counts)."""
     from rlv_common import status_file
     status = status_file.read(str(run_dir / 'status'), 'plant')
-    counts = {key.split(':', 1)[1]: value for key, value in status.items()
-              if key.startswith('published:')}
-    counts['/rlv/torque_command'] = status['torque_commands_received']
-    counts['/rlv/guidance/command'] = status['guidance_commands_received']
-    return counts
+    published = {key.split(':', 1)[1]: value for key, value in status.items()
+                 if key.startswith('published:')}
+    received = {'/rlv/torque_command': status['torque_commands_received'],
+                '/rlv/guidance/command': status['guidance_commands_received']}
+    return published, received
+
+
+def check_counts_hold_the_run(counts: dict[str, int], run_dir) -> None:
+    published, received = plant_counts(run_dir)
+    for topic, count in published.items():     # a topic never published has no message
+        assert counts.get(topic, 0) == count, topic
+    for topic, count in received.items():
+        assert counts.get(topic, 0) >= count, topic
+    assert counts['/rlv/torque_command'] == STEPS, 'one torque per state in lockstep'
 
 
 # ------------------------------------------------------------ rosbag2's v9 reading rules
@@ -117,8 +129,7 @@ def test_metadata_yaml_follows_rosbag2_v9_reading_rules(run_dir):
     counts = {entry['topic_metadata']['name']: entry['message_count']
               for entry in info['topics_with_message_count']}
     assert info['message_count'] == sum(counts.values()) == info['files'][0]['message_count']
-    for topic, count in published_counts(run_dir).items():
-        assert counts[topic] == count, topic
+    check_counts_hold_the_run(counts, run_dir)
     for entry in info['topics_with_message_count']:
         topic = entry['topic_metadata']
         assert RIHS01.match(topic['type_description_hash']), topic['name']
@@ -173,9 +184,12 @@ def test_foxglove_decodes_every_message(run_dir):
     print('foxglove decode counts:', json.dumps(decoded['counts'], sort_keys=True))
     assert decoded['profile'] == 'ros2'
     assert [record['name'] for record in decoded['metadata']] == ['rosbag2', 'rosbag2']
-    published = published_counts(run_dir)
-    for topic, count in published.items():     # a topic never published has no message
-        assert decoded['counts'].get(topic, 0) == count, topic
+    check_counts_hold_the_run(decoded['counts'], run_dir)
+    with open(run_dir / 'bag' / 'bag_0.mcap', 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    held = {summary.channels[channel].topic: count for channel, count
+            in summary.statistics.channel_message_counts.items() if count}
+    assert decoded['counts'] == held, 'every message the bag holds, decoded'
     assert decoded['counts']['/rlv/controller/s1'] == STEPS
     assert decoded['first']['/rlv/attitude']['header']['frame_id'] == 'rlv/body_frd'
     assert decoded['first']['/clock']['clock'] == {'sec': 0, 'nanosec': 0}

@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+import yaml
 from conftest import REPO_ROOT, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
@@ -79,9 +80,14 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
         assert make_reader(stream).get_summary() is not None, 'finalized'
     from rlv_analysis.run_data import load_series
     series, statuses = load_series(str(out))
-    assert 100 < series.time_s.size < 60001
     from rlv_common import contract
     assert contract.status_state(statuses[-1]) == contract.RUN_INTERRUPTED
+    # Every step the plant flew before the signal is recorded: it had reached t = 1 s
+    # (state 100 published; the signal may come before its torque), and stopped early.
+    steps = {item.key: item.value for item in statuses[-1].values}['steps']
+    assert 100 <= series.time_s.size == int(steps) < 60000
+    info = yaml.safe_load((out / 'bag' / 'metadata.yaml').read_text())
+    assert info['rosbag2_bagfile_information']['custom_data']['rlv.recording'] == 'complete'
     assert (out / 'FAILED').exists()
 
 
