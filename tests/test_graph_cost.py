@@ -114,7 +114,7 @@ def test_a_recorder_matched_first_does_not_stand_in_for_an_unmatched_peer():
 def test_the_profile_of_a_short_run_has_every_process_by_layer(tmp_path):
     out = tmp_path / 'profile'
     result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'profile.sh'), '--duration',
-                             '2', '--out', str(out)], capture_output=True, text=True,
+                             '8', '--out', str(out)], capture_output=True, text=True,
                             timeout=300, stdin=subprocess.DEVNULL)
     if result.returncode != 0 and 'needs ptrace' in result.stderr:
         pytest.skip(f'py-spy cannot attach here: {result.stderr.strip()}')

@@ -1,12 +1,13 @@
 """The paper's claims (docs/design.md §8 (Paper claims)), asserted on short runs
-through scripts/sil.sh.
+through scripts/sil.sh --engine direct (the graph's recorded states bit for bit,
+tests/test_direct_engine.py; the law and plant logic is what is judged here).
 
-Each case runs once (module-scoped fixtures), 10 s, as separate processes, and is
-judged from its recorded MCAP with rlv_analysis.metrics (the metrics' only
-definition). The thresholds are the claims' own, imported from
-rlv_analysis.reproduction.claims; the measured values come from the runs, so
-each test can fail. The last test runs scripts/reproduce.sh --quick --skip-sweep
-(about a minute here) and checks the generated report.
+Each case runs once (module-scoped fixtures), 10 s, and is judged from its recorded
+MCAP with rlv_analysis.metrics (the metrics' only definition). The thresholds are the
+claims' own, imported from rlv_analysis.reproduction.claims; the measured values come
+from the runs, so each test can fail. The last tests run scripts/reproduce.sh --quick
+--skip-sweep on the direct engine and check the generated report, and fly one
+reproduction run through both engines.
 """
 
 from __future__ import annotations
@@ -81,7 +82,8 @@ def record(name, tmp_path_factory) -> Run:
     run_dir = str(tmp_path_factory.mktemp(name) / 'run')
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     result = subprocess.run([SIL, '--scenario', name, '--duration', f'{DURATION_S:g}',
-                             '--out', run_dir, '--no-report'], capture_output=True, text=True,
+                             '--engine', 'direct', '--out', run_dir, '--no-report'],
+                            capture_output=True, text=True,
                             timeout=300, env=env, stdin=subprocess.DEVNULL)
     return Run(name, run_dir, result)
 
@@ -179,11 +181,13 @@ def test_claim4_case2_respects_the_limit_tracks_and_is_slower(case1, case2):
 def test_reproduce_quick_writes_the_report_with_a_claims_table(tmp_path):
     out, work = tmp_path / 'report', tmp_path / 'work'
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    result = subprocess.run([REPRODUCE, '--quick', '--skip-sweep', '--out', str(out),
-                             '--work-dir', str(work)], capture_output=True, text=True,
-                            timeout=600, env=env, stdin=subprocess.DEVNULL)
+    result = subprocess.run([REPRODUCE, '--quick', '--skip-sweep', '--engine', 'direct',
+                             '--out', str(out), '--work-dir', str(work)], capture_output=True,
+                            text=True, timeout=600, env=env, stdin=subprocess.DEVNULL)
     assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
     text = (out / 'README.md').read_text(encoding='utf-8')
+    assert 'reproduced in the direct engine' in text
+    assert 'scripts/reproduce.sh --quick --skip-sweep --engine direct' in text
     assert '## Claims' in text
     assert '| # | preset | claim | paper | measured here | agrees | why |' in text
     rows = re.findall(r'^\| (\w+) \| (paper|bench) \| .* \| \*\*(yes|partly|no)\*\* \| .* \|$',
@@ -209,3 +213,23 @@ def test_reproduce_quick_writes_the_report_with_a_claims_table(tmp_path):
     assert {(c['id'], c['preset']): c['verdict'] for c in results['claims']} == {
         (row[0], row[1]): row[2] for row in rows}
     assert {'case2', 'paper_case2', 'case1', 'paper_case1'} <= set(results['conditions'])
+    assert results['engine'] == 'direct'
+
+
+def test_a_reproduction_run_records_the_same_states_on_both_engines(tmp_path):
+    """The reproduction's own call of the runner (the paper preset, the law told of another
+    limit than the plant's), through the four processes and in the direct engine."""
+    from rlv_experiments.reproduction import run_scenario
+    digests = {}
+    for engine in ('graph', 'direct'):
+        run_dir = tmp_path / engine
+        outcome = run_scenario('case2', str(run_dir), duration_s=1.5,
+                               plant={'torque_limit_Nm': [2.5e5] * 3}, controller_gains={},
+                               law_torque_limit_Nm=3e5, preset='paper',
+                               log_path=str(tmp_path / f'{engine}.log'), engine=engine)
+        assert outcome.exit_code == 0, outcome.failure
+        summary = json.loads((run_dir / 'summary.json').read_text())
+        assert summary['metrics']['samples'] == 151
+        digests[engine] = summary['state_digest_sha256']
+    assert digests['graph'] == digests['direct']
+    assert 'ROS_DOMAIN_ID=' in (tmp_path / 'graph.log').read_text()

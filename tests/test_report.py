@@ -227,10 +227,11 @@ def fake_runner(source, calls, fail_first=(), invalid=()):
     """run_scenario that copies ``source``; the first call of a base in ``fail_first``
     fails outside the control loop, a base in ``invalid`` stops on plant validity."""
     def run_scenario(base, run_dir, *, duration_s, plant, controller_gains,
-                     law_torque_limit_Nm, log_path, preset):
+                     law_torque_limit_Nm, log_path, preset, engine):
         calls.append({'base': base, 'run_dir': run_dir, 'duration_s': duration_s,
                       'plant': plant, 'controller_gains': controller_gains,
-                      'law_torque_limit_Nm': law_torque_limit_Nm, 'preset': preset})
+                      'law_torque_limit_Nm': law_torque_limit_Nm, 'preset': preset,
+                      'engine': engine})
         with open(log_path, 'w', encoding='utf-8') as log:
             log.write(f'fake run of {base}\n')
         if base in fail_first and sum(c['run_dir'] == run_dir for c in calls) == 1:
@@ -260,7 +261,9 @@ def test_reproduction_through_an_injected_runner(case2_run, tmp_path):
     assert len(mismatch) == 1 and mismatch[0]['law_torque_limit_Nm'] == TORQUE_LIMIT_NM
     assert mismatch[0]['plant']['torque_limit_Nm'] != [TORQUE_LIMIT_NM] * 3
     assert all(c['duration_s'] > 0 for c in calls)
+    assert {c['engine'] for c in calls} == {'graph'}, 'the graph unless told'
     text = (out / 'README.md').read_text(encoding='utf-8')
+    assert 'reproduced through the ROS 2 SIL graph' in text
     plant_limit = limit_text(mismatch[0]['plant']['torque_limit_Nm'][0])
     assert (f'| **mismatch:** plant applies {plant_limit}, law designs for '
             f'{limit_text(TORQUE_LIMIT_NM)} |') in text

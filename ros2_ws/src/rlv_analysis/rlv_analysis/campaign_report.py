@@ -16,7 +16,7 @@ import os
 import numpy as np
 
 from rlv_analysis.metrics import AXES, CHANNELS
-from rlv_analysis.report_figures import FIGURE_DPI, pyplot
+from rlv_analysis.report_figures import FIGURE_DPI, FigureQueue
 
 WILSON_Z_95 = 1.959963984540054
 WORST_RUNS = 5
@@ -184,26 +184,28 @@ def write_campaign_report(out_dir: str) -> str:
               f'{done * 3600.0 / wall_s if wall_s > 0 else 0.0:.0f} runs per hour '
               f'(workers: {", ".join(str(s["workers"]) for s in sessions)})', '']
     if results:
-        plt = pyplot()
-        _histograms(plt, table, results, failed, os.path.join(figures_dir, 'histograms.png'))
+        figures = FigureQueue()
+        figures.add(_histograms, table, results, failed,
+                    os.path.join(figures_dir, 'histograms.png'))
         lines += ['## Key metrics', '', '![histograms](figures/histograms.png)', '',
                   '## Metrics against the dispersed parameters', '',
                   'Failures are red crosses.', '']
         for parameter in meta['columns']:
             file_name = f"scatter_{parameter.replace('[', '_').replace(']', '')}.png"
-            _scatter(plt, table, results, failed, parameter,
-                     os.path.join(figures_dir, file_name))
+            figures.add(_scatter, table, results, failed, parameter,
+                        os.path.join(figures_dir, file_name))
             lines += [f'![{parameter}](figures/{file_name})', '']
         from rlv_analysis.campaign_sensitivity import (
             edge_section,
             sensitivity_section,
             sobol_section,
         )
-        lines += sensitivity_section(plt, table, results, meta['columns'], KEY_METRICS,
+        lines += sensitivity_section(figures, table, results, meta['columns'], KEY_METRICS,
                                      figures_dir)
-        lines += sobol_section(plt, table, results, meta, KEY_METRICS, figures_dir)
-        lines += edge_section(plt, table, results, meta['columns'], meta['criteria'],
+        lines += sobol_section(figures, table, results, meta, KEY_METRICS, figures_dir)
+        lines += edge_section(figures, table, results, meta['columns'], meta['criteria'],
                               figures_dir)
+        figures.draw()
         worst = sorted(results, key=lambda i: (table['passed'][i], -np.nan_to_num(
             _values(table, 'max_error_after_8s_deg', [i])[0], nan=np.inf)))[:WORST_RUNS]
         lines += ['## Worst runs', '', 'Ordered failed first, then by max |e| after 8 s.', '',

@@ -73,14 +73,14 @@ def _tornado(plt, result: dict, labels: dict, path: str) -> None:
     plt.close(figure)
 
 
-def sensitivity_section(plt, table: dict, rows, parameters, metrics: dict,
+def sensitivity_section(figures, table: dict, rows, parameters, metrics: dict,
                         figures_dir: str) -> list[str]:
     if not parameters or len(rows) < 3:
         return []
     result = correlations(table, rows, parameters, metrics)
     labels = {'pass': 'pass (1) / fail (0)', **metrics}
     import os
-    _tornado(plt, result, labels, os.path.join(figures_dir, 'sensitivity.png'))
+    figures.add(_tornado, result, labels, os.path.join(figures_dir, 'sensitivity.png'))
     lines = ['## Sensitivity', '',
              "Spearman's rank correlation ρ of each dispersed parameter with each key metric "
              'and with passing (positive: the metric grows with the parameter; p two-sided; '
@@ -147,7 +147,7 @@ def _pass_probability_figure(plt, bins_by_parameter: dict, path: str) -> None:
     plt.close(figure)
 
 
-def edge_section(plt, table: dict, rows, parameters, criteria: dict,
+def edge_section(figures, table: dict, rows, parameters, criteria: dict,
                  figures_dir: str) -> list[str]:
     """The boundary, where the campaign has both passing and failing runs."""
     import os
@@ -159,8 +159,8 @@ def edge_section(plt, table: dict, rows, parameters, criteria: dict,
     bins_by_parameter = {parameter: binned_pass_probability(_values(table, parameter, rows),
                                                             passed)
                          for parameter in parameters}
-    _pass_probability_figure(plt, bins_by_parameter,
-                             os.path.join(figures_dir, 'pass_probability.png'))
+    figures.add(_pass_probability_figure, bins_by_parameter,
+                os.path.join(figures_dir, 'pass_probability.png'))
     lines = ['## The edge: where the runs start to fail', '',
              f'{int((~passed).sum())} of {len(rows)} runs fail. The pass probability against '
              f'each dispersed parameter, in {BINS} quantile bins (the other parameters '
@@ -188,7 +188,24 @@ def edge_section(plt, table: dict, rows, parameters, criteria: dict,
     return lines
 
 
-def sobol_section(plt, table: dict, rows, meta: dict, metrics: dict,
+def _sobol_figure(plt, indices: dict, names: list, labels: dict, path: str) -> None:
+    figure, axes = plt.subplots(1, len(indices), figsize=(3.2 * len(indices) + 1, 3.2 +
+                                0.25 * len(names)), squeeze=False)
+    for axis, (name, values) in zip(axes[0], indices.items()):
+        y = np.arange(len(names))
+        axis.barh(y - 0.2, values['ST'], 0.4, xerr=values['ST_conf'], label='ST (total)')
+        axis.barh(y + 0.2, values['S1'], 0.4, xerr=values['S1_conf'], label='S1 (first order)')
+        axis.set_yticks(y, names if axis is axes[0][0] else [''] * len(names), fontsize=7)
+        axis.set_title(labels[name], fontsize=8)
+        axis.tick_params(labelsize=7)
+    axes[0][0].legend(fontsize=7)
+    figure.tight_layout()
+    from rlv_analysis.report_figures import FIGURE_DPI
+    figure.savefig(path, dpi=FIGURE_DPI)
+    plt.close(figure)
+
+
+def sobol_section(figures, table: dict, rows, meta: dict, metrics: dict,
                   figures_dir: str) -> list[str]:
     """Sobol indices (SALib) of a campaign sampled with ``sampling: sobol``: first-order S1
     and total ST of each dimension, for each key metric and for passing, with their 95 %
@@ -215,20 +232,7 @@ def sobol_section(plt, table: dict, rows, meta: dict, metrics: dict,
                                                                    'ST_conf')}
     if not indices:
         return []
-    figure, axes = plt.subplots(1, len(indices), figsize=(3.2 * len(indices) + 1, 3.2 +
-                                0.25 * len(names)), squeeze=False)
-    for axis, (name, values) in zip(axes[0], indices.items()):
-        y = np.arange(len(names))
-        axis.barh(y - 0.2, values['ST'], 0.4, xerr=values['ST_conf'], label='ST (total)')
-        axis.barh(y + 0.2, values['S1'], 0.4, xerr=values['S1_conf'], label='S1 (first order)')
-        axis.set_yticks(y, names if axis is axes[0][0] else [''] * len(names), fontsize=7)
-        axis.set_title(labels[name], fontsize=8)
-        axis.tick_params(labelsize=7)
-    axes[0][0].legend(fontsize=7)
-    figure.tight_layout()
-    from rlv_analysis.report_figures import FIGURE_DPI
-    figure.savefig(os.path.join(figures_dir, 'sobol.png'), dpi=FIGURE_DPI)
-    plt.close(figure)
+    figures.add(_sobol_figure, indices, names, labels, os.path.join(figures_dir, 'sobol.png'))
     lines = ['## Sobol indices', '',
              f"Saltelli's design ({meta['runs']} runs, {len(names)} dimensions, SALib): the "
              'share of each output\'s variance due to each dispersed dimension alone (S1) and '

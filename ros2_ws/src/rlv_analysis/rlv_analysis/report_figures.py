@@ -7,9 +7,11 @@ Each signal over the whole run beside a zoom on the first seconds of the transie
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 import signal
+import threading
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -209,46 +211,15 @@ FIGURES = (
 
 def write_figures(run: RunRecord, directory: str, workers: int | None = None
                   ) -> list[tuple[str, str]]:
-    """PNG files written, as (file name, caption), in FIGURES order.
-
-    Rendering is pure CPU in one thread, so the figures are shared among ``workers``
-    forked processes (default: one per core): each inherits the loaded run and
-    matplotlib, nothing is pickled but the file names. Without fork: one by one.
-    """
-    plt = pyplot()
+    """PNG files written, as (file name, caption), in FIGURES order; drawn on ``workers``
+    forked processes (``run_forked``)."""
     os.makedirs(directory, exist_ok=True)
-    workers = min(len(FIGURES), workers or os.cpu_count() or 1)
-    if workers > 1:
-        # Load the fonts and the renderer once here, not once per forked worker.
-        warm_up = plt.figure(figsize=(1, 1))
-        warm_up.text(0.5, 0.5, 'α [°] 0.1')
-        warm_up.canvas.draw()
-        plt.close(warm_up)
-    global _RENDERING
-    _RENDERING = (run, directory)
-    try:
-        if workers > 1 and 'fork' in multiprocessing.get_all_start_methods():
-            with multiprocessing.get_context('fork').Pool(workers, _quiet_worker) as pool:
-                results = pool.map(_render, range(len(FIGURES)), chunksize=1)
-        else:
-            results = [_render(index) for index in range(len(FIGURES))]
-    finally:
-        _RENDERING = None
+    results = run_forked([functools.partial(_render, run, directory, index)
+                          for index in range(len(FIGURES))], workers)
     return [result for result in results if result is not None]
 
 
-_RENDERING = None    # (run, directory) while write_figures runs: what forked workers see
-
-
-def _quiet_worker() -> None:
-    """A forked worker does not inherit its parent's signal handlers: Ctrl-C is the
-    parent's to handle, and the pool's SIGTERM at its end must not print a traceback."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _render(index: int) -> tuple[str, str] | None:
-    run, directory = _RENDERING
+def _render(run: RunRecord, directory: str, index: int) -> tuple[str, str] | None:
     name, caption, plot = FIGURES[index]
     plt = pyplot()
     fig = plot(plt, run)
@@ -259,3 +230,72 @@ def _render(index: int) -> tuple[str, str] | None:
     finally:
         plt.close(fig)
     return name, caption
+
+
+def run_forked(jobs: list, workers: int | None = None) -> list:
+    """``[job() for job in jobs]``, the jobs shared among ``workers`` processes (default one
+    per core): drawing a figure is pure CPU in one thread. Forked workers inherit the loaded
+    data and matplotlib, and only the results are pickled. While other threads live (a
+    Dask client's), a fork would copy only the calling thread and any lock another one
+    holds, so the workers come from a fork server instead and the jobs are pickled to them.
+    One by one for one worker or job, or where neither start method exists."""
+    workers = min(len(jobs), workers or os.cpu_count() or 1)
+    methods = multiprocessing.get_all_start_methods()
+    method = 'fork' if threading.active_count() == 1 else 'forkserver'
+    if workers <= 1 or method not in methods:
+        return [job() for job in jobs]
+    if method == 'forkserver':
+        context = multiprocessing.get_context('forkserver')
+        context.set_forkserver_preload(['matplotlib.pyplot', __name__])
+        with context.Pool(workers, _quiet_worker) as pool:
+            return pool.map(_call, jobs, chunksize=1)
+    # Load the fonts and the renderer once here, not once per forked worker.
+    plt = pyplot()
+    warm_up = plt.figure(figsize=(1, 1))
+    warm_up.text(0.5, 0.5, 'α [°] 0.1')
+    warm_up.canvas.draw()
+    plt.close(warm_up)
+    global _JOBS
+    _JOBS = jobs
+    try:
+        with multiprocessing.get_context('fork').Pool(workers, _quiet_worker) as pool:
+            return pool.map(_run_job, range(len(jobs)), chunksize=1)
+    finally:
+        _JOBS = None
+
+
+def _call(job):
+    return job()
+
+
+_JOBS = None    # the jobs of run_forked while it runs: what its forked workers see
+
+
+def _run_job(index: int):
+    return _JOBS[index]()
+
+
+def _quiet_worker() -> None:
+    """A forked worker does not inherit its parent's signal handlers: Ctrl-C is the
+    parent's to handle, and the pool's SIGTERM at its end must not print a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+class FigureQueue:
+    """A report's figures, queued while its text is composed and drawn together by
+    ``draw()`` (``run_forked``). Each is ``plot(plt, *args)``, which writes its own file."""
+
+    def __init__(self):
+        self.jobs = []
+
+    def add(self, plot, *args) -> None:
+        self.jobs.append(functools.partial(_draw, plot, args))
+
+    def draw(self, workers: int | None = None) -> None:
+        jobs, self.jobs = self.jobs, []
+        run_forked(jobs, workers)
+
+
+def _draw(plot, args) -> None:
+    plot(pyplot(), *args)

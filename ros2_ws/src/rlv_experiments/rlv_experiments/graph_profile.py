@@ -80,17 +80,20 @@ def summarise(collapsed_path: str) -> dict[str, int]:
     return dict(sorted(samples.items(), key=lambda item: -item[1]))
 
 
-def wait_for_pids(status_dir: str, timeout_s: float) -> dict[str, int]:
+def attach_as_they_start(status_dir: str, attach, timeout_s: float) -> None:
+    """``attach(role, pid)`` for each node the moment its pid is in the status directory
+    (not once all are up: a short run may step before the last node's profiler attaches)."""
     from rlv_common import status_file
     deadline = time.monotonic() + timeout_s
-    pids: dict[str, int] = {}
-    while time.monotonic() < deadline and len(pids) < len(ROLES):
+    attached: set[str] = set()
+    while time.monotonic() < deadline and len(attached) < len(ROLES):
         for role in ROLES:
-            pid = (status_file.read(status_dir, role) or {}).get('pid')
+            pid = None if role in attached else (
+                status_file.read(status_dir, role) or {}).get('pid')
             if pid:
-                pids[role] = pid
+                attach(role, pid)
+                attached.add(role)
         time.sleep(0.02)
-    return pids
 
 
 def main(argv=None) -> int:
@@ -116,12 +119,12 @@ def main(argv=None) -> int:
                            text=True, stdin=subprocess.DEVNULL)
     spies = {}
     try:
-        pids = wait_for_pids(os.path.join(run_dir, 'status'), 60.0)
-        for role, pid in pids.items():
+        def attach(role: str, pid: int) -> None:
             spies[role] = subprocess.Popen(
                 [spy, 'record', '--pid', str(pid), '--native', '--rate', str(args.sample_rate),
                  '--format', 'raw', '--output', os.path.join(out, f'{role}.txt')],
                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        attach_as_they_start(os.path.join(run_dir, 'status'), attach, 60.0)
         _, stderr = sil.communicate(timeout=3600)
     finally:
         if sil.poll() is None:

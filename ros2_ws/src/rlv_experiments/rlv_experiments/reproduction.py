@@ -1,7 +1,8 @@
 """``scripts/reproduce.sh``: the paper's simulation section, reproduced through the graph.
 
 Runs, one after the other, each through the SIL runner (plant, guidance,
-controller and recorder as separate processes):
+controller and recorder as separate processes; ``--engine direct``: the direct engine,
+the same recorded states in one process):
 
 - ``case1``        ABFTSMC, no torque limit (paper Case 1)
 - ``case1_bosmc``  BOSMC baseline on the same plant (the chattering comparison)
@@ -33,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import functools
 import json
 import os
 import shutil
@@ -46,6 +48,7 @@ from rlv_analysis.reproduction.results import RunResult, collect, load_record
 from rlv_analysis.run_data import RunDataError, find_mcap
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rlv_common.params import ConfigurationError
+from rlv_sil.runner import ENGINES
 
 DEFAULT_OUT = 'reproduction'
 RETRIES = 2                       # a run failing outside the control loop is run again
@@ -192,6 +195,10 @@ def parse_args(argv):
                         help='no sensitivity sweep and no Case 1c gain check')
     parser.add_argument('--reuse', action='store_true',
                         help='keep runs already recorded in --work-dir (re-report only)')
+    parser.add_argument('--engine', choices=ENGINES, default='graph',
+                        help='graph (default): each run through the four node processes; '
+                             "direct: the plant node's stepper and the law in one process, "
+                             'the same recorded states bit for bit, many times faster')
     args = parser.parse_args(argv)
     if args.reuse and not args.work_dir:
         parser.error('--reuse needs --work-dir')
@@ -226,7 +233,8 @@ def build_report(args, specs, out_dir, work_dir, done, dropped, started, t0) -> 
     claims = claims_mod.evaluate_claims(runs, sweeps.get('gains', []))
     rows = {group: render.sweep_rows(members) for group, members in sweeps.items()}
     written = figures.write_figures(runs, sweeps, os.path.join(out_dir, 'figures'))
-    return render.Report(argv=args.argv, quick=args.quick, out_dir=out_dir, work_dir=work_dir,
+    return render.Report(argv=args.argv, quick=args.quick, engine=args.engine,
+                         out_dir=out_dir, work_dir=work_dir,
                          results=list(done.values()), runs=runs, sweeps=sweeps, claims=claims,
                          rows=rows, figures=written, dropped=dropped, started=started,
                          total_s=time.monotonic() - t0,
@@ -235,10 +243,11 @@ def build_report(args, specs, out_dir, work_dir, done, dropped, started, t0) -> 
 
 def run_scenario(base: str, run_dir: str, *, duration_s: float, plant: dict,
                  controller_gains: dict, law_torque_limit_Nm: float | None, log_path: str,
-                 preset: str = 'bench'):
-    """One reproduction run: ``base`` with overrides, through the four-process graph."""
+                 preset: str = 'bench', engine: str = 'graph'):
+    """One reproduction run: ``base`` with overrides, through the four-process graph or
+    the direct engine (``rlv_sil.runner.ENGINES``)."""
     from rlv_sil import scenario as scenarios
-    from rlv_sil.runner import run_scenario as run_graph
+    from rlv_sil.runner import run_scenario as run_on_engine
     scenario = scenarios.apply_overrides(
         scenarios.load_scenario(base), duration_s=duration_s, plant=plant,
         controller_gains=controller_gains, preset=preset,
@@ -247,7 +256,7 @@ def run_scenario(base: str, run_dir: str, *, duration_s: float, plant: dict,
         def write(line: str) -> None:
             log.write(line + '\n')
             log.flush()
-        outcome = run_graph(scenario, run_dir, report=False, log=write,
+        outcome = run_on_engine(scenario, run_dir, report=False, log=write, engine=engine,
                             on_start=lambda domain: write(f'ROS_DOMAIN_ID={domain}'))
         if outcome.failure:
             write(f'FAILED: {outcome.failure}')
@@ -268,8 +277,10 @@ def main(argv=None, run_scenario=run_scenario) -> int:
         return EXIT_USAGE
     os.makedirs(work_dir, exist_ok=True)
     unique = [s for s in specs if s.same_as is None]
-    print(f'reproduce: {len(unique)} runs -> {work_dir}; report -> {out_dir}', flush=True)
-    recorded = record_all(args, specs, work_dir, run_scenario)
+    print(f'reproduce: {len(unique)} runs ({args.engine} engine) -> {work_dir}; '
+          f'report -> {out_dir}', flush=True)
+    recorded = record_all(args, specs, work_dir,
+                          functools.partial(run_scenario, engine=args.engine))
     if isinstance(recorded, int):
         return recorded
     done, dropped = recorded

@@ -73,29 +73,41 @@ def plot_chattering(plt, abft: RunResult, bosmc: RunResult):
 
 
 class FigureWriter:
-    """Writes figures into one directory and lists them per report section."""
+    """Figures of one directory, listed per report section as they are added and drawn
+    together by ``draw()`` (``report_figures.run_forked``)."""
 
     def __init__(self, directory: str):
-        self.plt = figures_mod.pyplot()
         self.directory = directory
         self.sections: dict[str, list[tuple[str, str]]] = {}
+        self.queue = figures_mod.FigureQueue()
         os.makedirs(directory, exist_ok=True)
         for name in os.listdir(directory):        # no stale figures from an earlier layout
             if name.endswith('.png'):
                 os.remove(os.path.join(directory, name))
 
     def add(self, section: str, name: str, caption: str, plot, *args) -> None:
-        fig = plot(self.plt, *args)
-        try:
-            fig.savefig(os.path.join(self.directory, name), dpi=FIGURE_DPI)
-        finally:
-            self.plt.close(fig)
+        self.queue.add(_save, plot, os.path.join(self.directory, name), args)
         self.sections.setdefault(section, []).append((name, caption))
 
     def compare(self, section: str, name: str, caption: str, members, labels) -> None:
-        compare_mod.plot_comparison([r.record for r in members], labels,
-                                    os.path.join(self.directory, name))
+        self.queue.add(_compare, [r.record for r in members], labels,
+                       os.path.join(self.directory, name))
         self.sections.setdefault(section, []).append((name, caption))
+
+    def draw(self) -> None:
+        self.queue.draw()
+
+
+def _save(plt, plot, path: str, args) -> None:
+    fig = plot(plt, *args)
+    try:
+        fig.savefig(path, dpi=FIGURE_DPI)
+    finally:
+        plt.close(fig)
+
+
+def _compare(_plt, records, labels, path: str) -> None:
+    compare_mod.plot_comparison(records, labels, path)
 
 
 def case1_figures(out: FigureWriter, c1: RunResult) -> None:
@@ -222,4 +234,5 @@ def write_figures(runs: dict[str, RunResult], sweeps: dict[str, list[RunResult]]
     if lg:
         long_figures(out, lg)
     sweep_figures(out, sweeps)
+    out.draw()
     return out.sections

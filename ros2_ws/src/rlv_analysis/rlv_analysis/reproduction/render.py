@@ -72,6 +72,7 @@ class Report:
     """Everything the report is written from."""
     argv: list
     quick: bool
+    engine: str            # rlv_sil.runner.ENGINES: how every run was flown
     out_dir: str
     work_dir: str
     results: list          # RunResult, in the order they were recorded
@@ -242,8 +243,11 @@ def header_section(report: Report) -> list[str]:
     lines = ['# Reproduction of the simulation section of Wang, Zong, Tian (2014)', '',
              '*Adaptive Backstepping Finite Time Attitude Control of Reentry RLV with Input '
              'Constraint*, Mathematical Problems in Engineering 2014, article 801747 — '
-             'reproduced through the ROS 2 SIL graph (plant, guidance, controller and recorder '
-             'as separate processes), every run recorded to MCAP.', '',
+             + ('reproduced through the ROS 2 SIL graph (plant, guidance, controller and '
+                'recorder as separate processes)' if report.engine == 'graph' else
+                "reproduced in the direct engine (the plant node's stepper and the law in one "
+                'process: the graph\'s recorded states bit for bit, docs/design.md §11)')
+             + ', every run recorded to MCAP.', '',
              f'- produced by: `{command}`{quick}',
              f'- date (UTC): {report.started}; total wall time {report.total_s / 60:.1f} min '
              f'({recorded} runs recorded, one at a time)',
@@ -451,8 +455,9 @@ def runs_section(report: Report) -> list[str]:
              'Each run is one call of the SIL runner\'s Python API, `run_scenario(base, '
              'run_dir, duration_s=…, plant=…, controller_gains=…, law_torque_limit_Nm=…)`: the '
              'base scenario with the plant and gain overrides merged over its own (the same '
-             'graph as `scripts/sil.sh`), recorded in '
-             f'`{display_path(report.work_dir)}/<run>/`.', '']
+             + ('graph as `scripts/sil.sh`' if report.engine == 'graph' else
+                'run as `scripts/sil.sh --engine direct`')
+             + f'), recorded in `{display_path(report.work_dir)}/<run>/`.', '']
     lines += runs_table(report.results) + ['', 'Calls, in order:', '', '```']
     lines += [call_text(run.request) for run in report.results]
     lines += ['```', '',
@@ -512,7 +517,8 @@ def results_data(report: Report) -> dict:
     return {'command': ['scripts/reproduce.sh', *shown_argv(report.argv)],
             'date_utc': report.started,
             'total_wall_s': report.total_s, 'machine': machine_text(), 'source': git_text(),
-            'quick': report.quick, 'claims': report.claims, 'sensitivity': report.rows,
+            'quick': report.quick, 'engine': report.engine, 'claims': report.claims,
+            'sensitivity': report.rows,
             'missing': report.dropped,
             'conditions': {key: [dataclasses.asdict(row) for row in rows]
                            for key, rows in (report.conditions or {}).items()},
