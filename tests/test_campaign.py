@@ -113,6 +113,33 @@ def test_choice_and_log_uniform(tmp_path):
     assert all(1e3 <= run['plant.disturbance_amplitude_Nm'] <= 1e5 for run in samples)
 
 
+def test_the_wilson_interval_is_scipys_and_holds_the_observed_rate():
+    """Against scipy's binomtest (an independent implementation); the interval holds the
+    observed rate even at 0 and 1, where rounding once left it outside (a campaign whose
+    every run in a bin failed could not draw its pass-probability figure)."""
+    from scipy.stats import binomtest
+
+    from rlv_analysis.campaign_report import wilson_interval
+    for total in range(1, 60):
+        for passed in range(total + 1):
+            low, high = wilson_interval(passed, total)
+            truth = binomtest(passed, total).proportion_ci(0.95, method='wilson')
+            assert low == pytest.approx(truth.low, abs=1e-12)
+            assert high == pytest.approx(truth.high, abs=1e-12)
+            assert 0.0 <= low <= passed / total <= high <= 1.0, (passed, total)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_the_edge_figure_draws_bins_that_all_pass_or_all_fail(tmp_path):
+    from rlv_analysis.campaign_sensitivity import _pass_probability_figure, binned_pass_probability
+    from rlv_analysis.report_figures import pyplot
+    x = np.arange(30.0)
+    bins = binned_pass_probability(x, x < 12)    # 0 of 6 in a bin: rounded outside before
+    assert [b['passed'] for b in bins][0] == bins[0]['runs'] and bins[-1]['passed'] == 0
+    _pass_probability_figure(pyplot(), {'x': bins}, str(tmp_path / 'edge.png'))
+    assert (tmp_path / 'edge.png').stat().st_size > 0
+
+
 def test_local_campaign_end_to_end_and_rerun_digest(tmp_path):
     """4 runs through the local cluster; the table reads in pyarrow and DuckDB; a run's
     scenario.yaml through sil reproduces its state digest bit for bit."""
@@ -173,6 +200,7 @@ def test_interrupted_campaign_resumes(tmp_path):
     assert campaign(spec, '--out', str(out)).returncode == 2       # no silent overwrite
     result = campaign(spec, '--out', str(out), '--resume', '--workers', '1')
     assert result.returncode == 0, result.stderr
+    assert f'({3 - len(before)} to do)' in result.stdout
     after = rows_of(out)
     assert sorted(after) == [0, 1, 2]
     assert after[0] == before[0]                                   # finished runs are skipped

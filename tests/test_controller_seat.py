@@ -165,7 +165,7 @@ def test_the_example_package_flies_in_a_campaign(tmp_path):
         'criteria': {'max_error_after_deg': {'after_s': 1.0, 'limit': 30.0}}}))
     out = tmp_path / 'campaign'
     result = subprocess.run([sys.executable, '-m', 'rlv_experiments.campaign', str(spec),
-                             '--out', str(out), '--workers', '1'], capture_output=True,
+                             '--out', str(out), '--workers', '2'], capture_output=True,
                             text=True, timeout=600, stdin=subprocess.DEVNULL)
     assert result.returncode == 0, result.stdout + result.stderr
     rows = [json.loads(path.read_text()) for path in sorted((out / 'rows').glob('*.json'))]

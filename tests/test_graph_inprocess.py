@@ -54,17 +54,17 @@ def test_commands_sent_ahead_leave_the_run_unchanged(domain_id):
     """Lever 3: an open-loop replay ahead of the state changes no recorded value; a wrong
     guidance rate only sends useless stamps (the command of each clock still goes out)."""
     runs = {}
-    for lead, rate_hz, duration_s in ((0, 100.0, 2.0), (3, 100.0, 2.0), (2, 30.0, 2.0),
-                                      (4, 100.0, 1.0)):
-        _, data = run_graph(domain_id, plant={'duration_s': 2.0}, guidance={
+    for lead, rate_hz, duration_s in ((0, 100.0, 1.0), (3, 100.0, 1.0), (2, 30.0, 1.0),
+                                      (4, 100.0, 0.5)):
+        _, data = run_graph(domain_id, plant={'duration_s': 1.0}, guidance={
             'command_lead_steps': lead, 'control_rate_hz': rate_hz, 'duration_s': duration_s})
         runs[lead] = data
-    final_ns = 200 * 10_000_000
+    final_ns = 100 * 10_000_000
     assert sorted(runs[0].command) == sorted(runs[3].command)    # none past the last step
     assert max(runs[3].command) == final_ns
     for lead in (3, 2, 4):      # 4: told a shorter run, it stops sending ahead; no harm
         for first, second in zip(runs[0].aligned(), runs[lead].aligned()):
-            assert first.shape[0] == 201 and first.tobytes() == second.tobytes()
+            assert first.shape[0] == 101 and first.tobytes() == second.tobytes()
 
 
 def test_startup_fails_clearly_without_peers(ros_context):

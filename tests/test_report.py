@@ -32,9 +32,10 @@ def run_script(script, *args, timeout=240, cwd=None):
 
 
 def record(directory, *args):
-    """A short real run through the four node processes; its summary as the runner wrote it."""
-    result = run_script(SIL, '--duration', '3', '--controller', 'abftsmc', *args,
-                        '--out', str(directory))
+    """A short real run (the direct engine: the graph's recording, docs/design.md §11); its
+    summary as the runner wrote it."""
+    result = run_script(SIL, '--duration', '3', '--controller', 'abftsmc', '--engine',
+                        'direct', *args, '--out', str(directory))
     assert (directory / 'bag' / 'bag_0.mcap').exists(), result.stdout + result.stderr
     assert (directory / 'summary.json').exists(), result.stdout + result.stderr
     return json.loads((directory / 'summary.json').read_text())

@@ -66,7 +66,8 @@ def wilson_interval(passed: int, total: int, z: float = WILSON_Z_95) -> tuple[fl
     denominator = 1.0 + z * z / total
     centre = (p + z * z / (2 * total)) / denominator
     half = z * math.sqrt(p * (1 - p) / total + z * z / (4 * total * total)) / denominator
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # The score interval holds p; at p = 0 or 1 the rounding of centre -/+ half may not.
+    return max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half))
 
 
 def read_results(out_dir: str) -> dict[str, list]:
