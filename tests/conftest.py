@@ -28,9 +28,17 @@ def pytest_configure(config):
     config.addinivalue_line('markers', 'slow: long run, skipped unless --run-slow')
     config.addinivalue_line('markers', 'unit: no ROS graph and no rclpy, seconds in all '
                                        '(scripts/test.sh -m unit)')
+    config.addinivalue_line('markers', 'timing: depends on wall-clock time (realtime pacing, '
+                                       'deadlines, signals, CPU burners, a port chosen '
+                                       'before it is bound): under pytest-xdist these run '
+                                       'one after the other on one worker')
 
 
+@pytest.hookimpl(tryfirst=True)     # before xdist's own hook reads the groups
 def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if 'timing' in item.keywords:
+            item.add_marker(pytest.mark.xdist_group('timing'))
     if config.getoption('--run-slow'):
         return
     skip = pytest.mark.skip(reason='slow: run with --run-slow')

@@ -7,12 +7,14 @@ import math
 import os
 import subprocess
 
+import pytest
 from conftest import REPO_ROOT
 
 KEYS = ('floor_rtt_median_ms', 'cycle_median_ms_100hz', 'cycle_median_ms_1khz', 'ratio_100hz',
         'ratio_1khz', 'rtf_100hz', 'rtf_1khz', 'startup_s', 'recorder_lost_1khz')
 
 
+@pytest.mark.timing
 def test_bench_quick_emits_the_figures_as_json():
     result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'bench.sh'), '--quick', '--json'],
                             capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)

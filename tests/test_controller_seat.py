@@ -113,6 +113,7 @@ def test_a_torque_the_plant_refuses_is_counted_and_the_run_goes_on(tmp_path, fau
     assert f'{counter}={count}' in result.stdout        # named in the summary's counters line
 
 
+@pytest.mark.timing
 def test_a_slow_controller_in_realtime_misses_deadlines_and_the_torque_is_held(tmp_path):
     result, out = fly(tmp_path, client('slow'), mode='realtime', duration_s=2.0)
     assert result.returncode == 0, result.stdout + result.stderr

@@ -40,6 +40,7 @@ def test_parallel_runs_do_not_interfere_and_reruns_are_identical(tmp_path):
     assert digest(tmp_path / 'a') == digest(tmp_path / 'b')
 
 
+@pytest.mark.timing
 def test_lockstep_is_identical_under_cpu_load(tmp_path):
     reference = start_sil(tmp_path / 'quiet')
     stdout, stderr = reference.communicate(timeout=300)
@@ -57,6 +58,7 @@ def test_lockstep_is_identical_under_cpu_load(tmp_path):
     assert digest(tmp_path / 'quiet') == digest(tmp_path / 'loaded')
 
 
+@pytest.mark.timing
 def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
     out = tmp_path / 'interrupted'
     # Long enough that it cannot end by itself before the Ctrl-C, however fast it flies.

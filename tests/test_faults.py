@@ -117,6 +117,7 @@ def status_messages(run_dir):
             read_topics(str(run_dir), [contract.PLANT_STATUS])[contract.PLANT_STATUS.name]]
 
 
+@pytest.mark.timing
 @pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
 @pytest.mark.parametrize('policy', ['abort', 'hold', 'zero_torque'])
 def test_a_killed_controller_is_acted_on_from_the_runners_notice(tmp_path, mode, policy):
@@ -186,6 +187,7 @@ def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
     assert series.time_s.size > 100
 
 
+@pytest.mark.timing
 def test_peers_give_up_when_the_plant_dies(tmp_path, domain_id):
     from rlv_common.resolve import executable_path
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
@@ -367,6 +369,7 @@ def node_reached_sim_time(pids: dict, role: str, status_dir: str, sim_time_s: fl
     return True
 
 
+@pytest.mark.timing
 def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
     """The plant's final status and last samples live only in its DDS writers: the plant
     must not exit before the recorder confirmed the whole run, however slow it is."""
@@ -447,6 +450,7 @@ def test_the_exit_flush_ends_when_the_readers_left_or_are_served():
     assert 0.3 <= time.monotonic() - started < 1.0, 'bounded in all'
 
 
+@pytest.mark.timing
 def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatch):
     """A plant process that lives but no longer runs its timers (here: SIGSTOP) must not
     hold the runner forever: its heartbeat stops, the others print their stacks, the plant
@@ -509,6 +513,7 @@ node_runtime.hard_exit(node_runtime.run(HangsAtTeardown, name='plant'))
 """
 
 
+@pytest.mark.timing
 def test_a_teardown_that_hangs_ends_the_process_with_the_runs_code(tmp_path, domain_id):
     """Destroying a node deadlocked in Fast DDS (1 of ~40 node-by-node processes), with the
     GIL held: once the run's work is reported, the process prints its stacks and ends

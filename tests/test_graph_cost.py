@@ -111,6 +111,7 @@ def test_a_recorder_matched_first_does_not_stand_in_for_an_unmatched_peer():
     assert gate.unmatched() == []
 
 
+@pytest.mark.timing
 def test_the_profile_of_a_short_run_has_every_process_by_layer(tmp_path):
     out = tmp_path / 'profile'
     result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'profile.sh'), '--duration',

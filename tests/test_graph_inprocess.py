@@ -87,6 +87,7 @@ def test_startup_fails_clearly_without_peers(ros_context):
         plant.destroy_node()
 
 
+@pytest.mark.timing
 def test_realtime_mode_paces_and_counts(domain_id, tmp_path, monkeypatch):
     from rlv_common import status_file
     monkeypatch.setenv(status_file.STATUS_DIR_ENV, str(tmp_path))

@@ -55,6 +55,7 @@ def test_sil_help_lists_the_options():
         assert option in result.stdout
 
 
+@pytest.mark.timing
 def test_sil_realtime_mode_paces_the_graph_and_reports_misses(tmp_path):
     out = tmp_path / 'realtime'
     result = run_sil('--mode', 'realtime', '--duration', '2', '--out', str(out), '--no-report')

@@ -85,6 +85,7 @@ def test_the_fit_helpers():
         evaluate(synthetic()[:3], COUNTS, PERIOD_S, 100, 0)
 
 
+@pytest.mark.timing
 def test_a_short_real_soak_reports_zero_loss(tmp_path):
     out = tmp_path / 'soak'
     result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'soak.sh'), '--minutes', '0.5',
@@ -99,6 +100,7 @@ def test_a_short_real_soak_reports_zero_loss(tmp_path):
     assert 'targets: rss_growth_lt_5pct' in result.stdout
 
 
+@pytest.mark.timing
 def test_consecutive_runs_are_each_recorded_in_full(tmp_path):
     result = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'repeat.sh'), '--runs', '2',
                              '--duration', '1', '--out', str(tmp_path)], capture_output=True,
