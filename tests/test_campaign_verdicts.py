@@ -17,6 +17,9 @@ from test_campaign import SHORT
 
 from rlv_common.exit_codes import EXIT_USAGE, EXIT_WORSE
 
+# One worker for the module: its module-scoped runs are flown once, not once per worker.
+pytestmark = pytest.mark.xdist_group('verdicts')
+
 MIXED = {**SHORT, 'runs': 8, 'criteria': {'max_error_after_deg': {'after_s': 1.5,
                                                                    'limit': 6.5}}}
 

@@ -13,7 +13,9 @@ from conftest import REPO_ROOT
 
 COMPARE = os.path.join(REPO_ROOT, 'scripts', 'compare.sh')
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
-pytestmark = pytest.mark.unit
+
+# One worker for the module: its module-scoped runs are flown once, not once per worker.
+pytestmark = [pytest.mark.unit, pytest.mark.xdist_group('golden')]
 
 
 @pytest.fixture(scope='module')

@@ -41,6 +41,9 @@ from rlv_analysis.reproduction.claims import (
 )
 from rlv_analysis.run_data import load_series
 
+# One worker for the module: its module-scoped runs are flown once, not once per worker.
+pytestmark = pytest.mark.xdist_group('paper_claims')
+
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPRODUCE = os.path.join(REPO_ROOT, 'scripts', 'reproduce.sh')
 DURATION_S = 10.0          # the reference profile's first maneuver starts at 10 s

@@ -16,6 +16,9 @@ from conftest import REPO_ROOT
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 
+# One worker for the module: its module-scoped runs are flown once, not once per worker.
+pytestmark = pytest.mark.xdist_group('report')
+
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPORT = os.path.join(REPO_ROOT, 'scripts', 'report.sh')
 COMPARE = os.path.join(REPO_ROOT, 'scripts', 'compare.sh')
