@@ -171,6 +171,7 @@ def test_killed_guidance_is_told_apart_from_the_controller(tmp_path):
     assert values['lost_peer'] == 'guidance' and values['steps_before_loss_acted'] == '0'
 
 
+@pytest.mark.timing
 def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
     # 64 KiB chunks: at most the open chunk (a fraction of the 2 s flown) is lost.
     code, stdout, stderr, out = kill_node_mid_run(

@@ -127,6 +127,7 @@ def recorded_log_span_s(run_dir, topic):
     return (times[-1] - times[0]) * 1e-9
 
 
+@pytest.mark.timing
 def test_original_timing_rate_and_topic_filter(first_run, domain_id, ros_context):
     process = replay_process(domain_id, str(first_run), '--topics', '/rlv/attitude',
                              '--rate', '4')
