@@ -312,13 +312,14 @@ def test_an_infrastructure_failure_runs_again_and_is_kept_apart(tmp_path, monkey
 def test_run_task_keeps_a_bench_failure_out_of_the_results(tmp_path, monkeypatch):
     from rlv_experiments import campaign as campaign_module
 
-    from rlv_sil import runner
+    from rlv_common.exit_codes import EXIT_FAILED
+    from rlv_sil import engines, outcome
 
-    def fake_run_scenario(scenario, run_dir, **kwargs):
-        return runner.RunOutcome(runner.EXIT_FAILED, 'recorder exited with exit code 1: '
-                                 'messages lost', run_dir, 1.0, {'metrics': {}},
-                                 runner.FAILURE_INFRASTRUCTURE)
-    monkeypatch.setattr(runner, 'run_scenario', fake_run_scenario)
+    def fake_fly_scenario(scenario, run_dir, **kwargs):
+        return outcome.RunOutcome(EXIT_FAILED, 'recorder exited with exit code 1: '
+                                  'messages lost', run_dir, 1.0, {'metrics': {}},
+                                  outcome.FAILURE_INFRASTRUCTURE)
+    monkeypatch.setattr(engines, 'fly_scenario', fake_fly_scenario)
     scenario_yaml = campaign_module.Campaign(
         campaign_spec.load_spec(write_spec(tmp_path), None), str(tmp_path / 'c'), 'all',
         {}).scenario_yaml(0)

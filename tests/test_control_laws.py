@@ -1,7 +1,7 @@
 """Control laws (rlv_controller.laws): interface, filters, finite-time behaviour and
 closed-loop targets on the reference scenario (docs/design.md sections 5-7). No ROS.
 
-The closed loop is rlv_sil.direct_engine.simulate: the plant's pure model
+The closed loop is rlv_sil.engines.direct.simulate: the plant's pure model
 (rlv_plant.plant_model.PlantModel) exactly as the plant node uses it.
 """
 
@@ -38,7 +38,7 @@ from rlv_controller.laws.base import (  # noqa: E402
 )
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter  # noqa: E402
 from rlv_guidance.command_profile import transitions_profile  # noqa: E402
-from rlv_sil.direct_engine import simulate  # noqa: E402
+from rlv_sil.engines.direct import simulate  # noqa: E402
 
 J0 = nominal_inertia_matrix()
 U_MAX = TORQUE_LIMIT_NM

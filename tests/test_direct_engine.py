@@ -1,4 +1,4 @@
-"""The direct engine (rlv_sil.direct_engine) against the graph it stands for.
+"""The direct engine (rlv_sil.engines.direct) against the graph it stands for.
 
 Back to back: the same scenario flown through the four-process graph and in the direct
 engine gives the same state digest - the shipped scenarios and dispersed ones (inertia
@@ -79,9 +79,10 @@ def stepping_counters(summary: dict) -> dict:
 
 
 def fly_direct(scenario_path: str, run_dir: str, **options):
+    from rlv_sil import engines
     from rlv_sil import scenario as scenarios
-    from rlv_sil.direct_engine import run_direct
-    return run_direct(scenarios.load_scenario(scenario_path), run_dir, report=False, **options)
+    return engines.fly_scenario(scenarios.load_scenario(scenario_path), run_dir,
+                                engine=engines.DIRECT, report=False, **options)
 
 
 # ------------------------------------------------------------ back to back (the graph)
@@ -185,7 +186,7 @@ def test_what_cannot_be_identical_is_refused_with_one_line(tmp_path, change, nee
 @pytest.mark.unit
 def test_composed_and_a_guidance_replay_are_refused(tmp_path):
     path = write_scenario(tmp_path, 'refused', duration_s=0.5)
-    for options, needle in (({'composed': True}, '--composed'),
+    for options, needle in (({'one_process': ('plant', 'guidance')}, '--composed'),
                             ({'guidance_replay': str(tmp_path)}, '--guidance-replay')):
         with pytest.raises(ConfigurationError, match=needle):
             fly_direct(path, str(tmp_path / 'run'), **options)
@@ -234,7 +235,7 @@ def test_the_law_study_closed_loop_is_the_direct_engine():
     from rlv_analysis.run_data import series_from
     from rlv_common import contract
     from rlv_sil import scenario as scenarios
-    from rlv_sil.direct_engine import fly, simulate
+    from rlv_sil.engines.direct import fly, simulate
     run = simulate('cabftsmc', 3.0e5, duration_s=1.0, params={'torque_limit_Nm': 3.0e5})
     settings = scenarios.resolve_run(scenarios.apply_overrides(
         scenarios.load_scenario('case2'), duration_s=1.0), '', scenarios.GRAPH_ROLES)

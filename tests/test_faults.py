@@ -378,7 +378,7 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
 
     from rlv_analysis.run_data import published_and_recorded
     from rlv_common import status_file
-    from rlv_sil import runner
+    from rlv_sil import engines
     from rlv_sil import scenario as scenarios
     scenario = scenarios.load_scenario(write_scenario(
         tmp_path, scenario={'duration_s': 2.0}, recorder_window_steps=400,
@@ -404,8 +404,8 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
             os.kill(pids['recorder'], signal.SIGCONT)
     pauser = threading.Thread(target=pause_the_recorder_over_the_end, daemon=True)
     pauser.start()
-    outcome = runner.run_scenario(scenario, str(tmp_path / 'run'), report=False,
-                                  on_nodes=pids.update)
+    outcome = engines.fly_scenario(scenario, str(tmp_path / 'run'), report=False,
+                                   on_nodes=pids.update)
     pauser.join(timeout=60)
     assert paused.is_set() and plant_waited.is_set()
     assert outcome.failure is None, outcome.failure
@@ -459,9 +459,10 @@ def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatc
     import threading
 
     from rlv_analysis.run_data import load_series
-    from rlv_sil import runner
+    from rlv_sil import engines, outcome
     from rlv_sil import scenario as scenarios
-    monkeypatch.setattr(runner, 'PLANT_STALL_S', 3.0)
+    from rlv_sil.engines import processes
+    monkeypatch.setattr(processes, 'PLANT_STALL_S', 3.0)
     scenario = scenarios.load_scenario(write_scenario(
         tmp_path, scenario={'duration_s': 20.0}, progress_period_s=0.1))
     status_dir = str(tmp_path / 'run' / 'status')
@@ -477,12 +478,12 @@ def test_a_stuck_plant_ends_the_run_with_every_nodes_stacks(tmp_path, monkeypatc
     stopper = threading.Thread(target=stop_the_plant_after_half_a_second, daemon=True)
     stopper.start()
     started = time.monotonic()
-    outcome = runner.run_scenario(scenario, str(tmp_path / 'run'), report=False,
+    result = engines.fly_scenario(scenario, str(tmp_path / 'run'), report=False,
                                   on_nodes=pids.update)
     stopper.join(timeout=10)
     assert stopped.is_set()
-    assert outcome.failure.startswith('plant stalled: no heartbeat for 3 s'), outcome.failure
-    assert outcome.failure_kind == runner.FAILURE_INFRASTRUCTURE
+    assert result.failure.startswith('plant stalled: no heartbeat for 3 s'), result.failure
+    assert result.failure_kind == outcome.FAILURE_INFRASTRUCTURE
     assert time.monotonic() - started < 40, 'the stall is acted on, not the 20 s run waited out'
     for role in ('controller', 'guidance', 'recorder'):
         log = (tmp_path / 'run' / 'logs' / f'{role}.log').read_text()
@@ -534,7 +535,7 @@ def test_a_teardown_that_hangs_ends_the_process_with_the_runs_code(tmp_path, dom
 
 
 def test_whose_failure_a_plant_end_is():
-    from rlv_sil.runner import FAILURE_INFRASTRUCTURE, FAILURE_RUN, plant_failure_kind
+    from rlv_sil.outcome import FAILURE_INFRASTRUCTURE, FAILURE_RUN, plant_failure_kind
     assert plant_failure_kind(1, {'message': 'plant state invalid at t=3.2 s: sideslip'}) \
         == FAILURE_RUN
     assert plant_failure_kind(1, {'message': 'peer lost: no torque command',

@@ -14,16 +14,16 @@ import os
 
 import pytest
 
+from rlv_sil import engines
 from rlv_sil import scenario as scenarios
-from rlv_sil.runner import run_scenario
 
 pytestmark = pytest.mark.unit     # no ROS graph
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def flown_digest(scenario, tmp_path) -> str:
-    outcome = run_scenario(scenario, str(tmp_path / 'run'), report=False, engine='direct',
-                           record=False)
+    outcome = engines.fly_scenario(scenario, str(tmp_path / 'run'), engine=engines.DIRECT,
+                                   report=False, record=False)
     assert outcome.failure is None, outcome.failure
     return outcome.summary['state_digest_sha256']
 

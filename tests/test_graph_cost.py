@@ -59,12 +59,12 @@ def test_a_sample_goes_to_its_innermost_known_layer(tmp_path):
 @pytest.mark.unit
 def test_process_groups_are_roles_in_start_order():
     from rlv_common.params import ConfigurationError
-    from rlv_sil.runner import START_ORDER, process_group
-    assert process_group(True) == START_ORDER
-    assert process_group(False, ['guidance', 'plant']) == ('guidance', 'plant')
-    assert process_group(False, ['plant']) == ()
+    from rlv_sil.engines.processes import START_ORDER, process_group
+    assert process_group(START_ORDER) == START_ORDER
+    assert process_group(['plant', 'guidance']) == ('guidance', 'plant')
+    assert process_group(['plant']) == ()
     with pytest.raises(ConfigurationError, match='unknown role'):
-        process_group(False, ['plant', 'planner'])
+        process_group(['plant', 'planner'])
 
 
 def test_guidance_in_the_plants_process_flies_the_same_run(tmp_path, reference_run):

@@ -70,14 +70,14 @@ def test_live_keys_are_validated_and_refused_where_nobody_watches(tmp_path):
     from rlv_experiments import campaign_spec
 
     from rlv_common.params import ConfigurationError
-    from rlv_sil import direct_engine
     from rlv_sil import scenario as scenarios
+    from rlv_sil.engines import direct
     base = scenarios.load_scenario('case2')
     with pytest.raises(ConfigurationError, match='live_port'):
         scenarios.apply_overrides(base, live=True, live_port=70000)
     live = scenarios.apply_overrides(base, live=True, live_port=0)
-    assert direct_engine.refusal(live) is not None and 'live' in direct_engine.refusal(live)
     settings = scenarios.resolve_run(live, str(tmp_path / 'run'))
+    assert direct.refusal(settings) is not None and 'live' in direct.refusal(settings)
     assert settings.nodes['recorder']['live'] is True
     assert settings.nodes['recorder']['live_port'] == 0
     with pytest.raises(ConfigurationError, match='live: a campaign'):

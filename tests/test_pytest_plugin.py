@@ -14,12 +14,14 @@ from conftest import REPO_ROOT
 
 def test_the_three_engines_fly_the_same_run(sil_run):
     runs = {engine: sil_run('case2', duration_s=1.5, engine=engine)
-            for engine in ('direct', 'in_process', 'processes')}
+            for engine in ('direct', 'in_process', 'graph')}
     for engine, run in runs.items():
         assert run.ok, (engine, run.failure)
         assert run.series.time_s.size == 151
     assert len({run.digest for run in runs.values()}) == 1
-    assert runs['direct'].metrics == runs['processes'].metrics
+    assert runs['direct'].metrics == runs['graph'].metrics
+    assert {engine: run.summary['engine'] for engine, run in runs.items()} == {
+        engine: engine for engine in runs}
 
 
 def test_the_golden_assertion_names_the_first_violation(sil_run):
@@ -36,8 +38,11 @@ def test_the_golden_assertion_names_the_first_violation(sil_run):
 
 
 def test_an_unknown_engine_is_refused(sil_run):
-    with pytest.raises(ValueError, match='engine: one of direct, in_process, processes'):
-        sil_run('case2', engine='graph')
+    from rlv_common.params import ConfigurationError
+    with pytest.raises(ConfigurationError, match='engine: one of graph, in_process, direct'):
+        sil_run('case2', engine='ground')
+    with pytest.raises(ConfigurationError, match="'processes' is now 'graph'"):
+        sil_run('case2', engine='processes')
 
 
 def test_the_example_tests_pass_under_a_plain_pytest(tmp_path):

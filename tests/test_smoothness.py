@@ -1,7 +1,7 @@
 """Steady-state smoothness (issue: smooth control in steady state; docs/design.md §7).
 
 The metric on a synthetic signal of known amplitude, and the laws' steady-state
-torque oscillation on the reference scenario (no ROS: rlv_sil.direct_engine.simulate).
+torque oscillation on the reference scenario (no ROS: rlv_sil.engines.direct.simulate).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from rlv_analysis.metrics import (
     steady_windows,
 )
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
-from rlv_sil.direct_engine import simulate
+from rlv_sil.engines.direct import simulate
 
 SMOOTH_PERCENT = 1.0          # target: <= 1 % of the 3e5 N m limit
 TRACKING_DEG = 0.5

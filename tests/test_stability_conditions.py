@@ -78,12 +78,12 @@ def test_odd_ratios():
 
 def recorded(tmp_path, name, **gains):
     from rlv_analysis.run_record import load_run
+    from rlv_sil import engines
     from rlv_sil import scenario as scenarios
-    from rlv_sil.runner import run_scenario
     scenario = scenarios.apply_overrides(scenarios.load_scenario('case2'), duration_s=3.0,
                                          controller_gains=gains)
     run_dir = str(tmp_path / name)
-    outcome = run_scenario(scenario, run_dir, report=False, engine='direct')
+    outcome = engines.fly_scenario(scenario, run_dir, engine=engines.DIRECT, report=False)
     assert outcome.failure is None, outcome.failure
     return {row.assumption: row for row in conditions.law_conditions(
         SimpleNamespace(record=load_run(run_dir)))}

@@ -8,7 +8,7 @@ file. Without the variable nothing is written (a node started by hand).
 
 The plant also keeps a ``heartbeat`` counter, bumped from its own timer (``Heartbeat``):
 a counter that stops moving while the process lives means its event loop is stuck,
-and the runner ends such a run instead of waiting for it (``rlv_sil.runner.supervise``).
+and the runner ends such a run instead of waiting for it (``rlv_sil.engines.processes.supervise``).
 
 The runner writes one file the other way: ``peer_lost.json``, the roles whose
 process it saw end, so the plant applies its peer-loss policy at once instead

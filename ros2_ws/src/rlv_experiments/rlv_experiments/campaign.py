@@ -1,12 +1,12 @@
 """``scripts/campaign.sh``: a Monte Carlo campaign of scenario runs on Dask.
 
 Each run is one Dask task that flies its resolved scenario through the same
-four-process graph ``scripts/sil.sh`` runs (``runner.run_scenario``, its own
+four-process graph ``scripts/sil.sh`` runs (``rlv_sil.engines``, its own
 locked ROS domain) and returns its row; the client writes each row
 atomically as ``DIR/rows/NNNN.json``, rebuilds ``DIR/results.parquet`` and,
 at the end, the report ``DIR/campaign.md`` (``rlv_analysis.campaign_report``).
 With ``--engine direct`` each run flies in the direct engine
-(``rlv_sil.direct_engine``: same digest, row from memory, MCAP only where kept) and
+(``rlv_sil.engines.direct``: same digest, row from memory, MCAP only where kept) and
 ``--confirm K`` flies the failed runs and the K closest to failing again through the
 graph. Default cluster: a ``LocalCluster`` of worker processes on 127.0.0.1 (one
 thread each, no dashboard); ``--scheduler tls://HOST:PORT`` (or ``tcp://`` on loopback)
@@ -46,7 +46,9 @@ from rlv_common.exit_codes import (
 from rlv_common.files import replaced_atomically, write_atomic
 from rlv_common.params import ConfigurationError
 from rlv_experiments import campaign_spec
-from rlv_sil.runner import ENGINES, FAILURE_INFRASTRUCTURE
+from rlv_sil import engines
+from rlv_sil.engines import ENGINES
+from rlv_sil.outcome import FAILURE_INFRASTRUCTURE
 
 RESULT_STATUSES = ('ok', 'aborted')     # a run with a result: it flew, or the plant ended it
 INFRASTRUCTURE_RETRIES = 1             # a run the bench failed (not the controller) runs again
@@ -117,7 +119,7 @@ def prepare_direct_worker() -> None:
     import scipy.signal  # noqa: F401 - the oscillation metric's filter, 1.3 s to import
 
     from rlv_analysis import campaign_report, criteria  # noqa: F401 - imported to be ready
-    from rlv_sil.direct_engine import load_kernels
+    from rlv_sil.engines.direct import load_kernels
     load_kernels()
 
 
@@ -135,7 +137,6 @@ def _run_task(task: dict) -> dict:
     ``task['engine']`` direct: the run is held in memory and its row computed from it; its
     MCAP is written only where recordings are kept (a failed run is flown again, recorded:
     the engine is deterministic, so it is the same run)."""
-    from rlv_sil.runner import run_scenario
     from rlv_sil.scenario import load_scenario
     run_dir = task['run_dir']
     engine = task.get('engine', 'graph')
@@ -149,12 +150,12 @@ def _run_task(task: dict) -> dict:
         stop = StopFlag(task['stop_event'])
         scenario = load_scenario(scenario_file)
         record = engine == 'graph' or task['keep_recordings'] == 'all'
-        outcome = run_scenario(scenario, run_dir, report=False, on_progress=stop.check,
-                               engine=engine, record=record)
+        outcome = engines.fly_scenario(scenario, run_dir, report=False,
+                                       on_progress=stop.check, engine=engine, record=record)
         if not record and outcome.summary is not None and not _passed(task, outcome):
             _reset_run_dir(run_dir)
-            outcome = run_scenario(scenario, run_dir, report=False, on_progress=stop.check,
-                                   engine=engine, record=True)
+            outcome = engines.fly_scenario(scenario, run_dir, report=False,
+                                           on_progress=stop.check, engine=engine, record=True)
     except Exception as error:  # noqa: BLE001 - no result: an infrastructure failure
         fields['failure'] = f'{type(error).__name__}: {error}'.splitlines()[0]
         return fields

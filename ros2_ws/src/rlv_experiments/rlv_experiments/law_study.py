@@ -13,7 +13,7 @@ same variants the reproduction records): tracking, settling, time in
 saturation and the trajectory of the saturation-degree estimate beta_hat.
 
 Both print a Markdown table (the controller README holds a copy). The closed
-loop is :func:`rlv_sil.direct_engine.simulate` on the reference scenario with the
+loop is :func:`rlv_sil.engines.direct.simulate` on the reference scenario with the
 trajectory coupling (docs/design.md §5).
 """
 
@@ -27,7 +27,7 @@ import numpy as np
 from rlv_analysis.metrics import AXES, CHANNELS, RunSeries, compute_metrics
 from rlv_analysis.reproduction.plan import ADDITIONS_OFF, SATURATION_VARIANTS
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
-from rlv_sil.direct_engine import simulate
+from rlv_sil.engines.direct import simulate
 
 SIGN = {'switching_boundary_s1': 0.0}                  # CABFTSMC with the paper's sign()
 SIGN_BOTH = {'switching_boundary_s1': 0.0, 'switching_boundary_s2': 0.0}   # ABFTSMC

@@ -1,6 +1,6 @@
 """``scripts/repeat.sh``: N consecutive short lockstep runs, each recorded losslessly.
 
-Each run goes through ``runner.run_scenario`` into ``OUT/run_NNN``; a run
+Each run goes through ``rlv_sil.engines`` (the graph engine) into ``OUT/run_NNN``; a run
 passes when it completes and the recording holds exactly what was published
 on every counted topic (``rlv_analysis.run_data.published_and_recorded``).
 Lockstep runs of one scenario must also share one state digest. Prints one
@@ -15,6 +15,9 @@ import json
 import os
 import shutil
 import sys
+
+from rlv_sil import engines
+from rlv_sil import scenario as scenarios
 
 
 def check_run(outcome) -> tuple[bool, str, str | None]:
@@ -37,14 +40,12 @@ def check_run(outcome) -> tuple[bool, str, str | None]:
 
 def repeat(runs: int, duration_s: float, out_dir: str, scenario_name: str = 'case2',
            keep: bool = False, log=print) -> dict:
-    from rlv_sil import scenario as scenarios
-    from rlv_sil.runner import run_scenario
     scenario = scenarios.apply_overrides(scenarios.load_scenario(scenario_name),
                                          duration_s=duration_s, mode='lockstep')
     results, digests = [], set()
     for index in range(runs):
         run_dir = os.path.join(out_dir, f'run_{index:03d}')
-        outcome = run_scenario(scenario, run_dir, report=False)
+        outcome = engines.fly_scenario(scenario, run_dir, report=False)
         passed, verdict, digest = check_run(outcome)
         if digest is not None:
             digests.add(digest)
@@ -75,9 +76,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.runs < 1 or not args.duration > 0:
         parser.error('--runs and --duration must be positive')
-    from rlv_sil.runner import default_run_dir, or_usage_error
-    out_dir = args.out or default_run_dir('repeat')
-    summary = or_usage_error('repeat', lambda: repeat(args.runs, args.duration, out_dir,
+    out_dir = args.out or engines.default_run_dir('repeat')
+    summary = engines.or_usage_error('repeat', lambda: repeat(args.runs, args.duration, out_dir,
                                                       args.scenario, args.keep))
     digests = summary['distinct_state_digests']
     print(f'repeat: {summary["passed"]}/{summary["runs"]} runs of {args.duration:g} s with '

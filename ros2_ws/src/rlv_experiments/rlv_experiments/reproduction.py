@@ -20,7 +20,7 @@ the paper's claims (docs/design.md §8 (Paper claims)) and writes OUT/README.md,
 OUT/results.json and OUT/figures/*.png.
 
 This is the reproduction's driver: it plans (``rlv_analysis.reproduction.plan``), records
-through the SIL runner (``rlv_sil.runner``), and hands the results to the analysis (claims,
+through the SIL engines (``rlv_sil.engines``), and hands the results to the analysis (claims,
 figures, the report in ``rlv_analysis.reproduction``). A run that fails outside the control
 loop (a peer lost, a start-up timeout) is recorded again, up to ``RETRIES`` times; a plant
 validity abort is a result and is kept. With ``--reuse``, a run directory that already
@@ -48,7 +48,9 @@ from rlv_analysis.reproduction.results import RunResult, collect, load_record
 from rlv_analysis.run_data import RunDataError, find_mcap
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rlv_common.params import ConfigurationError
-from rlv_sil.runner import ENGINES
+from rlv_sil import engines
+from rlv_sil import scenario as scenarios
+from rlv_sil.engines import ENGINES
 
 DEFAULT_OUT = 'reproduction'
 RETRIES = 2                       # a run failing outside the control loop is run again
@@ -245,9 +247,7 @@ def run_scenario(base: str, run_dir: str, *, duration_s: float, plant: dict,
                  controller_gains: dict, law_torque_limit_Nm: float | None, log_path: str,
                  preset: str = 'bench', engine: str = 'graph'):
     """One reproduction run: ``base`` with overrides, through the four-process graph or
-    the direct engine (``rlv_sil.runner.ENGINES``)."""
-    from rlv_sil import scenario as scenarios
-    from rlv_sil.runner import run_scenario as run_on_engine
+    the direct engine (``rlv_sil.engines.ENGINES``)."""
     scenario = scenarios.apply_overrides(
         scenarios.load_scenario(base), duration_s=duration_s, plant=plant,
         controller_gains=controller_gains, preset=preset,
@@ -256,8 +256,9 @@ def run_scenario(base: str, run_dir: str, *, duration_s: float, plant: dict,
         def write(line: str) -> None:
             log.write(line + '\n')
             log.flush()
-        outcome = run_on_engine(scenario, run_dir, report=False, log=write, engine=engine,
-                            on_start=lambda domain: write(f'ROS_DOMAIN_ID={domain}'))
+        outcome = engines.fly_scenario(
+            scenario, run_dir, engine=engine, report=False, log=write,
+            on_start=lambda domain: write(f'ROS_DOMAIN_ID={domain}'))
         if outcome.failure:
             write(f'FAILED: {outcome.failure}')
     return outcome

@@ -1,7 +1,7 @@
 """``scripts/robustness.sh``: the robustness margins non-ideal sensors and actuators reveal.
 
 For each law (CABFTSMC, ABFTSMC, BOSMC) on Case 2, through the whole graph
-(``rlv_sil.runner``; ``--engine direct``: the direct engine, the same digests), the edge
+(``rlv_sil.engines``; ``--engine direct``: the direct engine, the same digests), the edge
 of tracking (``scripts/sil.sh``'s verdict: |e| < 0.5 deg after 8 s on every channel) along
 four axes, one non-ideality at a time:
 
@@ -29,6 +29,9 @@ import subprocess
 import sys
 import tempfile
 
+from rlv_sil import engines
+from rlv_sil import scenario as scenarios
+
 LAWS = ('cabftsmc', 'abftsmc', 'bosmc')
 NOISE_BASE = {'attitude_noise_std_deg': 0.05, 'body_rate_noise_std_degps': 0.2}
 NOISE_LEVELS = (0.0, 0.5, 1.0, 2.0, 4.0)
@@ -44,16 +47,14 @@ class Flights:
         self.flown: list[dict] = []
 
     def fly(self, law: str, plant: dict) -> dict:
-        from rlv_sil import scenario as scenarios
-        from rlv_sil.runner import run_scenario
         for done in self.flown:
             if done['law'] == law and done['plant'] == plant:
                 return done
         scenario = scenarios.apply_overrides(scenarios.load_scenario('case2'), controller=law,
                                              duration_s=self.duration_s, plant=plant)
         run_dir = os.path.join(self.work_dir, f'run_{len(self.flown):03d}')
-        outcome = run_scenario(scenario, run_dir, report=False, engine=self.engine,
-                               record=self.engine == 'graph')
+        outcome = engines.fly_scenario(scenario, run_dir, report=False, engine=self.engine,
+                                       record=self.engine == engines.GRAPH)
         metrics = (outcome.summary or {}).get('metrics') or {}
         tracking = metrics.get('tracking', {})
         oscillation = [metrics['torque'][axis].get('steady_oscillation_pp_Nm')

@@ -1,6 +1,6 @@
 """``scripts/soak.sh``: one long lockstep run that must stay flat (docs/reliability.md).
 
-While the graph flies (``runner.run_scenario``), every plant progress report
+While the graph flies (``rlv_sil.engines``, the graph engine), every plant progress report
 (each simulated second) samples: each node's resident memory (``VmRSS`` of
 its process), the recorder's queue depth, the plant's stepping wall time and
 the MCAP file size. The queue depth is the plant's steps ahead of the
@@ -34,6 +34,9 @@ import sys
 import time
 
 import numpy as np
+
+from rlv_sil import engines
+from rlv_sil import scenario as scenarios
 
 RSS_GROWTH_MAX = 0.05
 STEP_TIME_CHANGE_MAX = 0.25
@@ -75,7 +78,7 @@ def rss_kib(pid: int) -> int | None:
 
 
 class Sampler:
-    """Collects one sample per plant progress report (``run_scenario`` hooks)."""
+    """Collects one sample per plant progress report (``rlv_sil.engines.RunOptions`` hooks)."""
 
     def __init__(self, run_dir: str):
         self.run_dir = run_dir
@@ -235,14 +238,12 @@ def soak(minutes: float, rate_hz: float, run_dir: str, scenario_name: str = 'cas
          warmup_s: float = WARMUP_S, log=print) -> dict:
     """Fly the soak into ``run_dir``; return its result (figures, targets, run outcome)."""
     from rlv_analysis.run_data import published_and_recorded
-    from rlv_sil import scenario as scenarios
-    from rlv_sil.runner import run_scenario
     scenario = scenarios.apply_overrides(scenarios.load_scenario(scenario_name),
                                          duration_s=minutes * 60.0, rate_hz=rate_hz)
     sampler = Sampler(run_dir)
-    outcome = run_scenario(scenario, run_dir, report=False, on_nodes=sampler.on_nodes,
-                           on_progress=sampler.on_progress,
-                           log=lambda line: log(f'soak: {line}'))
+    outcome = engines.fly_scenario(scenario, run_dir, report=False, on_nodes=sampler.on_nodes,
+                                   on_progress=sampler.on_progress,
+                                   log=lambda line: log(f'soak: {line}'))
     plant_values = outcome.settings.nodes['plant']
     counters = (outcome.summary or {}).get('plant_counters', {})
     counts = published_and_recorded(run_dir) if outcome.summary else {}
@@ -275,9 +276,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if not args.minutes > 0 or not args.rate > 0:
         parser.error('--minutes and --rate must be positive')
-    from rlv_sil.runner import default_run_dir, or_usage_error
-    run_dir = args.out or default_run_dir('soak')
-    result = or_usage_error('soak', lambda: soak(args.minutes, args.rate, run_dir,
+    run_dir = args.out or engines.default_run_dir('soak')
+    result = engines.or_usage_error('soak', lambda: soak(args.minutes, args.rate, run_dir,
                                                  args.scenario, args.warmup))
     print(f'soak: {args.minutes:g} simulated min at {args.rate:g} Hz in '
           f'{result["run"]["wall_s"]:.0f} s wall -> {run_dir}')

@@ -9,11 +9,11 @@ for the ``sil_run`` fixture and flies a scenario::
         assert run.metrics['channels']['alpha']['max_abs_error_after_8s_deg'] < 0.5
         run.assert_within('golden/case2')          # signal by signal, compare.sh's rule
 
-``engine``: ``direct`` (default: model-in-the-loop, the graph's digest in seconds),
-``in_process`` (the four nodes in the test's own process under an in-process executor)
-or ``processes`` (the four processes ``scripts/sil.sh`` starts). The run directory is the
-test's ``tmp_path``; ``SilRun`` holds the outcome, summary, metrics, series and digest.
-examples/sil_tests/ is a test file to copy.
+``engine`` (``rlv_sil.engines.ENGINES``): ``direct`` (default: model-in-the-loop, the
+graph's digest in seconds), ``in_process`` (the four nodes in the test's own process under
+an in-process executor) or ``graph`` (the four processes ``scripts/sil.sh`` starts). The
+run directory is the test's ``tmp_path``; ``SilRun`` holds the outcome, summary, metrics,
+series and digest. examples/sil_tests/ is a test file to copy.
 """
 
 from __future__ import annotations
@@ -23,13 +23,11 @@ from dataclasses import dataclass
 
 import pytest
 
-FIXTURE_ENGINES = ('direct', 'in_process', 'processes')
-
 
 @dataclass
 class SilRun:
     run_dir: str
-    outcome: object            # rlv_sil.runner.RunOutcome
+    outcome: object            # rlv_sil.outcome.RunOutcome
 
     @property
     def ok(self) -> bool:
@@ -85,19 +83,12 @@ def fly(scenario: str, run_dir: str, *, engine: str = 'direct', report: bool = F
     """Fly ``scenario`` (a shipped name or a YAML file) with ``overrides`` (those of
     ``rlv_sil.scenario.apply_overrides``: controller, guidance, duration_s, rate_hz,
     torque_limit, mode, law_torque_limit, controller_command) into ``run_dir``."""
+    from rlv_sil import engines
     from rlv_sil import scenario as scenarios
-    if engine not in FIXTURE_ENGINES:
-        raise ValueError(f'engine: one of {", ".join(FIXTURE_ENGINES)}, got {engine!r}')
     resolved = scenarios.apply_overrides(scenarios.load_scenario(scenario), plant=plant,
                                          controller_gains=controller_gains, **overrides)
-    if engine == 'in_process':
-        from rlv_sil.composed import fly_in_process
-        outcome = fly_in_process(resolved, run_dir, report=report)
-    else:
-        from rlv_sil.runner import run_scenario
-        outcome = run_scenario(resolved, run_dir, report=report,
-                               engine='direct' if engine == 'direct' else 'graph')
-    return SilRun(run_dir, outcome)
+    return SilRun(run_dir, engines.fly_scenario(resolved, run_dir, engine=engine,
+                                                report=report))
 
 
 @pytest.fixture

@@ -1,7 +1,7 @@
 """``scripts/sil.sh``: run one scenario through the whole graph, as processes (or, with
-``--engine direct``, in the direct engine: ``rlv_sil.direct_engine``).
+``--engine in_process|direct``, on another engine of ``rlv_sil.engines``).
 
-The command line of ``rlv_sil.runner.run_scenario``: options override the
+The command line of ``rlv_sil.engines.run``: options override the
 scenario's values; a live progress line on a terminal, plain lines in a pipe;
 the summary at the end.
 
@@ -26,8 +26,10 @@ from rlv_guidance.command_profile import (
     load_profile,
     resolve_profile_path,
 )
+from rlv_sil import engines
 from rlv_sil import scenario as scenarios
-from rlv_sil.runner import ENGINES, default_run_dir, run_scenario
+from rlv_sil.engines import ENGINES, default_run_dir
+from rlv_sil.engines.processes import START_ORDER
 
 
 def parse_args(argv):
@@ -75,8 +77,9 @@ def parse_args(argv):
                         default=(), help='run these nodes in one process under one executor, '
                                          'the others in their own (e.g. plant,guidance; '
                                          '--composed: all four)')
-    parser.add_argument('--engine', choices=ENGINES, default='graph',
+    parser.add_argument('--engine', choices=ENGINES, default=engines.GRAPH,
                         help='graph (default): the four nodes as processes over ROS topics; '
+                             'in_process: the four nodes in this process under one executor; '
                              'direct: the same plant, stepping rules, guidance and law in one '
                              'Python loop (model-in-the-loop), the same run directory and '
                              'state digest, lockstep only')
@@ -216,13 +219,13 @@ def run(args) -> int:
     run_dir = args.out or default_run_dir(scenario.name)
     progress = Progress()
     live = LiveNotice(run_dir) if scenario.live else None
-    if args.engine == 'direct':
+    if args.engine == engines.DIRECT:
         print(f'sil: scenario {scenario.name} -> {run_dir} (direct engine)', flush=True)
-    outcome = run_scenario(
-        scenario, run_dir, domain_id=args.domain_id, guidance_replay=args.guidance_replay,
-        recorder_params=args.recorder_param, report=not args.no_report, composed=args.composed,
-        one_process=args.one_process,
-        engine=args.engine,
+    outcome = engines.fly_scenario(
+        scenario, run_dir, engine=args.engine, recorder_params=args.recorder_param,
+        domain_id=args.domain_id, guidance_replay=args.guidance_replay,
+        report=not args.no_report,
+        one_process=START_ORDER if args.composed else tuple(args.one_process),
         on_start=lambda domain: print(f'sil: scenario {scenario.name} -> {run_dir} '
                                       f'(ROS_DOMAIN_ID={domain})', flush=True),
         on_progress=progress.update if live is None else live.then(progress.update),

@@ -72,7 +72,7 @@ class Report:
     """Everything the report is written from."""
     argv: list
     quick: bool
-    engine: str            # rlv_sil.runner.ENGINES: how every run was flown
+    engine: str            # rlv_sil.engines.ENGINES: how every run was flown
     out_dir: str
     work_dir: str
     results: list          # RunResult, in the order they were recorded

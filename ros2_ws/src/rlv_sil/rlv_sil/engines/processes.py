@@ -1,41 +1,42 @@
-"""The runner's Python API: one scenario through the whole graph, as processes.
+"""The graph engine: one run as the node processes ``ros2 run`` would start.
 
-Starts recorder, controller, guidance and plant as separate processes (the
-executables ``ros2 run`` would start) - or, with ``composed=True``, all four
-nodes in one process under one executor (the ``composed`` executable of
-``rlv_sil.composed``; same topics, same recorded file) - waits for the plant to finish the
-scenario, stops every process it started (SIGINT, then SIGTERM, then SIGKILL
-after grace periods), then summarises the recording. ``scripts/sil.sh`` (the
-``sil`` executable, ``rlv_sil.sil_command``) and the reproduction call
-``run_scenario``. What the nodes report comes from their status files
-(``rlv_common.status_file``), never from their log text.
+Starts recorder, controller, guidance and plant as separate processes - or some or all of
+them in one process (``one_process``; all four: the ``composed`` executable of
+``rlv_sil.composed``, same topics, same recorded file) - waits for the plant to finish the
+scenario, stops every process it started (SIGINT, then SIGTERM, then SIGKILL after grace
+periods), then summarises the recording. What the nodes report comes from their status
+files (``rlv_common.status_file``), never from their log text. Reached through
+``rlv_sil.engines.run(settings, run_dir, engine='graph')``.
 """
 
 from __future__ import annotations
 
-import datetime
 import os
 import selectors
 import shutil
 import signal
 import subprocess
-import sys
 import time
-from dataclasses import dataclass
 
-from rlv_analysis.run_layout import bag_directory
 from rlv_common import status_file
 from rlv_common.domain import DomainUnavailable, acquire_domain_id
-from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
-from rlv_common.files import write_atomic
 from rlv_common.linux_workarounds import die_with_parent
 from rlv_common.params import ConfigurationError
 from rlv_common.protocol import RUN_ABORTED, RUN_FINISHED, RUN_INTERRUPTED, STACK_DUMP_SIGNAL
 from rlv_common.resolve import ExecutableNotFound, executable_path
 from rlv_common.run_settings import RunSettings
 from rlv_sil import external_controller
-from rlv_sil import scenario as scenarios
-from rlv_sil.scenario import GRAPH_ROLES
+from rlv_sil.engines.options import RunOptions
+from rlv_sil.engines.recorded import summarise_recording
+from rlv_sil.outcome import (
+    FAILURE_INFRASTRUCTURE,
+    FAILURE_RUN,
+    RunOutcome,
+    conclude,
+    describe_exit,
+    plant_failure_kind,
+)
+from rlv_sil.scenario import GRAPH_ROLES, write_parameter_files
 
 EXECUTABLES = {
     'recorder': ('rlv_recording', 'recorder'),
@@ -59,26 +60,6 @@ RELEASE_GRACE_S = 30.0
 PLANT_STALL_S = 30.0
 FIRST_HEARTBEAT_S = 60.0    # from the launch: imports and node construction come first
 STACK_DUMP_WAIT_S = 1.0
-
-
-# Whose failure it is: the run's (the plant ended it - a diverging state, a bad torque, a
-# crashed law: a result about the controller) or the bench's (recorder, start-up, a node
-# killed from outside: the run says nothing about the controller, a retry may give one).
-FAILURE_RUN, FAILURE_INFRASTRUCTURE = 'run', 'infrastructure'
-# The four processes over ROS topics, or the direct engine (rlv_sil.direct_engine).
-ENGINES = ('graph', 'direct')
-
-
-@dataclass
-class RunOutcome:
-    exit_code: int                 # EXIT_OK, EXIT_FAILED or EXIT_INTERRUPTED
-    failure: str | None            # one-line reason when the run failed
-    run_dir: str
-    wall_s: float
-    summary: dict | None           # what summary.json holds (None: nothing recorded)
-    failure_kind: str | None = None    # FAILURE_RUN or FAILURE_INFRASTRUCTURE when failed
-    series: object = None          # the recorded RunSeries the summary was computed from
-    settings: RunSettings | None = None   # what every node was started with
 
 
 class NodeProcess:
@@ -148,14 +129,6 @@ def last_log_line(path: str, limit_bytes: int = 4096) -> str:
         return ''
     return next((line.strip() for line in reversed(lines) if line.strip()), '')[:300]
 
-
-def describe_exit(code: int) -> str:
-    if code is not None and code < 0:
-        try:
-            return f'killed by {signal.Signals(-code).name}'
-        except ValueError:
-            return f'killed by signal {-code}'
-    return f'exit code {code}'
 
 
 class StallWatch:
@@ -296,31 +269,6 @@ def run_ended(plant_status: dict) -> bool:
     return plant_status.get('state') in (RUN_FINISHED, RUN_ABORTED, RUN_INTERRUPTED)
 
 
-def plant_failure_kind(exit_code: int, status: dict) -> str:
-    """A plant that ended the run itself gave a result, unless the recorder was the peer
-    it lost, the graph never started, or something outside killed it."""
-    if exit_code < 0 or status.get('lost_peer') == 'recorder' or str(
-            status.get('message', '')).startswith(('start-up', 'configuration error')):
-        return FAILURE_INFRASTRUCTURE
-    return FAILURE_RUN
-
-
-def recorder_overrides(assignments) -> dict:
-    """``--recorder-param NAME:=VALUE`` options as parameter values (YAML scalars, as ROS
-    reads ``-p``); resolve_run validates them with the rest of the run."""
-    import yaml
-    values = {}
-    for assignment in assignments:
-        name, separator, text = assignment.partition(':=')
-        if not separator or not name:
-            raise ConfigurationError(f'--recorder-param needs NAME:=VALUE, got {assignment!r}')
-        try:
-            values[name] = yaml.safe_load(text) if text else ''
-        except yaml.YAMLError:
-            values[name] = text
-    return values
-
-
 def node_commands(param_files: dict, guidance_replay: str | None,
                   controller_command: str = '') -> dict[str, list[str]]:
     commands = {}
@@ -365,9 +313,9 @@ def composed_command(param_files: dict, guidance_replay: str | None,
     return command
 
 
-def process_group(composed: bool, one_process=()) -> tuple[str, ...]:
+def process_group(one_process=()) -> tuple[str, ...]:
     """The roles that share one process (none: every node its own), in start order."""
-    roles = START_ORDER if composed else tuple(one_process)
+    roles = tuple(one_process)
     unknown = sorted(set(roles) - set(START_ORDER))
     if unknown:
         raise ConfigurationError(f'--one-process: unknown role(s) {unknown}; roles: '
@@ -376,134 +324,40 @@ def process_group(composed: bool, one_process=()) -> tuple[str, ...]:
     return group if len(group) > 1 else ()
 
 
-def summarise_run(run_dir: str, settings: RunSettings, wall_s: float,
-                  launch_time_ns: int | None = None) -> tuple[dict, object]:
-    """(what summary.json holds, the recorded RunSeries), from one pass over the file."""
-    # Imported here: reading MCAP pulls in rclpy's serialisation, not needed before.
-    from rlv_analysis import run_summary
-    from rlv_analysis.run_data import iter_raw_messages, load_series
-    from rlv_common import contract
-    series, statuses = load_series(run_dir)
-    startup_s = None
-    if launch_time_ns is not None:
-        # Publish time is the plant's wall clock at the first /clock (log time is sim time).
-        for _, first_clock in iter_raw_messages(run_dir, [contract.CLOCK.name]):
-            startup_s = (first_clock.publish_time - launch_time_ns) * 1e-9
-            break
-    timing = run_timing(statuses, wall_s, startup_s)
-    return run_summary.summarise(run_dir, settings, series, statuses, timing), series
 
-
-def run_timing(statuses: list, wall_s: float, startup_s: float | None = None) -> dict:
-    """summary.json's timing: wall, start-up (the plant's own figure unless measured from
-    the launch), stepping, real-time factors, from the plant's final status."""
-    from rlv_analysis import run_summary
-    _, values = run_summary.status_values(statuses)
-    stepping_s = float(values.get('stepping_wall_s', 'nan'))
-    if startup_s is None:
-        startup_s = float(values.get('startup_wall_s', 'nan'))
-    sim_s = float(values.get('sim_time_s', 'nan'))
-    return {'wall_s': wall_s, 'startup_s': startup_s, 'stepping_s': stepping_s,
-            'rtf_stepping': sim_s / stepping_s if stepping_s > 0 else float('nan'),
-            'rtf_wall': sim_s / wall_s if wall_s > 0 else float('nan')}
-
-
-def default_run_dir(name: str) -> str:
-    """``runs/<name>-<UTC timestamp>``: where a run goes without ``--out``."""
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-    return os.path.join('runs', f'{name}-{stamp}')
-
-
-def or_usage_error(prog: str, call):
-    """``call()``; a ConfigurationError exits with ``prog: error: ...`` and EXIT_USAGE."""
-    try:
-        return call()
-    except ConfigurationError as error:
-        print(f'{prog}: error: {error}', file=sys.stderr)
-        raise SystemExit(EXIT_USAGE) from None
-
-
-def _write(path: str, write, log) -> None:
-    """``write()`` a run's own file; a full disk costs that file, not the verdict."""
-    try:
-        write()
-    except OSError as error:
-        log(f'warning: cannot write {path}: {error.strerror or error}')
-
-
-def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto',
-                 guidance_replay: str | None = None, recorder_params=(), report: bool = True,
-                 composed: bool = False, on_start=None, on_nodes=None, on_progress=None,
-                 on_summary=None, log=None, engine: str = 'graph',
-                 record: bool = True, one_process=()) -> RunOutcome:
-    """Fly ``scenario`` through the four-process graph (``composed``: one process;
-    ``one_process``: these roles in one process, the others in their own) into ``run_dir``.
-
-    ``on_start(domain_id)`` runs once the graph is about to start,
-    ``on_nodes({role: pid})`` once every node process is started (the soak
-    samples them), ``on_progress(plant_status)`` while it steps, ``on_summary(summary)`` once
-    summary.json is written (before the report); ``log(line)`` receives the
-    runner's own remarks (default: discarded). Raises ConfigurationError for
-    a bad scenario or set-up (nothing started then); KeyboardInterrupt stops
-    the graph cleanly and returns EXIT_INTERRUPTED.
-    """
-    if engine not in ENGINES:
-        raise ConfigurationError(f'engine: one of {", ".join(ENGINES)}, got {engine!r}')
-    if engine == 'direct':
-        from rlv_sil.direct_engine import run_direct
-        return run_direct(scenario, run_dir, record=record, report=report,
-                          guidance_replay=guidance_replay, recorder_params=recorder_params,
-                          composed=composed or bool(one_process), on_progress=on_progress,
-                          on_summary=on_summary,
-                          log=log)
-    log = log or (lambda line: None)
-    if os.path.exists(bag_directory(run_dir)):
-        raise ConfigurationError(f'{run_dir} already holds a run; choose another output')
-    # Resolved and validated before anything is made: a bad value leaves nothing behind.
-    settings = scenarios.resolve_run(scenario, run_dir, GRAPH_ROLES,
-                                     recorder_overrides(recorder_params))
+def run(settings: RunSettings, run_dir: str, options: RunOptions) -> RunOutcome:
+    """Fly resolved ``settings`` through the node processes into ``run_dir``.
+    KeyboardInterrupt stops the graph cleanly and returns EXIT_INTERRUPTED."""
+    log = options.log
+    group = process_group(options.one_process)
     status_dir = os.path.join(run_dir, 'status')
     os.makedirs(os.path.join(run_dir, 'logs'), exist_ok=True)
     os.makedirs(status_dir, exist_ok=True)
     settings.write(run_dir)
-    param_files = scenarios.write_parameter_files(settings, run_dir)
-    group = process_group(composed, one_process)
-    commands = node_commands(param_files, guidance_replay, settings.controller_command)
+    param_files = write_parameter_files(settings, run_dir)
+    commands = node_commands(param_files, options.guidance_replay, settings.controller_command)
     if group:
-        commands[group[0]] = composed_command(param_files, guidance_replay,
+        commands[group[0]] = composed_command(param_files, options.guidance_replay,
                                               settings.controller_command, group)
     try:
-        domain, domain_lock = acquire_domain_id(domain_id)
+        domain, domain_lock = acquire_domain_id(options.domain_id)
     except DomainUnavailable as error:
         raise ConfigurationError(str(error)) from None
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1', **{status_file.STATUS_DIR_ENV: os.path.abspath(status_dir)})
-    if on_start is not None:
-        on_start(domain)
+    if options.on_start is not None:
+        options.on_start(domain)
     started_wall = time.monotonic()
     launch_time_ns = time.time_ns()
     processes: dict[str, NodeProcess] = {}
     interrupted = False
     try:
-        if group:
-            # One process stands for the roles of its group: supervise() asks it about each.
-            shared = NodeProcess('plant' if 'plant' in group else group[0], commands[group[0]],
-                                 env, os.path.join(run_dir, 'logs', 'composed.log' if composed
-                                                   else f'{"+".join(group)}.log'),
-                                 status_dir, keep_fds=(domain_lock.fileno(),))
-            processes = {role: shared for role in group}
-        for role in (role for role in START_ORDER if role not in group):
-            nice = settings.nodes.get(role, {}).get('niceness', 0)
-            external = role == 'controller' and settings.external_controller
-            processes[role] = NodeProcess(role, commands[role], env,
-                                          os.path.join(run_dir, 'logs', f'{role}.log'),
-                                          status_dir, keep_fds=(domain_lock.fileno(),),
-                                          niceness=nice, popen=external_controller.RusagePopen
-                                          if external else subprocess.Popen)
-        if on_nodes is not None:
-            on_nodes({role: node.process.pid for role, node in processes.items()})
+        processes = start_processes(settings, commands, group, env, run_dir, status_dir,
+                                    domain_lock.fileno())
+        if options.on_nodes is not None:
+            options.on_nodes({role: node.process.pid for role, node in processes.items()})
         failure, kind = supervise(processes, settings.nodes['plant']['peer_loss_policy'],
-                                  on_progress)
+                                  options.on_progress)
     except KeyboardInterrupt:
         interrupted = True
         failure, kind = 'interrupted by Ctrl-C (or SIGTERM)', None
@@ -516,44 +370,29 @@ def run_scenario(scenario: scenarios.Scenario, run_dir: str, *, domain_id='auto'
             external_controller.write_status(status_dir, processes['controller'].process,
                                              settings.controller_command)
     wall_s = time.monotonic() - started_wall
-    summary = series = None
-    if os.path.isdir(bag_directory(run_dir)):
-        try:
-            summary, series = summarise_run(run_dir, settings, wall_s, launch_time_ns)
-        except Exception as error:  # noqa: BLE001 - the run's verdict must still be given
-            if failure is None:
-                failure = f'cannot summarise the recording: {error}'
-                kind = FAILURE_INFRASTRUCTURE
-    elif failure is None:
-        failure, kind = 'nothing recorded', FAILURE_INFRASTRUCTURE
+    failure, kind, summary, series = summarise_recording(run_dir, settings, wall_s, failure,
+                                                         kind, launch_time_ns)
     return conclude(run_dir, settings, failure, kind, interrupted, wall_s, summary, series,
-                    report=report, on_summary=on_summary, log=log)
+                    report=options.report, on_summary=options.on_summary, log=log)
 
 
-def conclude(run_dir: str, settings: RunSettings, failure: str | None, kind: str | None,
-             interrupted: bool, wall_s: float, summary: dict | None, series, *,
-             report: bool, on_summary=None, log=lambda line: None) -> RunOutcome:
-    """The end of every run, whichever engine flew it: the verdict into summary.json,
-    ``on_summary``, the report, FAILED beside the data of a failed run."""
-    if summary is not None:
-        summary['result'] = 'ok' if failure is None else f'failed: {failure}'
-        summary['failure_kind'] = kind
-        from rlv_analysis import run_summary
-        _write(os.path.join(run_dir, run_summary.SUMMARY_FILE),
-               lambda: run_summary.write(run_dir, summary), log)
-        if on_summary is not None:
-            on_summary(summary)
-        if report:
-            try:
-                from rlv_analysis.report import write_report
-                write_report(run_dir)
-                log(f'report {os.path.join(run_dir, "report.md")}')
-            except Exception as error:  # noqa: BLE001 - a report problem must not hide the verdict
-                log(f'warning: no report: {error}')
-    if failure is not None:
-        # A failed run never looks like a success: the reason sits beside the data.
-        _write(os.path.join(run_dir, 'FAILED'),
-               lambda: write_atomic(os.path.join(run_dir, 'FAILED'), failure + '\n'), log)
-    exit_code = (EXIT_OK if failure is None else EXIT_INTERRUPTED if interrupted
-                 else EXIT_FAILED)
-    return RunOutcome(exit_code, failure, run_dir, wall_s, summary, kind, series, settings)
+def start_processes(settings: RunSettings, commands: dict, group: tuple, env: dict,
+                    run_dir: str, status_dir: str, lock_fd: int) -> dict[str, NodeProcess]:
+    """Every node's process, in start order; one process stands for the roles of
+    ``group`` (supervise() asks it about each)."""
+    processes: dict[str, NodeProcess] = {}
+    if group:
+        log_name = ('composed.log' if group == START_ORDER else f'{"+".join(group)}.log')
+        shared = NodeProcess('plant' if 'plant' in group else group[0], commands[group[0]],
+                             env, os.path.join(run_dir, 'logs', log_name), status_dir,
+                             keep_fds=(lock_fd,))
+        processes = {role: shared for role in group}
+    for role in (role for role in START_ORDER if role not in group):
+        nice = settings.nodes.get(role, {}).get('niceness', 0)
+        external = role == 'controller' and settings.external_controller
+        processes[role] = NodeProcess(role, commands[role], env,
+                                      os.path.join(run_dir, 'logs', f'{role}.log'),
+                                      status_dir, keep_fds=(lock_fd,), niceness=nice,
+                                      popen=external_controller.RusagePopen
+                                      if external else subprocess.Popen)
+    return processes

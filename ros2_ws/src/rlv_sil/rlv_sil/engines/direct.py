@@ -13,28 +13,46 @@ metrics and the digest are computed from, the message counts) and, with ``record
 MCAP written by the recorder's ``BagWriter``, so reports, compare and Foxglove read a direct
 run as they read a graph run. What cannot be identical is refused with one line: realtime
 mode (wall-clock deadlines), an external controller process, ``--composed``, a guidance
-replayed from a bag.
+replayed from a bag. Reached through ``rlv_sil.engines.run(settings, run_dir,
+engine='direct')``; ``fly`` and ``simulate`` are its in-memory loops (law studies).
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 import time
 
 import numpy as np
+from rlv_recording.bag_format import offered_qos_map
+from rlv_recording.bag_writer import DEFAULT_CHUNK_SIZE_BYTES, BagWriter
+from rlv_recording.message_definitions import type_description_hash
 
+from rlv_analysis import run_summary
+from rlv_analysis.run_data import RunDataError, series_from
 from rlv_common import contract, status_file
 from rlv_common.exit_codes import EXIT_INTERRUPTED, EXIT_OK
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.params import ConfigurationError, validate_values
 from rlv_common.run_settings import RunSettings
-from rlv_controller.laws import law_class, make_law
+from rlv_controller.laws import law_class, law_names, make_law
 from rlv_controller.laws.kernel_law import KernelLaw
 from rlv_controller.laws.law_kernel import OUTPUTS as KERNEL_OUTPUTS
 from rlv_guidance.command_profile import ProfileError, load_profile, resolve_profile_path
 from rlv_plant.plant_model import InvalidStateError
 from rlv_plant.plant_parameters import build_plant_model
 from rlv_plant.stepper import ERROR, OK, LockstepStepper, StepperConfig, format_value
+from rlv_sil import scenario as scenarios
+from rlv_sil.engines.options import RunOptions
+from rlv_sil.outcome import (
+    FAILURE_INFRASTRUCTURE,
+    RunOutcome,
+    conclude,
+    describe_exit,
+    plant_failure_kind,
+    run_timing,
+)
+from rlv_sil.scenario import write_parameter_files
 
 ENGINE_LOG = 'direct.log'
 # (diagnostic, its offset in a kernel law's flat output)
@@ -46,10 +64,6 @@ def load_kernels() -> None:
     """Make a process ready to fly: load the compiled kernels (numba's disk cache, at their
     first call) and the analysis modules, by flying a 0.1 s reference run in memory. A
     campaign worker's first run would otherwise pay it (about 3 s)."""
-    import tempfile
-
-    from rlv_controller.laws import law_names
-    from rlv_sil import scenario as scenarios
     for name in law_names():
         law = law_class(name)
         if issubclass(law, KernelLaw):
@@ -57,24 +71,26 @@ def load_kernels() -> None:
                 (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     reference = scenarios.apply_overrides(scenarios.load_scenario('case2'), duration_s=0.1)
     with tempfile.TemporaryDirectory(prefix='rlv_direct_') as work:
-        run_direct(reference, os.path.join(work, 'run'), record=False, report=False)
+        run_dir = os.path.join(work, 'run')
+        run(scenarios.resolve_run(reference, run_dir), run_dir,
+            RunOptions(record=False, report=False))
 
 
-def refusal(scenario, *, composed: bool = False, guidance_replay: str | None = None
-            ) -> str | None:
-    """Why ``scenario`` cannot fly identically in the direct engine (None: it can)."""
-    if scenario.mode != 'lockstep':
-        return (f"mode '{scenario.mode}' paces the steps by the wall clock (deadlines, missed "
+def refusal(settings: RunSettings, options: RunOptions | None = None) -> str | None:
+    """Why ``settings`` cannot fly identically in the direct engine (None: it can)."""
+    options = options or RunOptions()
+    if settings.mode != 'lockstep':
+        return (f"mode '{settings.mode}' paces the steps by the wall clock (deadlines, missed "
                 f"steps): only lockstep runs are identical in the direct engine")
-    if scenario.controller_command:
+    if settings.controller_command:
         return ('an external controller (controller_command) is its own process: it flies '
                 'in the graph only')
-    if scenario.live:
+    if settings.nodes[contract.RECORDER].get('live'):
         return ('the live view (--live) is served by the recorder node of the graph; the direct '
                 'engine flies faster than anyone watches')
-    if composed:
+    if options.one_process:
         return '--composed is a way to run the graph; the direct engine has no graph'
-    if guidance_replay:
+    if options.guidance_replay:
         return '--guidance-replay replays bag messages into the graph; the direct engine ' \
                'replays the profile itself'
     return None
@@ -348,9 +364,6 @@ def fly(settings: RunSettings, bag_dir: str | None = None, log=None, on_progress
     KeyboardInterrupt from ``on_progress`` interrupts the run (the bag is still closed)."""
     bag = None
     if bag_dir is not None:
-        from rlv_recording.bag_format import offered_qos_map
-        from rlv_recording.bag_writer import DEFAULT_CHUNK_SIZE_BYTES, BagWriter
-        from rlv_recording.message_definitions import type_description_hash
         qos_by_name = {topic.name: topic.qos for topic in contract.RECORDED_TOPICS}
         bag = BagWriter(bag_dir, lambda name, type_name: (
             [offered_qos_map(qos_by_name[name])], type_description_hash(type_name)),
@@ -371,37 +384,25 @@ def fly(settings: RunSettings, bag_dir: str | None = None, log=None, on_progress
     return code, failure, recording
 
 
-def run_direct(scenario, run_dir: str, *, record: bool = True, report: bool = True,
-               guidance_replay: str | None = None, recorder_params=(), composed: bool = False,
-               on_progress=None, on_summary=None, log=None):
-    """``rlv_sil.runner.run_scenario`` in the direct engine: the same run directory
-    (settings.json, params/, summary.json with the same metrics and digest, the MCAP of
-    the recorder's writer, logs/direct.log) and the same ``RunOutcome``. ``record`` False
-    keeps the recording in memory (no MCAP, no report): the summary and the series are
-    computed from it by the same code. ConfigurationError for what the engine refuses."""
-    from rlv_analysis import run_summary
-    from rlv_analysis.run_data import RunDataError, series_from
-    from rlv_analysis.run_layout import bag_directory
-    from rlv_sil import runner
-    from rlv_sil import scenario as scenarios
-    log = log or (lambda line: None)
-    reason = refusal(scenario, composed=composed, guidance_replay=guidance_replay)
+def run(settings: RunSettings, run_dir: str, options: RunOptions) -> RunOutcome:
+    """A run of resolved ``settings`` in the direct engine: the same run directory as the
+    graph's (settings.json, params/, summary.json with the same metrics and digest, the
+    MCAP of the recorder's writer, logs/direct.log) and the same ``RunOutcome``.
+    ``options.record`` False keeps the recording in memory (no MCAP, no report): the
+    summary and the series are computed from it by the same code. ConfigurationError for
+    what the engine refuses."""
+    reason = refusal(settings, options)
     if reason is not None:
         raise ConfigurationError(f'--engine direct: {reason}')
-    bag_dir = bag_directory(run_dir)
-    if os.path.exists(bag_dir) or os.path.exists(os.path.join(run_dir, 'summary.json')):
-        raise ConfigurationError(f'{run_dir} already holds a run; choose another output')
-    settings = scenarios.resolve_run(scenario, run_dir, scenarios.GRAPH_ROLES,
-                                     runner.recorder_overrides(recorder_params))
     os.makedirs(os.path.join(run_dir, 'logs'), exist_ok=True)
     settings.write(run_dir)
-    scenarios.write_parameter_files(settings, run_dir)
+    write_parameter_files(settings, run_dir)
     recorder = settings.nodes[contract.RECORDER]
     started = time.monotonic()
     with open(os.path.join(run_dir, 'logs', ENGINE_LOG), 'w', encoding='utf-8') as engine_log:
         code, failure, recording = fly(
-            settings, recorder['output_dir'] if record else None,
-            lambda line: print(line, file=engine_log), on_progress,
+            settings, recorder['output_dir'] if options.record else None,
+            lambda line: print(line, file=engine_log), options.on_progress,
             recorder['compression'], recorder['chunk_size_bytes'])
     wall_s = time.monotonic() - started
     for role, values in recording.effective.items():
@@ -409,21 +410,21 @@ def run_direct(scenario, run_dir: str, *, record: bool = True, report: bool = Tr
                               **{status_file.EFFECTIVE_PARAMETERS: values})
     kind = None
     if failure is not None:
-        failure = f'plant exited with {runner.describe_exit(code)}: {failure}'
-        kind = runner.plant_failure_kind(code, {'message': recording.statuses[-1].message})
+        failure = f'plant exited with {describe_exit(code)}: {failure}'
+        kind = plant_failure_kind(code, {'message': recording.statuses[-1].message})
     summary = series = None
     try:
         series = series_from(recording.stamped, run_dir)
         summary = run_summary.summarise(run_dir, settings, series, recording.statuses,
-                                        runner.run_timing(recording.statuses, wall_s),
+                                        run_timing(recording.statuses, wall_s),
                                         engine='direct',
-                                        recorded=None if record else recording.counts)
+                                        recorded=None if options.record else recording.counts)
     except RunDataError as error:
         if failure is None:
-            failure, kind = f'cannot summarise the run: {error}', runner.FAILURE_INFRASTRUCTURE
-    return runner.conclude(run_dir, settings, failure, kind, code == EXIT_INTERRUPTED, wall_s,
-                           summary, series, report=report and record, on_summary=on_summary,
-                           log=log)
+            failure, kind = f'cannot summarise the run: {error}', FAILURE_INFRASTRUCTURE
+    return conclude(run_dir, settings, failure, kind, code == EXIT_INTERRUPTED, wall_s,
+                    summary, series, report=options.report and options.record,
+                    on_summary=options.on_summary, log=options.log)
 
 
 def simulate(law_name: str, limit_Nm: float | None = None, period_s: float = 0.01,
@@ -438,7 +439,6 @@ def simulate(law_name: str, limit_Nm: float | None = None, period_s: float = 0.0
     ``translational`` overrides the coupling alone. ``profile``: a ``GuidanceProfile`` in
     place of the reference one. Returns the time histories (the true state), the law's
     diagnostics and ``completed`` (False: the run ended early, e.g. an invalid state)."""
-    from rlv_sil import scenario as scenarios
     params = dict(params or {})
     plant: dict = {}
     if nominal:
@@ -457,7 +457,6 @@ def simulate(law_name: str, limit_Nm: float | None = None, period_s: float = 0.0
         law_torque_limit=law_bound, plant=plant, controller_gains=params)
     settings = scenarios.resolve_run(scenario, '', scenarios.GRAPH_ROLES)
     code, _, recording = fly(settings, profile=profile)
-    from rlv_analysis.run_data import series_from
     series = series_from(recording.stamped, f'{law_name} closed loop')
     stamps = sorted(recording.stamped[contract.APPLIED_TORQUE.name])[:series.time_s.size]
     return {'t': series.time_s, 'attitude': series.attitude_rad,
