@@ -23,6 +23,13 @@ import math
 
 import numpy as np
 
+from rlv_common.reference_vehicle import NOMINAL_INERTIA_KGM2
+
+
+def nominal_inertia_matrix() -> np.ndarray:
+    """The reference vehicle's J0 as a 3x3 array (kg m^2), a fresh copy each call."""
+    return np.array(NOMINAL_INERTIA_KGM2, dtype=float).reshape(3, 3)
+
 
 def kinematics_matrix(alpha_rad: float, beta_rad: float) -> np.ndarray:
     """Matrix R mapping body rates (rad/s) to [alpha, beta, sigma] rates."""

@@ -22,7 +22,14 @@ for _package in ('rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller', 'r
     except ImportError:
         sys.path.insert(0, str(_SRC / _package))
 
-from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix  # noqa: E402
+from law_relations import (  # noqa: E402
+    fast_terminal_reaching_time,
+    second_order_response,
+    terminal_attractor,
+)
+from rotational import nominal_inertia_matrix  # noqa: E402
+
+from rlv_common.reference_vehicle import TORQUE_LIMIT_NM  # noqa: E402
 from rlv_controller.laws import (  # noqa: E402
     DEFAULT_LAW,
     LAWS,
@@ -31,11 +38,7 @@ from rlv_controller.laws import (  # noqa: E402
     make_law,
     validate_params,
 )
-from rlv_controller.laws.base import (  # noqa: E402
-    REQUIRED_DIAGNOSTICS,
-    fast_terminal_reaching_time,
-    terminal_attractor,
-)
+from rlv_controller.laws.base import REQUIRED_DIAGNOSTICS  # noqa: E402
 from rlv_controller.laws.filters import LevantDifferentiator, SecondOrderFilter  # noqa: E402
 from rlv_guidance.command_profile import transitions_profile  # noqa: E402
 from rlv_sil.direct_engine import simulate  # noqa: E402
@@ -254,7 +257,7 @@ def test_command_filter_tracks_sinusoid_with_second_order_gain_and_phase():
     basis = np.column_stack((np.sin(w * t_out[fit]), np.cos(w * t_out[fit])))
     (a, b), *_ = np.linalg.lstsq(basis, x1[fit], rcond=None)
     gain, phase = math.hypot(a, b), math.atan2(b, a)
-    expected = flt.frequency_response(w) * np.exp(-1j * w * period / 2.0)
+    expected = second_order_response(wf, zeta, w) * np.exp(-1j * w * period / 2.0)
     assert abs(gain - abs(expected)) < 0.005 * abs(expected)
     assert abs(phase - np.angle(expected)) < 0.005
     assert phase < -0.5          # a real lag (about -0.66 rad here), not a pass-through

@@ -23,8 +23,10 @@ import math
 
 import numpy as np
 import pytest
+from law_relations import sig
+from rotational import nominal_inertia_matrix
 
-from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix
+from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 from rlv_controller.laws import law_class, make_law
 
 T = 0.01                 # control period (s)
@@ -46,10 +48,6 @@ OVERRIDES = {
     'cabftsmc': {'rho1_initial': 0.01, 'rho3_initial': 0.01, 'inv_theta_initial': 1.2},
     'bosmc': {},
 }
-
-
-def sig(x, exponent):
-    return np.abs(x) ** exponent * np.sign(x)
 
 
 def kinematics(alpha, beta):

@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 import pytest
+from rotational import nominal_inertia_matrix
 
-from rlv_common.reference_vehicle import nominal_inertia_matrix
 from rlv_controller.laws import law_class, make_law
 
 pytestmark = pytest.mark.unit     # no ROS graph

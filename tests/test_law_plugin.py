@@ -13,8 +13,8 @@ import textwrap
 
 import numpy as np
 import pytest
+from rotational import nominal_inertia_matrix
 
-from rlv_common.reference_vehicle import nominal_inertia_matrix
 from rlv_controller import laws
 
 PD_LAW = '''

@@ -6,9 +6,14 @@ import math
 
 import numpy as np
 import pytest
-from rotational import angular_momentum_norm, kinematics_matrix, rotational_energy_J
+from rotational import (
+    angular_momentum_norm,
+    kinematics_matrix,
+    nominal_inertia_matrix,
+    rotational_energy_J,
+)
 
-from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix
+from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 from rlv_plant.injections import (
     ReferenceSinusoidDisturbance,
     StepDisturbance,

@@ -29,8 +29,8 @@ from frames import (
     rot_z,
     velocity_frame_from_ned,
 )
+from rotational import nominal_inertia_matrix
 
-from rlv_common.reference_vehicle import nominal_inertia_matrix
 from rlv_plant import six_dof
 from rlv_plant.integrators import rk4_step
 from rlv_plant.six_dof import SixDofModel, VehicleProperties

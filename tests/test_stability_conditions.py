@@ -9,10 +9,10 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from rotational import nominal_inertia_matrix
 from scipy import signal
 
 from rlv_analysis.reproduction import conditions
-from rlv_common.reference_vehicle import nominal_inertia_matrix
 
 pytestmark = pytest.mark.unit
 J0 = nominal_inertia_matrix()

@@ -28,11 +28,6 @@ REFERENCE_CHORD_M = 24.38             # winged-cone reference length; only for t
 TORQUE_LIMIT_NM = 3.0e5
 
 
-def nominal_inertia_matrix():
-    """J0 as a 3x3 numpy array."""
-    import numpy as np
-    return np.array(NOMINAL_INERTIA_KGM2, dtype=float).reshape(3, 3)
-
 # The reference run (docs/design.md, "Reference scenario"): every node's default control
 # rate and run length (the plant, the guidance and the controller must agree on them).
 CONTROL_RATE_HZ = 100.0

@@ -50,10 +50,6 @@ def added(a: Matrix, b: Matrix) -> Matrix:
     return [[x + y for x, y in zip(row_a, row_b)] for row_a, row_b in zip(a, b)]
 
 
-def transposed(a: Matrix) -> Matrix:
-    return [list(column) for column in zip(*a)]
-
-
 def inverse3(m: Matrix) -> Matrix:
     """The inverse of a 3x3 matrix by its adjugate (ValueError when singular)."""
     (a, b, c), (d, e, f), (g, h, i) = m

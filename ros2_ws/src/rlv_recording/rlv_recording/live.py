@@ -17,7 +17,6 @@ from __future__ import annotations
 
 LIVE_HOST = '127.0.0.1'
 DEFAULT_LIVE_PORT = 8765            # foxglove_bridge's default
-SUBPROTOCOL = 'foxglove.sdk.v1'
 DRAIN_S = 0.5
 
 

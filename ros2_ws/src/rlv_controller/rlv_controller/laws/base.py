@@ -92,28 +92,6 @@ def kinematics_matrix_inverse(alpha_rad: float, beta_rad: float) -> np.ndarray:
                      [0.0, -ca, sa * cb]])
 
 
-def sig(x: np.ndarray, exponent: float) -> np.ndarray:
-    """sig(x)^a = |x|^a sign(x), elementwise."""
-    return np.abs(x) ** exponent * np.sign(x)
-
-
-def terminal_attractor(error: np.ndarray, linear_gain: np.ndarray, terminal_gain: np.ndarray,
-                       exponent: float) -> np.ndarray:
-    """Right-hand side of the fast terminal manifold: -(l1 e + l2 sig(e)^a)."""
-    return -(linear_gain * error + terminal_gain * sig(error, exponent))
-
-
-def fast_terminal_reaching_time(error0: float, linear_gain: float, terminal_gain: float,
-                                q: int, p: int) -> float:
-    """Exact time for e' = -l1 e - l2 sig(e)^(q/p) to reach 0 from ``error0`` (s).
-
-    T = p / (l1 (p - q)) * ln((l1 |e0|^((p-q)/p) + l2) / l2).
-    """
-    ratio = (p - q) / p
-    return math.log((linear_gain * abs(error0) ** ratio + terminal_gain) / terminal_gain) / (
-        linear_gain * ratio)
-
-
 PRESETS = ('bench', 'paper')     # a law's gain sets: as shipped, or every addition off
 DEFAULT_PRESET = 'bench'
 
@@ -162,7 +140,6 @@ class ControlLaw(abc.ABC):
             raise ValueError(f'control period must be in (0, 1] s, got {control_period_s}')
         self.params = validate_params(type(self), params)
         self.J0 = inertia
-        self.J0_inv = np.linalg.inv(inertia)
         self.dt = float(control_period_s)
         self.reset()
 

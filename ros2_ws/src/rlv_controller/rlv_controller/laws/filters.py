@@ -97,12 +97,6 @@ class SecondOrderFilter:
                                                         for column in zip(*values))
         return self.x1.copy(), self.x2.copy()
 
-    def frequency_response(self, frequency_radps: float) -> complex:
-        """Continuous-time transfer x1/input = wf^2 / (s^2 + 2 zeta wf s + wf^2) (element 0)."""
-        s = 1j * frequency_radps
-        wf, zeta = self.wf[0], self.zeta[0]
-        return wf ** 2 / (s * s + 2.0 * zeta * wf * s + wf ** 2)
-
 
 class LevantDifferentiator:
     """First-order robust exact differentiator (Levant) with a saturated sign.
