@@ -7,6 +7,8 @@
   published lives only in its DDS writers until then);
 - ends with an error if the plant falls silent for ``plant_timeout_s`` (wall
   time) after the run started.
+
+Those parameters are ``rlv_common.peer_parameters.PEER_PARAMETERS`` (no rclpy import).
 """
 
 from __future__ import annotations
@@ -23,18 +25,7 @@ from std_msgs.msg import String
 from rlv_common import contract, status_file
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK
 from rlv_common.lockstep import StartupGate
-from rlv_common.params import ConfigurationError, ParameterSpec
-
-PEER_PARAMETERS = (
-    ParameterSpec('graph_roles', list(contract.REQUIRED_BY_DEFAULT),
-                  'roles this node waits for before announcing (add recorder to make '
-                  'the plant wait for a recorder too)'),
-    ParameterSpec('startup_timeout_s', 30.0, 'wall time to wait for matched peers, s',
-                  minimum=0.1, maximum=3600.0),
-    ParameterSpec('plant_timeout_s', 15.0, 'wall time of plant silence after which this '
-                  'node gives up, s', minimum=0.1, maximum=3600.0),
-)
-
+from rlv_common.params import ConfigurationError
 
 FLUSH_SLICE_S = 0.02
 

@@ -7,7 +7,8 @@ the commanded torque stamped t_k plus the law's diagnostics.
 The ``controller`` parameter chooses among the laws registered in
 ``rlv_controller.laws`` when the node is constructed; the law's gains are ROS
 parameters whose defaults are the law's own ``PARAMETERS`` table (its tuned
-gain set), so the node needs no parameter file.
+gain set), so the node needs no parameter file. Its own parameters are
+``rlv_controller.controller_parameters`` (no rclpy import).
 """
 
 from __future__ import annotations
@@ -18,34 +19,10 @@ from rclpy.node import Node
 from rlv_common import contract, status_file
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
-from rlv_common.params import (
-    EXECUTOR,
-    ConfigurationError,
-    ParameterSpec,
-    declare_and_read,
-    reject_undeclared,
-)
-from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_common.reference_vehicle import (
-    CONTROL_RATE_HZ,
-    MAX_CONTROL_RATE_HZ,
-    NOMINAL_INERTIA_KGM2,
-)
-from rlv_controller.laws import DEFAULT_LAW, law_class, law_names, make_law
-
-
-def node_parameters() -> tuple[ParameterSpec, ...]:
-    """The node's own parameters; ``controller`` choices are the laws registered now."""
-    return PEER_PARAMETERS + (
-        EXECUTOR,
-        ParameterSpec('controller', DEFAULT_LAW, 'control law', choices=law_names()),
-        ParameterSpec('control_rate_hz', CONTROL_RATE_HZ, 'control rate in Hz (must match the '
-                      'plant)', minimum=1.0, maximum=MAX_CONTROL_RATE_HZ),
-        ParameterSpec('nominal_inertia_kgm2', list(NOMINAL_INERTIA_KGM2),
-                      "controller's model inertia J0, row-major 3x3, kg m^2", length=9),
-        ParameterSpec('publish_diagnostics', True, 'publish sliding variables, rate command, '
-                      'adaptive estimates and saturation degree'),
-    )
+from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
+from rlv_common.peer import LockstepPeer
+from rlv_controller.controller_parameters import node_parameters
+from rlv_controller.laws import law_class, make_law
 
 INPUTS = {'attitude': contract.ATTITUDE, 'body_rate': contract.BODY_RATE,
           'command': contract.GUIDANCE_COMMAND}

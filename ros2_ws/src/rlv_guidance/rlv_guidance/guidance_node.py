@@ -7,7 +7,8 @@ to t_k + L periods instead: the controller (which keeps commands by stamp) then
 holds the command of a step before its state arrives, and the guidance hop
 leaves the lockstep cycle's critical path. Each stamp goes out once, none
 past the run's last step (``duration_s``); the command of t_k itself is
-always sent, whatever the period.
+always sent, whatever the period. Its parameters are
+``rlv_guidance.guidance_parameters`` (no rclpy import).
 """
 
 from __future__ import annotations
@@ -21,39 +22,14 @@ from rclpy.node import Node
 from rlv_common import contract
 from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
-from rlv_common.params import (
-    EXECUTOR,
-    ConfigurationError,
-    ParameterSpec,
-    declare_and_read,
-    reject_undeclared,
-)
-from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
-from rlv_common.reference_vehicle import (
-    CONTROL_RATE_HZ,
-    DURATION_S,
-    MAX_CONTROL_RATE_HZ,
-    MAX_DURATION_S,
-)
+from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
+from rlv_common.peer import LockstepPeer
 from rlv_guidance.command_profile import (
     ProfileError,
     load_profile,
     resolve_profile_path,
 )
-
-PARAMETERS = PEER_PARAMETERS + (
-    EXECUTOR,
-    ParameterSpec('profile_file', 'reference', 'guidance CSV: a path, or the name of a profile '
-                  'shipped in share/rlv_guidance/profiles (reference, long_reversals)'),
-    ParameterSpec('command_lead_steps', 2, 'publish the commands of this many later steps '
-                  'ahead of the state (open-loop replay; 0: answer each step)', minimum=0,
-                  maximum=contract.CONTROL_LOOP_DEPTH // 4),
-    ParameterSpec('control_rate_hz', CONTROL_RATE_HZ, 'control rate in Hz (the plant\'s): the '
-                  'stamps of the commands sent ahead', minimum=1.0, maximum=MAX_CONTROL_RATE_HZ),
-    ParameterSpec('duration_s', DURATION_S, 'run length in s (the plant\'s): no command is sent '
-                  'ahead past the last step', minimum=0.0, maximum=MAX_DURATION_S),
-)
-
+from rlv_guidance.guidance_parameters import PARAMETERS
 
 # Past this (wall time from the first clock), the first command goes out anyway.
 READER_SETTLE_LIMIT_S = 5.0

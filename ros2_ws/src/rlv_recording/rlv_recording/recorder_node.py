@@ -14,7 +14,8 @@ last message the plant publishes for a step) every ``ack_every_steps`` steps on
 runs more than ``recorder_window_steps`` ahead) and records the run completely; started
 later it records from where it joined, and the bag's ``custom_data`` says so. When the
 plant reports the end of the run (with its per-topic published counts) the recorder waits
-until it holds that many messages of each topic, then finalises the bag.
+until it holds that many messages of each topic, then finalises the bag. Its parameters
+are ``rlv_recording.recorder_parameters`` (no rclpy import).
 """
 
 from __future__ import annotations
@@ -38,52 +39,14 @@ from rlv_common.controller_seat import SEAT_SETTLE_S
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK
 from rlv_common.messages import message_class
 from rlv_common.node_runtime import main_for
-from rlv_common.params import (
-    ConfigurationError,
-    ParameterSpec,
-    declare_and_read,
-    reject_undeclared,
-)
-from rlv_common.peer import PEER_PARAMETERS, LockstepPeer
+from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
+from rlv_common.peer import LockstepPeer
 from rlv_recording.bag_format import offered_qos_map
-from rlv_recording.bag_writer import (
-    COMPRESSIONS,
-    DEFAULT_CHUNK_SIZE_BYTES,
-    BagWriteError,
-    BagWriter,
-)
-from rlv_recording.live import DEFAULT_LIVE_PORT, LiveError, LiveServer
+from rlv_recording.bag_writer import BagWriteError, BagWriter
+from rlv_recording.live import LiveError, LiveServer
 from rlv_recording.message_definitions import type_description_hash
+from rlv_recording.recorder_parameters import PARAMETERS
 
-PARAMETERS = PEER_PARAMETERS + (
-    ParameterSpec('output_dir', '', 'bag directory to create (must not exist); default '
-                  'rlv_<UTC timestamp> in the working directory'),
-    ParameterSpec('compression', 'none', "MCAP chunk compression ('none' as rosbag2's default)",
-                  choices=tuple(COMPRESSIONS)),
-    ParameterSpec('chunk_size_bytes', DEFAULT_CHUNK_SIZE_BYTES, 'MCAP chunk size (rosbag2: '
-                  '768 KiB); a kill -9 loses at most the open chunk', minimum=1024,
-                  maximum=64 * 1024 * 1024),
-    ParameterSpec('ack_every_steps', 10, 'acknowledge progress to the plant every N steps',
-                  minimum=1, maximum=contract.CONTROL_LOOP_DEPTH // 4),
-    # Batches: one wake of rclpy's single-threaded executor per read, not one per message
-    # (~65 us a wake and callback, ~10 us a take; measured with 15 topics).
-    ParameterSpec('poll_period_s', 0.01, 'wall time between the reads of the recorded '
-                  'topics, s; the plant waits for the acknowledgements only beyond its '
-                  'recorder_window_steps, so keep it under that many steps of wall time',
-                  minimum=0.001, maximum=1.0),
-    ParameterSpec('extra_topics', '', 'also record topics matching these comma-separated '
-                  "glob patterns (e.g. '/rlv/*,/tf'); found by graph discovery every second"),
-    ParameterSpec('finish_timeout_s', 10.0, 'wall time to wait for the last messages after '
-                  'the plant reported the end', minimum=0.1, maximum=600.0),
-    # Flow-controlled by the plant's window: the control loop may go first.
-    ParameterSpec('live', False, 'also serve every recorded topic live to Foxglove (a '
-                  'WebSocket server on 127.0.0.1, simulated time from /clock)'),
-    ParameterSpec('live_port', DEFAULT_LIVE_PORT, "the live view's port (0: a free one, "
-                  'written to the status file as live_url)', minimum=0, maximum=65535),
-    ParameterSpec('niceness', 5, 'scheduling niceness the runner (scripts/sil.sh) starts this '
-                  'process with; a recorder started by hand: use nice -n', minimum=0,
-                  maximum=19),
-)
 # A recorder that joined after step 0 cannot know which messages it can still get: it
 # finalises once nothing new arrived for this long after the end.
 LATE_JOINER_QUIET_S = 1.0
@@ -205,7 +168,6 @@ class RecorderNode(LockstepPeer, Node):
                 topic.msg_type, topic.name, self.make_callback(topic, record), topic.qos)
         self.create_timer(values['poll_period_s'], self.take_pending,
                           clock=RosClock(clock_type=ClockType.STEADY_TIME))
-        self.step_end = self.bag.topics[contract.APPLIED_TORQUE.name]
         self.expected_counts: dict[str, int] | None = None
         self.in_window: bool | None = None      # known from the plant's final status
         self.end_deadline_wall_s = None
