@@ -55,7 +55,8 @@ def counters(out) -> dict:
 
 
 def test_a_contract_only_controller_flies_and_every_torque_is_recorded_bit_equal(tmp_path):
-    from rlv_analysis.run_data import iter_raw_messages
+    from rlv_recording.bag_reader import iter_raw_messages
+
     from rlv_common import cdr
     log = tmp_path / 'torques.txt'
     result, out = fly(tmp_path, client('none', '--log', str(log)), duration_s=2.0)

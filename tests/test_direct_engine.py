@@ -149,8 +149,7 @@ def test_a_direct_run_is_deterministic_and_its_bag_holds_what_memory_held(tmp_pa
 @pytest.mark.unit
 def test_the_direct_bag_is_a_rosbag2_bag_that_says_its_engine(tmp_path):
     from mcap.reader import make_reader
-
-    from rlv_analysis.run_layout import find_mcap
+    from rlv_recording.run_layout import find_mcap
     path = write_scenario(tmp_path, 'short', duration_s=0.5)
     outcome = fly_direct(path, str(tmp_path / 'run'))
     assert outcome.exit_code == 0

@@ -23,7 +23,9 @@ def fly(out, prefix: str = '', extra: str = '', timeout: int = 240) -> subproces
 
 
 def assert_failed_on_the_disk(result, out, error_text: str) -> None:
-    from rlv_analysis.run_data import RunDataError, find_mcap, load_series
+    from rlv_recording.run_layout import RunDataError, find_mcap
+
+    from rlv_analysis.run_data import load_series
     assert result.returncode == 1, result.stdout + result.stderr
     failed = [line for line in result.stderr.splitlines() if line.startswith('sil: FAILED:')]
     assert len(failed) == 1, result.stderr

@@ -181,7 +181,9 @@ def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
     assert code == 1
     assert 'recorder node died' in stderr
     assert 'plant: peer lost: recorder process ended (killed by SIGKILL)' in stderr
-    from rlv_analysis.run_data import RunDataError, load_series
+    from rlv_recording.run_layout import RunDataError
+
+    from rlv_analysis.run_data import load_series
     with pytest.raises(RunDataError, match='not finalized'):
         load_series(str(out))
     series, _ = load_series(str(out), recover=True)

@@ -120,8 +120,7 @@ def watched(client: subprocess.Popen) -> dict:
 def recorded(run_dir) -> dict[str, list]:
     """Per topic, each recorded message's (log time, SHA-256 of its CDR bytes)."""
     from mcap.reader import make_reader
-
-    from rlv_analysis.run_data import find_mcap
+    from rlv_recording.run_layout import find_mcap
     messages = {}
     with open(find_mcap(str(run_dir)), 'rb') as stream:
         for _, channel, message in make_reader(stream).iter_messages(log_time_order=False):
@@ -135,8 +134,7 @@ def decoded_vectors(run_dir, topic: str) -> list[list[float]]:
     them (mcap-ros2-support)."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
-
-    from rlv_analysis.run_data import find_mcap
+    from rlv_recording.run_layout import find_mcap
     vectors = []
     with open(find_mcap(str(run_dir)), 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])

@@ -84,7 +84,8 @@ def test_three_nodes_with_their_defaults_run_in_any_order(tmp_path, domain_id):
 
 
 def test_a_recorder_started_first_records_the_whole_run(tmp_path, domain_id):
-    from rlv_analysis.run_data import find_mcap, iter_raw_messages
+    from rlv_recording.bag_reader import iter_raw_messages
+    from rlv_recording.run_layout import find_mcap
     commands = readme_commands()
     work = tmp_path / 'work'
     work.mkdir()

@@ -14,8 +14,7 @@ import yaml
 from conftest import REFERENCE_STEPS
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-
-from rlv_analysis.run_data import find_mcap
+from rlv_recording.run_layout import find_mcap
 
 STEPS = REFERENCE_STEPS
 
@@ -75,7 +74,9 @@ def test_counts_equal_what_the_nodes_published(recorded_run):
 def test_recorded_counts_from_the_statistics_equal_the_messages_read(recorded_run):
     """The summary (and a campaign row) take the recorded counts from the file's statistics
     record instead of a second pass: it must say what reading every message says."""
-    from rlv_analysis.run_data import iter_raw_messages, published_and_recorded
+    from rlv_recording.bag_reader import iter_raw_messages
+
+    from rlv_analysis.run_data import published_and_recorded
     counted = {}
     for topic, _ in iter_raw_messages(str(recorded_run)):
         counted[topic] = counted.get(topic, 0) + 1
@@ -170,7 +171,7 @@ def feed_recorder(context, seconds: float) -> int:
 
 
 def count_readable(path) -> int:
-    from rlv_analysis.run_data import iter_raw_messages
+    from rlv_recording.bag_reader import iter_raw_messages
     return sum(1 for _ in iter_raw_messages(str(path), recover=True))
 
 
@@ -206,11 +207,12 @@ def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_i
     finally:
         if recorder.poll() is None:
             recorder.kill()
-    from rlv_analysis.run_data import RunDataError, iter_raw_messages
+    from rlv_recording.bag_reader import iter_raw_messages
+    from rlv_recording.run_layout import RunDataError
     with pytest.raises(RunDataError, match='not finalized.*--recover'):
         next(iter_raw_messages(str(tmp_path / 'bag')))
     readable = count_readable(tmp_path / 'bag' / 'bag_0.mcap')
-    from rlv_analysis.run_data import recorded_counts
+    from rlv_recording.bag_reader import recorded_counts
     topics = {topic for topic, _ in iter_raw_messages(str(tmp_path / 'bag'), recover=True)}
     assert sum(recorded_counts(str(tmp_path / 'bag'), topics, recover=True).values()) \
         == readable, 'no statistics in a cut file: counted message by message'

@@ -122,7 +122,7 @@ def replay_process(domain_id, *args):
 
 
 def recorded_log_span_s(run_dir, topic):
-    from rlv_analysis.run_data import iter_raw_messages
+    from rlv_recording.bag_reader import iter_raw_messages
     times = [message.log_time for _, message in iter_raw_messages(str(run_dir), [topic])]
     return (times[-1] - times[0]) * 1e-9
 

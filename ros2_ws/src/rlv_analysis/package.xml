@@ -3,11 +3,12 @@
 <package format="3">
   <name>rlv_analysis</name>
   <version>0.1.0</version>
-  <description>Offline analysis of recorded RLV SIL runs: MCAP loading, metrics, reports, comparisons and the paper reproduction.</description>
+  <description>Offline analysis of recorded RLV SIL runs: decoding the MCAP (read by rlv_recording), metrics, reports, comparisons and the paper reproduction.</description>
   <maintainer email="gnc-sil@example.com">RLV SIL team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rlv_common</exec_depend>
+  <exec_depend>rlv_recording</exec_depend>
   <exec_depend>rlv_controller</exec_depend>
   <exec_depend>rlv_plant</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

@@ -3,12 +3,11 @@
 <package format="3">
   <name>rlv_recording</name>
   <version>0.1.0</version>
-  <description>The RLV bench recording: the recorder (a lockstep peer writing rosbag2 MCAP bags), replay, the bag writer and format, message definitions.</description>
+  <description>The RLV bench recording: the recorder (a lockstep peer writing rosbag2 MCAP bags), replay, and the bag itself without rclpy: its layout in a run directory, writer, reader, format and message definitions.</description>
   <maintainer email="gnc-sil@example.com">RLV SIL team</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rlv_common</exec_depend>
-  <exec_depend>rlv_analysis</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

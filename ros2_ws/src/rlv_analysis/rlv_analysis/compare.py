@@ -22,6 +22,7 @@ import os
 import sys
 
 import numpy as np
+from rlv_recording.run_layout import RunDataError
 
 from rlv_analysis.metrics import AXES, CHANNELS
 from rlv_analysis.report import fmt, settling_text, yes_no
@@ -31,7 +32,6 @@ from rlv_analysis.report_figures import (
     TORQUE_SYMBOLS,
     pyplot,
 )
-from rlv_analysis.run_data import RunDataError
 from rlv_analysis.run_record import RunRecord, load_run
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 

@@ -18,11 +18,12 @@ import math
 import os
 import sys
 
+from rlv_recording.run_layout import RunDataError
+
 from rlv_analysis import metrics as metrics_mod
 from rlv_analysis import run_summary
 from rlv_analysis.metrics import AXES, CHANNELS
 from rlv_analysis.report_figures import CHANNEL_SYMBOLS, TORQUE_SYMBOLS, write_figures
-from rlv_analysis.run_data import RunDataError
 from rlv_analysis.run_record import RunRecord, load_run, run_directory
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from rlv_common.files import write_atomic

@@ -1,80 +1,24 @@
-"""Load a recorded run (MCAP) into aligned numpy series, keyed by step stamp.
+"""A recorded run's messages decoded: aligned numpy series keyed by step stamp, the plant's
+statuses, published against recorded counts.
 
-Where a run keeps its bag: ``rlv_analysis.run_layout`` (``find_mcap``, re-exported here).
+The bag itself (where a run keeps it, its raw MCAP reading, ``RunDataError``) is
+``rlv_recording``'s: ``run_layout`` and ``bag_reader`` (docs/design.md §9). This module
+decodes what they read: the stamped contract topics by their CDR codecs, the rest through
+``rclpy.serialization`` (no graph, no context: the one rclpy use of rlv_analysis).
 """
 
 from __future__ import annotations
 
-import struct
+import hashlib
 from collections import defaultdict
 
 import numpy as np
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap.records import Channel, Message
-from mcap.stream_reader import StreamReader
 from rclpy.serialization import deserialize_message
+from rlv_recording.bag_reader import iter_raw_messages, recorded_counts
+from rlv_recording.run_layout import RunDataError
 
 from rlv_analysis.metrics import RunSeries
-from rlv_analysis.run_layout import BAG_DIR_NAME, RunDataError, bag_directory, find_mcap  # noqa: F401
 from rlv_common import contract
-
-MCAP_MAGIC = b'\x89MCAP0\r\n'
-
-
-def _read_summary(mcap_path: str):
-    """The file's MCAP summary section, or None when it has none (not finalized)."""
-    try:
-        with open(mcap_path, 'rb') as stream:
-            magic = stream.read(len(MCAP_MAGIC))
-    except OSError as error:
-        raise RunDataError(f'{mcap_path}: cannot open ({error})') from None
-    if magic != MCAP_MAGIC:
-        raise RunDataError(f'{mcap_path}: not an MCAP file')
-    try:
-        with open(mcap_path, 'rb') as stream:
-            return make_reader(stream).get_summary()
-    except Exception:  # noqa: BLE001 - any failure here means: no usable summary
-        return None
-
-
-def iter_raw_messages(path: str, topics=None, recover: bool = False):
-    """Yield ``(topic, mcap Message)`` in file order.
-
-    A finalized file is read through its index. A file without summary (the
-    recorder was killed, or the file was cut) is an error unless ``recover``:
-    then it is streamed record by record up to the last complete chunk, so a
-    crashed run still gives everything written before the crash.
-    """
-    mcap_path = find_mcap(path)
-    wanted = None if topics is None else set(topics)
-    summary = _read_summary(mcap_path)
-    if summary is not None:
-        try:
-            with open(mcap_path, 'rb') as stream:
-                # File order: what the recorder wrote, in non-decreasing log time; asking
-                # the reader to merge chunks by log time cost more than decoding.
-                for _, channel, message in make_reader(stream).iter_messages(
-                        topics=None if wanted is None else list(wanted), log_time_order=False):
-                    yield channel.topic, message
-            return
-        except (McapError, OSError, ValueError, EOFError, struct.error) as error:
-            raise RunDataError(f'{mcap_path}: cannot read MCAP ({error})') from None
-    if not recover:
-        raise RunDataError(f'{mcap_path}: the MCAP file is not finalized (truncated or the '
-                           f'recorder was killed); use --recover to read its complete chunks')
-    channels = {}
-    with open(mcap_path, 'rb') as stream:
-        try:
-            for record in StreamReader(stream, skip_magic=False).records:
-                if isinstance(record, Channel):
-                    channels[record.id] = record.topic
-                elif isinstance(record, Message):
-                    topic = channels.get(record.channel_id)
-                    if topic is not None and (wanted is None or topic in wanted):
-                        yield topic, record
-        except (McapError, EOFError, ValueError, struct.error):
-            return   # the crash point: everything before it has been yielded
 
 
 def read_topics(path: str, topics, recover: bool = False) -> dict[str, list]:
@@ -115,22 +59,6 @@ def published_counts(statuses) -> dict[str, int]:
                  if key.startswith('published:')}
     published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
     return published
-
-
-def recorded_counts(path: str, topics, recover: bool = False) -> dict[str, int]:
-    """Messages per topic the recording holds: a finalized file's statistics record (what
-    ``ros2 bag info`` lists), else counted message by message (``recover``)."""
-    counts = dict.fromkeys(topics, 0)
-    summary = _read_summary(find_mcap(path))
-    if summary is not None and summary.statistics is not None:
-        per_channel = summary.statistics.channel_message_counts
-        for channel_id, channel in summary.channels.items():
-            if channel.topic in counts:
-                counts[channel.topic] += per_channel.get(channel_id, 0)
-        return counts
-    for topic, _ in iter_raw_messages(path, list(counts), recover):
-        counts[topic] += 1
-    return counts
 
 
 # The encapsulation the contract's codecs read (XCDR1, little endian): every rmw on the
@@ -196,15 +124,9 @@ def series_from(stamped: dict[str, dict[int, tuple]], path: str) -> RunSeries:
     return series
 
 
-def state_stream_digest(path: str) -> str:
-    """SHA-256 of the decoded attitude, body-rate, commanded and applied torque streams
-    (stamps included): equal digests mean bit-identical runs."""
-    return series_digest(load_series(path)[0])
-
-
 def series_digest(series: RunSeries) -> str:
-    """``state_stream_digest`` of series already loaded."""
-    import hashlib
+    """SHA-256 of the attitude, body-rate, commanded and applied torque series (stamps
+    included): equal digests mean bit-identical runs (summary.json's state digest)."""
     digest = hashlib.sha256()
     for array in (series.time_s, series.attitude_rad, series.body_rate_radps,
                   series.torque_command_Nm, series.applied_torque_Nm):

@@ -12,17 +12,11 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from rlv_recording.run_layout import BAG_DIR_NAME, RunDataError, bag_directory, find_mcap
 
 from rlv_analysis import run_summary
 from rlv_analysis.metrics import RunSeries
-from rlv_analysis.run_data import (
-    SERIES_TOPICS,
-    RunDataError,
-    find_mcap,
-    read_stamped,
-    series_from,
-)
-from rlv_analysis.run_layout import BAG_DIR_NAME, bag_directory
+from rlv_analysis.run_data import SERIES_TOPICS, read_stamped, series_from
 from rlv_common import contract, run_settings
 from rlv_common.run_settings import RunSettings
 

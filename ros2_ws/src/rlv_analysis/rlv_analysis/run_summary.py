@@ -12,13 +12,10 @@ from __future__ import annotations
 import json
 import os
 
+from rlv_recording.run_layout import find_mcap
+
 from rlv_analysis.metrics import compute_metrics
-from rlv_analysis.run_data import (
-    find_mcap,
-    published_and_recorded,
-    published_counts,
-    series_digest,
-)
+from rlv_analysis.run_data import published_and_recorded, published_counts, series_digest
 from rlv_common.files import write_atomic
 from rlv_common.run_settings import RunSettings
 

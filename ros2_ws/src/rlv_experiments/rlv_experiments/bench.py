@@ -122,12 +122,10 @@ def run_graph(out_dir: str, rate_hz: float, duration_s: float, extra_args=(), en
               checkout: str | None = None) -> dict:
     """One graph run and its figures; ``checkout``: fly it with another checkout's
     ``scripts/sil.sh`` (its own workspace and environment) instead of this one."""
-    from rlv_analysis.run_data import (
-        find_mcap,
-        iter_raw_messages,
-        published_and_recorded,
-        read_topics,
-    )
+    from rlv_recording.bag_reader import iter_raw_messages
+    from rlv_recording.run_layout import find_mcap
+
+    from rlv_analysis.run_data import published_and_recorded, read_topics
     from rlv_common import contract, status_file
     sil = ([os.path.join(checkout, 'scripts', 'sil.sh')] if checkout
            else [sys.executable, '-m', 'rlv_sil.sil_command'])
@@ -459,8 +457,7 @@ def measure_live(work: str, pairs: int, quick: bool, log) -> dict:
     (the four processes, start-up included) and the client's; what the client received."""
     from mcap.reader import make_reader
     from rlv_recording.live import free_port
-
-    from rlv_analysis.run_data import find_mcap
+    from rlv_recording.run_layout import find_mcap
     duration_s = 2.0 if quick else 20.0
     arms = ('baseline', 'live, no client', 'live, one client')
     runs = {arm: [] for arm in arms}

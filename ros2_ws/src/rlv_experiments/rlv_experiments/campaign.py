@@ -240,9 +240,10 @@ def _passed(task: dict, outcome) -> bool:
 
 
 def _result_fields(task: dict, run_dir: str, outcome) -> dict:
+    from rlv_recording.run_layout import bag_directory
+
     from rlv_analysis import criteria as run_criteria
     from rlv_analysis.campaign_report import metric_columns
-    from rlv_analysis.run_data import bag_directory
     summary = outcome.summary
     verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], outcome.series)
     margins = run_criteria.margins(task['criteria'], summary['metrics'], outcome.series)

@@ -19,7 +19,9 @@ import sys
 
 def check_run(outcome) -> tuple[bool, str, str | None]:
     """(passed, one-line verdict, state digest) of one run's outcome."""
-    from rlv_analysis.run_data import RunDataError, published_and_recorded
+    from rlv_recording.run_layout import RunDataError
+
+    from rlv_analysis.run_data import published_and_recorded
     if outcome.failure is not None:
         return False, f'failed: {outcome.failure}', None
     try:

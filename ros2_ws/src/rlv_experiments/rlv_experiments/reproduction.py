@@ -41,11 +41,12 @@ import shutil
 import sys
 import time
 
+from rlv_recording.run_layout import RunDataError, find_mcap
+
 from rlv_analysis.reproduction import claims as claims_mod
 from rlv_analysis.reproduction import figures, render
 from rlv_analysis.reproduction.plan import RunSpec, plan_runs
 from rlv_analysis.reproduction.results import RunResult, collect, load_record
-from rlv_analysis.run_data import RunDataError, find_mcap
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rlv_common.params import ConfigurationError
 from rlv_sil.runner import ENGINES

@@ -88,7 +88,7 @@ class Sampler:
     def on_progress(self, plant_status: dict) -> None:
         if 'stepping_wall_s' not in plant_status:
             return
-        from rlv_analysis.run_data import RunDataError, find_mcap
+        from rlv_recording.run_layout import RunDataError, find_mcap
         try:
             mcap_bytes = os.path.getsize(find_mcap(self.run_dir))
         except (RunDataError, OSError):

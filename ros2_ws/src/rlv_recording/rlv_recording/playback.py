@@ -8,8 +8,8 @@ from dataclasses import dataclass
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
-from rlv_analysis.run_data import RunDataError, find_mcap
 from rlv_common import cdr, contract
+from rlv_recording.run_layout import RunDataError, find_mcap
 
 # Lockstep plumbing of the recorded graph: never replayed into a graph unless asked for.
 NOT_REPLAYED_BY_DEFAULT = {contract.CLOCK.name, contract.PLANT_STATUS.name,

@@ -32,7 +32,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from rlv_analysis.run_data import RunDataError
 from rlv_common import contract
 from rlv_common.controller_seat import SEAT_SETTLE_S, seat_problems
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
@@ -41,6 +40,7 @@ from rlv_common.node_runtime import make_executor
 from rlv_common.peer import LockstepPeer
 from rlv_recording.live import DEFAULT_LIVE_PORT, LiveError, serve_recording
 from rlv_recording.playback import NOT_REPLAYED_BY_DEFAULT, Pace, load_recording
+from rlv_recording.run_layout import RunDataError
 
 TOPICS_BY_NAME = {topic.name: topic for topic in contract.RECORDED_TOPICS}
 TOPICS_BY_NAME.update({topic.name: topic for topic in (contract.LOCKSTEP_READY,

@@ -379,9 +379,10 @@ def run_direct(scenario, run_dir: str, *, record: bool = True, report: bool = Tr
     the recorder's writer, logs/direct.log) and the same ``RunOutcome``. ``record`` False
     keeps the recording in memory (no MCAP, no report): the summary and the series are
     computed from it by the same code. ConfigurationError for what the engine refuses."""
+    from rlv_recording.run_layout import RunDataError, bag_directory
+
     from rlv_analysis import run_summary
-    from rlv_analysis.run_data import RunDataError, series_from
-    from rlv_analysis.run_layout import bag_directory
+    from rlv_analysis.run_data import series_from
     from rlv_sil import runner
     from rlv_sil import scenario as scenarios
     log = log or (lambda line: None)

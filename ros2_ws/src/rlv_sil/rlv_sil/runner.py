@@ -23,7 +23,8 @@ import sys
 import time
 from dataclasses import dataclass
 
-from rlv_analysis.run_layout import bag_directory
+from rlv_recording.run_layout import bag_directory
+
 from rlv_common import status_file
 from rlv_common.domain import DomainUnavailable, acquire_domain_id
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
@@ -380,8 +381,10 @@ def summarise_run(run_dir: str, settings: RunSettings, wall_s: float,
                   launch_time_ns: int | None = None) -> tuple[dict, object]:
     """(what summary.json holds, the recorded RunSeries), from one pass over the file."""
     # Imported here: reading MCAP pulls in rclpy's serialisation, not needed before.
+    from rlv_recording.bag_reader import iter_raw_messages
+
     from rlv_analysis import run_summary
-    from rlv_analysis.run_data import iter_raw_messages, load_series
+    from rlv_analysis.run_data import load_series
     from rlv_common import contract
     series, statuses = load_series(run_dir)
     startup_s = None

@@ -25,8 +25,8 @@ from ament_index_python.packages import (
     PackageNotFoundError,
     get_package_share_directory,
 )
+from rlv_recording.run_layout import bag_directory
 
-from rlv_analysis.run_layout import bag_directory
 from rlv_common import protocol, torque_limit
 from rlv_common.params import (
     DOUBLE,
@@ -66,7 +66,7 @@ def presets() -> tuple[str, ...]:
 
 def scenario_parameters() -> dict[str, ParameterSpec]:
     """The scenario's keys: one table (controller choices are the laws registered now)."""
-    from rlv_recording.recorder_node import PARAMETERS as RECORDER
+    from rlv_recording.recorder_parameters import PARAMETERS as RECORDER
 
     from rlv_controller.laws import DEFAULT_LAW, DEFAULT_PRESET
     from rlv_plant.plant_parameters import PARAMETERS as PLANT
@@ -231,12 +231,13 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
 
 
 def node_tables(controller: str) -> dict[str, dict[str, ParameterSpec]]:
-    """Every node's parameter table (the nodes' own, imported where they live)."""
-    from rlv_recording.recorder_node import PARAMETERS as RECORDER
+    """Every node's parameter table: each package's ``*_parameters`` module, which imports
+    no rclpy (the node declares the same table)."""
+    from rlv_recording.recorder_parameters import PARAMETERS as RECORDER
 
-    from rlv_controller.controller_node import node_parameters
+    from rlv_controller.controller_parameters import node_parameters
     from rlv_controller.laws import law_class
-    from rlv_guidance.guidance_node import PARAMETERS as GUIDANCE
+    from rlv_guidance.guidance_parameters import PARAMETERS as GUIDANCE
     from rlv_plant.plant_parameters import PARAMETERS as PLANT
     try:
         law = law_class(controller)

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from rlv_recording.run_layout import RunDataError
+
 from rlv_analysis.reproduction.plan import CASE_KEYS, PAPER_CASE_KEYS, RunSpec
-from rlv_analysis.run_data import RunDataError
 from rlv_analysis.run_record import load_run
 
 

@@ -3,7 +3,10 @@
 A run directory holds its rosbag2 bag as ``RUN_DIR/bag/`` (``metadata.yaml`` and
 ``bag_0.mcap``, nothing else) beside summary.json, report.md, figures/, logs/, params/ and
 status/ (docs/design.md §9). ``find_mcap`` is the one way to locate a run's MCAP; it also
-takes a bag directory (one the recorder wrote by itself) or the .mcap file.
+takes a bag directory (one the recorder wrote by itself) or the .mcap file. The bag's one
+home is this package: written by ``bag_writer`` (format: ``bag_format``), read by
+``bag_reader``; ``RunDataError`` is what any reader of a recorded run raises for one it
+cannot read.
 """
 
 from __future__ import annotations
