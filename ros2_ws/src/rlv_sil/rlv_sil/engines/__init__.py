@@ -17,8 +17,8 @@ import os
 import sys
 
 import yaml
+from rlv_recording.run_layout import bag_directory
 
-from rlv_analysis.run_layout import bag_directory
 from rlv_common.exit_codes import EXIT_USAGE
 from rlv_common.params import ConfigurationError
 from rlv_common.run_settings import RunSettings

@@ -27,9 +27,10 @@ import numpy as np
 from rlv_recording.bag_format import offered_qos_map
 from rlv_recording.bag_writer import DEFAULT_CHUNK_SIZE_BYTES, BagWriter
 from rlv_recording.message_definitions import type_description_hash
+from rlv_recording.run_layout import RunDataError
 
 from rlv_analysis import run_summary
-from rlv_analysis.run_data import RunDataError, series_from
+from rlv_analysis.run_data import series_from
 from rlv_common import contract, status_file
 from rlv_common.exit_codes import EXIT_INTERRUPTED, EXIT_OK
 from rlv_common.lockstep import period_ns_from_rate

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import os
 
+from rlv_recording.bag_reader import iter_raw_messages
+from rlv_recording.run_layout import bag_directory
+
 from rlv_analysis import run_summary
-from rlv_analysis.run_data import iter_raw_messages, load_series
-from rlv_analysis.run_layout import bag_directory
+from rlv_analysis.run_data import load_series
 from rlv_common import contract
 from rlv_common.run_settings import RunSettings
 from rlv_sil.outcome import FAILURE_INFRASTRUCTURE, run_timing
