@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from rlv_experiments import campaign_spec
+from rlv_experiments.campaign_sampling import sample
 
 from rlv_common.params import ConfigurationError
 
@@ -85,13 +86,12 @@ def test_bad_spec_exits_2_before_any_run(tmp_path):
 
 def test_sampling_depends_only_on_spec_seed_and_index(tmp_path):
     spec = campaign_spec.load_spec(write_spec(tmp_path))
-    first = campaign_spec.sample(spec)
-    assert first == campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path)))
-    assert campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path), runs=2)) == first[:2]
-    assert campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path, seed=12))) != first
+    first = sample(spec)
+    assert first == sample(campaign_spec.load_spec(write_spec(tmp_path)))
+    assert sample(campaign_spec.load_spec(write_spec(tmp_path), runs=2)) == first[:2]
+    assert sample(campaign_spec.load_spec(write_spec(tmp_path, seed=12))) != first
     more = dict(SHORT['dispersions'], **{'plant.disturbance_phase_deg': {'uniform': [0, 360]}})
-    extended = campaign_spec.sample(campaign_spec.load_spec(write_spec(tmp_path,
-                                                                       dispersions=more)))
+    extended = sample(campaign_spec.load_spec(write_spec(tmp_path, dispersions=more)))
     assert [{k: v for k, v in run.items() if k in first[0]} for run in extended] == first
     limits = [run['plant.torque_limit_Nm'] for run in first]
     assert all(len(set(limit)) == 1 and 2.5e5 <= limit[0] <= 3.5e5 for limit in limits)
@@ -99,7 +99,7 @@ def test_sampling_depends_only_on_spec_seed_and_index(tmp_path):
 
 def test_latin_hypercube_fills_every_stratum(tmp_path):
     spec = campaign_spec.load_spec(write_spec(tmp_path, runs=10, sampling='latin_hypercube'))
-    scales = [run['plant.inertia_error_scale'] for run in campaign_spec.sample(spec)]
+    scales = [run['plant.inertia_error_scale'] for run in sample(spec)]
     strata = np.floor((np.array(scales) + 0.2) / 0.6 * 10).astype(int)
     assert sorted(strata) == list(range(10))
 
@@ -108,7 +108,7 @@ def test_choice_and_log_uniform(tmp_path):
     spec = campaign_spec.load_spec(write_spec(tmp_path, runs=20, dispersions={
         'controller': {'choice': ['cabftsmc', 'abftsmc']},
         'plant.disturbance_amplitude_Nm': {'log_uniform': [1e3, 1e5]}}))
-    samples = campaign_spec.sample(spec)
+    samples = sample(spec)
     assert {run['controller'] for run in samples} == {'cabftsmc', 'abftsmc'}
     assert all(1e3 <= run['plant.disturbance_amplitude_Nm'] <= 1e5 for run in samples)
 
@@ -119,7 +119,7 @@ def test_the_wilson_interval_is_scipys_and_holds_the_observed_rate():
     every run in a bin failed could not draw its pass-probability figure)."""
     from scipy.stats import binomtest
 
-    from rlv_analysis.campaign_report import wilson_interval
+    from rlv_analysis.campaign_results import wilson_interval
     for total in range(1, 60):
         for passed in range(total + 1):
             low, high = wilson_interval(passed, total)
@@ -281,7 +281,7 @@ class InlineClient:
 
 
 def test_an_infrastructure_failure_runs_again_and_is_kept_apart(tmp_path, monkeypatch):
-    from rlv_experiments import campaign as campaign_module
+    from rlv_experiments import campaign_outputs, campaign_run
     calls = []
 
     def fake_run_task(task):
@@ -294,12 +294,12 @@ def test_an_infrastructure_failure_runs_again_and_is_kept_apart(tmp_path, monkey
             return {'status': 'infrastructure', 'failure': 'start-up timed out', 'worker': 'w'}
         return {'status': 'aborted' if index == 3 else 'ok', 'passed': index == 0,
                 'failure': 'plant state invalid' if index == 3 else None, 'worker': 'w'}
-    monkeypatch.setattr(campaign_module, 'run_task', fake_run_task)
+    monkeypatch.setattr(campaign_run, 'run_task', fake_run_task)
     spec = campaign_spec.load_spec(write_spec(tmp_path), None)
     out = str(tmp_path / 'out')
-    runs = campaign_module.Campaign(spec, out, 'all', campaign_module.prepare(spec, out, False))
+    runs = campaign_run.Campaign(spec, out, 'all', campaign_outputs.prepare(spec, out, False))
     client = InlineClient()
-    assert runs.run(client, campaign_module.Progress(spec.runs, stream=open(os.devnull, 'w'))) \
+    assert runs.run(client, campaign_outputs.Progress(spec.runs, stream=open(os.devnull, 'w'))) \
         is False
     assert sorted(calls) == [0, 1, 1, 2, 2, 3]      # one more attempt each, no more
     assert len(set(client.keys)) == len(client.keys)
@@ -310,7 +310,8 @@ def test_an_infrastructure_failure_runs_again_and_is_kept_apart(tmp_path, monkey
 
 
 def test_run_task_keeps_a_bench_failure_out_of_the_results(tmp_path, monkeypatch):
-    from rlv_experiments import campaign as campaign_module
+    from rlv_experiments.campaign_run import Campaign
+    from rlv_experiments.campaign_tasks import run_task
 
     from rlv_sil import runner
 
@@ -319,12 +320,12 @@ def test_run_task_keeps_a_bench_failure_out_of_the_results(tmp_path, monkeypatch
                                  'messages lost', run_dir, 1.0, {'metrics': {}},
                                  runner.FAILURE_INFRASTRUCTURE)
     monkeypatch.setattr(runner, 'run_scenario', fake_run_scenario)
-    scenario_yaml = campaign_module.Campaign(
+    scenario_yaml = Campaign(
         campaign_spec.load_spec(write_spec(tmp_path), None), str(tmp_path / 'c'), 'all',
         {}).scenario_yaml(0)
-    fields = campaign_module.run_task({'run_dir': str(tmp_path / 'run'), 'criteria': {},
-                                       'scenario_yaml': scenario_yaml,
-                                       'keep_recordings': 'all', 'stop_event': 'unused'})
+    fields = run_task({'run_dir': str(tmp_path / 'run'), 'criteria': {},
+                       'scenario_yaml': scenario_yaml,
+                       'keep_recordings': 'all', 'stop_event': 'unused'})
     assert fields['status'] == 'infrastructure' and 'passed' not in fields
     assert fields['failure'].startswith('recorder exited')
 
@@ -392,7 +393,7 @@ def test_an_open_cluster_is_refused_before_any_connection(tmp_path, args, needle
 def test_tcp_on_loopback_or_with_insecure_is_allowed():
     from argparse import Namespace
 
-    from rlv_experiments.campaign import scheduler_problem
+    from rlv_experiments.campaign_cluster import scheduler_problem
     base = dict(tls_ca=None, tls_cert=None, tls_key=None, insecure=False)
     for address in ('tcp://127.0.0.1:8786', '127.0.0.1:8786', 'tcp://localhost:1',
                     'tcp://[::1]:8786'):
@@ -469,21 +470,22 @@ def test_what_flew_is_read_back_and_a_lost_dispersion_is_named(tmp_path):
     """The nodes report the values they were built with; a sample that did not reach the
     run (here: the scenario given to the run lost it) is an infrastructure failure naming
     the key, and a row holds what flew."""
-    from rlv_experiments import campaign as campaign_module
+    from rlv_experiments.campaign_run import Campaign
+    from rlv_experiments.campaign_tasks import run_task
     spec = campaign_spec.load_spec(write_spec(tmp_path, duration_s=1.6, criteria={
         'max_error_after_deg': {'after_s': 1.0, 'limit': 30.0}}), None)
-    runs = campaign_module.Campaign(spec, str(tmp_path / 'c'), 'failed', {}, 'direct')
+    runs = Campaign(spec, str(tmp_path / 'c'), 'failed', {}, 'direct')
     task = {'run_dir': str(tmp_path / 'run'), 'criteria': spec.criteria,
             'scenario_yaml': runs.scenario_yaml(0), 'sample': runs.samples[0],
             'keep_recordings': 'failed', 'stop_event': 'unused', 'engine': 'direct'}
-    fields = campaign_module.run_task(task)
+    fields = run_task(task)
     assert fields['status'] == 'ok', fields
     flown = fields['effective']
     assert flown['plant.inertia_error_scale'] == runs.samples[0]['plant.inertia_error_scale']
     assert flown['plant.torque_limit_Nm'] == [runs.samples[0]['plant.torque_limit_Nm'][0]] * 3
     lost = dict(task, run_dir=str(tmp_path / 'lost'),
                 sample={**runs.samples[0], 'plant.inertia_error_scale': 0.123})
-    fields = campaign_module.run_task(lost)
+    fields = run_task(lost)
     assert fields['status'] == 'infrastructure'
     assert fields['failure'].startswith('dispersion plant.inertia_error_scale did not reach '
                                         'the run: sampled 0.123')

@@ -251,9 +251,9 @@ class Terminal:
 
 @pytest.mark.unit
 def test_campaign_progress_shows_the_pass_rate_with_its_wilson_interval(monkeypatch):
-    from rlv_experiments.campaign import Progress, pass_rate_text
+    from rlv_experiments.campaign_outputs import Progress, pass_rate_text
 
-    from rlv_analysis.campaign_report import wilson_interval
+    from rlv_analysis.campaign_results import wilson_interval
     low, high = wilson_interval(8, 10)
     assert pass_rate_text(8, 10) == f'pass rate 0.80 [{low:.2f}, {high:.2f}]'
     assert pass_rate_text(0, 0) == 'pass rate --'

@@ -25,13 +25,17 @@ import os
 
 import numpy as np
 
-from rlv_analysis.campaign_report import KEY_METRICS, read_results
-from rlv_analysis.campaign_sensitivity import cell
+from rlv_analysis.campaign_results import (
+    KEY_METRICS,
+    RESULT_STATUSES,
+    cell,
+    format_value,
+    read_results,
+)
 
 ALPHA = 0.05
 BOOTSTRAP_SAMPLES = 4000
 BOOTSTRAP_SEED = 20140101
-RESULT_STATUSES = ('ok', 'aborted')
 REGRESSED_RUNS = 5
 
 
@@ -223,12 +227,6 @@ def compare_campaigns(base_dir: str, candidate_dir: str, margin: float) -> dict:
     return result
 
 
-def _fmt(value) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return '–'
-    return f'{value:.4g}' if isinstance(value, float) else str(value)
-
-
 def render_section(result: dict) -> list[str]:
     """The comparison as the Markdown section of the candidate's campaign.md."""
     rate = result['pass_rate']
@@ -245,9 +243,10 @@ def render_section(result: dict) -> list[str]:
              'bootstrap interval | Wilcoxon p (greater) | worse |',
              '|---|---|---|---|---|---|---|---|']
     for row in result['metrics']:
-        lines.append(f"| {cell(row['label'])} | {row['pairs']} | {_fmt(row['base_mean'])} | "
-                     f"{_fmt(row['candidate_mean'])} | {_fmt(row['mean_difference'])} | "
-                     f"[{_fmt(row['low'])}, {_fmt(row['high'])}] | {_fmt(row['p_value'])} | "
+        lines.append(f"| {cell(row['label'])} | {row['pairs']} | "
+                     f"{format_value(row['base_mean'])} | {format_value(row['candidate_mean'])} | "
+                     f"{format_value(row['mean_difference'])} | [{format_value(row['low'])}, "
+                     f"{format_value(row['high'])}] | {format_value(row['p_value'])} | "
                      f"{'**yes**' if row['worse'] else 'no'} |")
     if result['regressed']:
         lines += ['', 'The runs that regressed most:', '',
@@ -256,7 +255,8 @@ def render_section(result: dict) -> list[str]:
         for run in result['regressed']:
             lines.append(f"| {run['run']} | {run['baseline_passed']} | "
                          f"{run['candidate_passed']} | {run['column']} | "
-                         f"{_fmt(run['baseline'])} | {_fmt(run['candidate'])} | "
+                         f"{format_value(run['baseline'])} | "
+                         f"{format_value(run['candidate'])} | "
                          f"`{run['rerun']}` |")
     lines.append('')
     return lines

@@ -1,11 +1,12 @@
 """What drives a campaign's results: rank correlations and the pass/fail boundary.
 
-Sections of ``campaign.md`` (``rlv_analysis.campaign_report``), from the results table:
+Sections of ``campaign.md`` (``rlv_analysis.campaign_report``), from the results table
+(``rlv_analysis.campaign_results``):
 
 - **sensitivity**: Spearman's rank correlation of every dispersed parameter with every key
   metric and with pass (1) / fail (0), a tornado figure per metric; monotone effects of one
   parameter at a time, the others dispersed around it. A spec sampled with
-  ``sampling: sobol`` adds Sobol indices (``rlv_analysis.campaign_sobol``).
+  ``sampling: sobol`` adds Sobol indices (SALib, ``sobol_section``).
 - **the edge**: where runs fail and pass both, the pass probability against each dispersed
   parameter in quantile bins with 95 % Wilson intervals, and the failing runs with their
   rerun commands.
@@ -15,20 +16,15 @@ No ROS.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
+
+from rlv_analysis.campaign_results import cell, column_values, failed_criteria, wilson_interval
+from rlv_analysis.report_figures import FIGURE_DPI
 
 BINS = 5
 FAILING_RUNS_LISTED = 20
-
-
-def cell(text: str) -> str:
-    """Text for a Markdown table cell (a label's |e| would end the cell)."""
-    return str(text).replace('|', '\\|')
-
-
-def _values(table: dict, name: str, rows) -> np.ndarray:
-    column = table.get(name, [None] * len(table['run']))
-    return np.array([np.nan if column[i] is None else float(column[i]) for i in rows])
 
 
 def spearman(x: np.ndarray, y: np.ndarray) -> tuple[float, float, int]:
@@ -44,8 +40,8 @@ def spearman(x: np.ndarray, y: np.ndarray) -> tuple[float, float, int]:
 def correlations(table: dict, rows, parameters, metrics: dict) -> dict:
     """metric -> parameter -> (rho, p, pairs); 'pass' is pass (1) / fail (0)."""
     outcome = {'pass': np.array([1.0 if table['passed'][i] else 0.0 for i in rows])}
-    outcome.update({name: _values(table, name, rows) for name in metrics})
-    return {name: {parameter: spearman(_values(table, parameter, rows), values)
+    outcome.update({name: column_values(table, name, rows) for name in metrics})
+    return {name: {parameter: spearman(column_values(table, parameter, rows), values)
                    for parameter in parameters}
             for name, values in outcome.items()}
 
@@ -68,7 +64,6 @@ def _tornado(plt, result: dict, labels: dict, path: str) -> None:
         axis.set_visible(False)
     figure.suptitle("Spearman's rank correlation with each dispersed parameter", fontsize=10)
     figure.tight_layout()
-    from rlv_analysis.report_figures import FIGURE_DPI
     figure.savefig(path, dpi=FIGURE_DPI)
     plt.close(figure)
 
@@ -79,7 +74,6 @@ def sensitivity_section(figures, table: dict, rows, parameters, metrics: dict,
         return []
     result = correlations(table, rows, parameters, metrics)
     labels = {'pass': 'pass (1) / fail (0)', **metrics}
-    import os
     figures.add(_tornado, result, labels, os.path.join(figures_dir, 'sensitivity.png'))
     lines = ['## Sensitivity', '',
              "Spearman's rank correlation ρ of each dispersed parameter with each key metric "
@@ -100,7 +94,6 @@ def sensitivity_section(figures, table: dict, rows, parameters, metrics: dict,
 
 def binned_pass_probability(x: np.ndarray, passed: np.ndarray, bins: int = BINS) -> list[dict]:
     """Quantile bins of ``x``: each bin's range, runs, passes and the Wilson interval."""
-    from rlv_analysis.campaign_report import wilson_interval
     finite = np.isfinite(x)
     x, passed = x[finite], passed[finite]
     if x.size == 0:
@@ -142,7 +135,6 @@ def _pass_probability_figure(plt, bins_by_parameter: dict, path: str) -> None:
         axis.set_visible(False)
     figure.suptitle('pass probability per quantile bin, 95 % Wilson intervals', fontsize=10)
     figure.tight_layout()
-    from rlv_analysis.report_figures import FIGURE_DPI
     figure.savefig(path, dpi=FIGURE_DPI)
     plt.close(figure)
 
@@ -150,13 +142,10 @@ def _pass_probability_figure(plt, bins_by_parameter: dict, path: str) -> None:
 def edge_section(figures, table: dict, rows, parameters, criteria: dict,
                  figures_dir: str) -> list[str]:
     """The boundary, where the campaign has both passing and failing runs."""
-    import os
-
-    from rlv_analysis.campaign_report import failed_criteria
     passed = np.array([bool(table['passed'][i]) for i in rows])
     if passed.all() or not passed.any() or not parameters:
         return []
-    bins_by_parameter = {parameter: binned_pass_probability(_values(table, parameter, rows),
+    bins_by_parameter = {parameter: binned_pass_probability(column_values(table, parameter, rows),
                                                             passed)
                          for parameter in parameters}
     figures.add(_pass_probability_figure, bins_by_parameter,
@@ -173,7 +162,7 @@ def edge_section(figures, table: dict, rows, parameters, criteria: dict,
     failing = [i for i in rows if not table['passed'][i]]
     first = next(iter(criteria), None)
     if first is not None and f'margin.{first}' in table:
-        failing.sort(key=lambda i: -np.nan_to_num(_values(table, f'margin.{first}', [i])[0],
+        failing.sort(key=lambda i: -np.nan_to_num(column_values(table, f'margin.{first}', [i])[0],
                                                   nan=-np.inf))
     listed = min(len(failing), FAILING_RUNS_LISTED)
     lines += ['', f'The failing runs (closest to passing first; {listed} of {len(failing)}):',
@@ -181,7 +170,7 @@ def edge_section(figures, table: dict, rows, parameters, criteria: dict,
               '| run | ' + ' | '.join(parameters) + ' | failed criteria | rerun |',
               '|---|' + '---|' * len(parameters) + '---|---|']
     for i in failing[:FAILING_RUNS_LISTED]:
-        values = ' | '.join(f'{_values(table, p, [i])[0]:.4g}' for p in parameters)
+        values = ' | '.join(f'{column_values(table, p, [i])[0]:.4g}' for p in parameters)
         lines.append(f"| {table['run'][i]} | {values} | "
                      f"{failed_criteria(table, criteria, i)} | `{table['rerun'][i]}` |")
     lines.append('')
@@ -200,7 +189,6 @@ def _sobol_figure(plt, indices: dict, names: list, labels: dict, path: str) -> N
         axis.tick_params(labelsize=7)
     axes[0][0].legend(fontsize=7)
     figure.tight_layout()
-    from rlv_analysis.report_figures import FIGURE_DPI
     figure.savefig(path, dpi=FIGURE_DPI)
     plt.close(figure)
 
@@ -211,7 +199,6 @@ def sobol_section(figures, table: dict, rows, meta: dict, metrics: dict,
     and total ST of each dimension, for each key metric and for passing, with their 95 %
     bootstrap confidence; a metric missing in any run (no result, never settled) is left
     out, since Saltelli's estimator needs every run of the design."""
-    import os
     if meta.get('sampling') != 'sobol' or len(rows) != meta['runs']:
         return []
     from SALib.analyze import sobol
@@ -219,7 +206,7 @@ def sobol_section(figures, table: dict, rows, meta: dict, metrics: dict,
     problem = {'num_vars': len(names), 'names': names, 'bounds': [[0.0, 1.0]] * len(names)}
     order = sorted(rows, key=lambda i: table['run'][i])
     outputs = {'pass': np.array([1.0 if table['passed'][i] else 0.0 for i in order])}
-    outputs.update({name: _values(table, name, order) for name in metrics})
+    outputs.update({name: column_values(table, name, order) for name in metrics})
     labels = {'pass': 'pass (1) / fail (0)', **metrics}
     indices, skipped = {}, []
     for name, values in outputs.items():

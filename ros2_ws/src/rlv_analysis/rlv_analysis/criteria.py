@@ -1,12 +1,20 @@
-"""Per-run pass/fail criteria of a campaign, over the metrics of docs/design.md §7.
+"""Per-run pass/fail criteria of a campaign, over the metrics of docs/design.md §7: the registry.
 
-A criterion is a name with its settings (``CRITERIA``: defaults; ``limit``
-must be given where it is None). ``evaluate`` takes a run's summary.json and,
-for an ``after_s`` other than the metrics' 8 s, its aligned series. The
-default set is the tracking verdict ``scripts/sil.sh`` prints. No ROS.
+A criterion is registered once, here or from a user's code, as name -> ``Criterion``: its
+settings with their defaults (``limit`` always among them; None: must be given), the
+function that computes the run's value it judges, and whether the limit is strict. Every
+criterion reads "lower is better": a run passes when its value is below the limit.
+``values_of``, ``evaluate`` and ``margins`` judge one run's summary.json metrics (and, for a
+criterion that needs them, its aligned series); the campaign spec
+(``rlv_experiments.campaign_spec``) validates its ``criteria:`` against ``CRITERIA``.
+docs/campaigns.md, "Adding a criterion". No ROS.
 """
 
 from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,47 +27,127 @@ from rlv_analysis.metrics import (
 )
 from rlv_common.params import ConfigurationError
 
-CRITERIA = {
-    # |e| below limit after after_s, on every channel (optionally outside maneuvers)
-    'max_error_after_deg': {'after_s': TRACKING_START_S, 'limit': TRACKING_BOUND_DEG,
-                            'outside_maneuvers': False},
-    'settling_time_s': {'limit': None},           # every channel settles within limit
-    'saturation_time_s': {'limit': None},         # time in saturation on every axis
-    'chattering_Nmps': {'limit': None},           # torque total variation per s, every axis
-    'control_energy_N2m2s': {'limit': None},
-}
-DEFAULT_CRITERIA = {'max_error_after_deg': dict(CRITERIA['max_error_after_deg'])}
+# (settings with defaults filled in, summary.json ``metrics``, aligned series or None) -> value
+ValueFunction = Callable[[dict, dict, 'RunSeries | None'], float]
 
 
-def parse_criteria(entries) -> dict[str, dict]:
-    """Validated criteria with defaults filled in; ConfigurationError naming the key."""
-    if entries is None:
-        return {name: dict(settings) for name, settings in DEFAULT_CRITERIA.items()}
-    if not isinstance(entries, dict) or not entries:
-        raise ConfigurationError('criteria: must be a non-empty mapping of criterion -> settings')
-    result = {}
-    for name, settings in entries.items():
-        if name not in CRITERIA:
-            raise ConfigurationError(f'criteria.{name}: unknown criterion; known: '
-                                     f'{", ".join(CRITERIA)}')
-        settings = settings or {}
-        if not isinstance(settings, dict) or set(settings) - set(CRITERIA[name]):
-            raise ConfigurationError(f'criteria.{name}: settings are '
-                                     f'{", ".join(CRITERIA[name])}')
-        merged = {**CRITERIA[name], **settings}
+@dataclass(frozen=True)
+class Criterion:
+    """A registered criterion: ``value`` computes the run's value it judges, ``parameters``
+    holds its settings' defaults (None: must be given), ``strict`` says whether a value equal
+    to the limit fails."""
+
+    name: str
+    value: ValueFunction
+    parameters: Mapping[str, object]
+    strict: bool = False
+
+    def settings(self, given) -> dict:
+        """The settings of a spec entry with the defaults filled in, checked: a setting whose
+        default is true or false takes true or false, every other one a number >= 0 (as a
+        float); ConfigurationError naming ``criteria.<name>.<setting>``."""
+        given = given or {}
+        if not isinstance(given, dict) or set(given) - set(self.parameters):
+            raise ConfigurationError(f'criteria.{self.name}: settings are '
+                                     f'{", ".join(self.parameters)}')
+        merged = {**self.parameters, **given}
         for key, value in merged.items():
-            if key == 'outside_maneuvers':
+            if isinstance(self.parameters[key], bool):
                 if not isinstance(value, bool):
-                    raise ConfigurationError(f'criteria.{name}.{key}: true or false')
+                    raise ConfigurationError(f'criteria.{self.name}.{key}: true or false')
             elif isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
-                raise ConfigurationError(f'criteria.{name}.{key}: a number >= 0 is required, '
-                                         f'got {value!r}')
+                raise ConfigurationError(f'criteria.{self.name}.{key}: a number >= 0 is '
+                                         f'required, got {value!r}')
             else:
                 merged[key] = float(value)
-        result[name] = merged
+        return merged
+
+    def passes(self, value: float, limit: float) -> bool:
+        # nan (nothing to judge) fails either way.
+        return bool(value < limit if self.strict else value <= limit)
+
+
+# name -> Criterion, in registration order: the one list of criteria.
+CRITERIA: dict[str, Criterion] = {}
+DEFAULT_CRITERION = 'max_error_after_deg'     # the tracking verdict scripts/sil.sh prints
+
+
+def register_criterion(name: str, value: ValueFunction, parameters: Mapping | None = None,
+                       strict: bool = False, replace: bool = False) -> Criterion:
+    """Register ``value(settings, metrics, series) -> float`` as the criterion ``name``;
+    ``parameters``: setting -> default (``limit`` is added, without a default, when absent).
+    ValueError for a name that is not an identifier or is taken (unless ``replace``), or a
+    default that is neither true/false, a number >= 0 nor None."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(f'criterion name must be an identifier, got {name!r}')
+    if name in CRITERIA and not replace:
+        raise ValueError(f'criterion {name!r} is already registered')
+    if not callable(value):
+        raise ValueError(f'criterion {name!r}: its value function is not callable')
+    defaults = dict(parameters or {})
+    defaults.setdefault('limit', None)
+    for key, default in defaults.items():
+        if not (default is None or isinstance(default, bool) or (
+                isinstance(default, (int, float)) and default >= 0)):
+            raise ValueError(f'criterion {name!r}: the default of {key!r} must be true/false, '
+                             f'a number >= 0 or None, got {default!r}')
+    CRITERIA[name] = Criterion(name, value, defaults, bool(strict))
+    return CRITERIA[name]
+
+
+def criterion(name: str, parameters: Mapping | None = None, strict: bool = False,
+              replace: bool = False):
+    """``register_criterion`` as a decorator of the value function (returned unchanged)."""
+    def register(value: ValueFunction) -> ValueFunction:
+        register_criterion(name, value, parameters, strict, replace)
+        return value
+    return register
+
+
+def criterion_of(name: str) -> Criterion:
+    """The registered criterion; ConfigurationError naming the known ones."""
+    try:
+        return CRITERIA[name]
+    except KeyError:
+        raise ConfigurationError(f'criteria.{name}: unknown criterion; known: '
+                                 f'{", ".join(CRITERIA)}') from None
+
+
+def default_criteria() -> dict[str, dict]:
+    """The criteria of a spec that names none: the tracking verdict, its defaults."""
+    return {DEFAULT_CRITERION: dict(CRITERIA[DEFAULT_CRITERION].parameters)}
+
+
+# ------------------------------------------------------------ the judging
+def values_of(criteria: dict, metrics: dict, series: RunSeries | None = None
+              ) -> dict[str, float]:
+    """criterion name -> the run's value it judges (the worst channel or axis; nan or inf
+    where there is none: no sample after after_s, a channel that never settles)."""
+    return {name: float(criterion_of(name).value(settings, metrics, series))
+            for name, settings in criteria.items()}
+
+
+def evaluate(criteria: dict, metrics: dict, series: RunSeries | None = None) -> dict[str, bool]:
+    """criterion name -> passed, for one run's metrics (summary.json ``metrics``)."""
+    return {name: criterion_of(name).passes(value, criteria[name]['limit'])
+            for name, value in values_of(criteria, metrics, series).items()}
+
+
+def margins(criteria: dict, metrics: dict, series: RunSeries | None = None
+            ) -> dict[str, float]:
+    """criterion name -> (limit - value) / limit: how far from failing, as a fraction of the
+    limit (negative: failed by that much; -inf where the value is nan or inf)."""
+    result = {}
+    for name, value in values_of(criteria, metrics, series).items():
+        limit = criteria[name]['limit']
+        if not math.isfinite(value):
+            result[name] = float('-inf')
+        else:
+            result[name] = float((limit - value) / limit if limit > 0 else limit - value)
     return result
 
 
+# ------------------------------------------------------------ the bench's criteria
 def max_error_after_deg(series: RunSeries, after_s: float, outside_maneuvers: bool) -> float:
     """The largest |e| over channels from ``after_s`` on (nan when no sample qualifies)."""
     mask = series.time_s >= after_s
@@ -78,51 +166,32 @@ def _summary_error_after(metrics: dict, outside_maneuvers: bool) -> float:
     return float('nan') if any(v is None for v in values) else max(values)
 
 
-def values_of(criteria: dict, metrics: dict, series: RunSeries | None = None
-              ) -> dict[str, float]:
-    """criterion name -> the run's value it judges (the worst channel or axis; nan or inf
-    where there is none: no sample after after_s, a channel that never settles)."""
-    values = {}
-    for name, settings in criteria.items():
-        if name == 'max_error_after_deg':
-            if settings['after_s'] == TRACKING_START_S:
-                value = _summary_error_after(metrics, settings['outside_maneuvers'])
-            else:
-                value = max_error_after_deg(series, settings['after_s'],
-                                            settings['outside_maneuvers'])
-        elif name == 'settling_time_s':
-            times = [metrics['channels'][c]['settling_time_s'] for c in CHANNELS]
-            value = float('inf') if any(t is None for t in times) else max(times)
-        elif name == 'saturation_time_s':
-            value = max(t['time_in_saturation_s'] for t in metrics['torque'].values())
-        elif name == 'chattering_Nmps':
-            value = max(t['total_variation_per_s_Nm'] for t in metrics['torque'].values())
-        else:
-            value = metrics['control_energy_N2m2s']
-        values[name] = float(value)
-    return values
+# |e| below limit after after_s, on every channel (optionally outside maneuvers); strict:
+# the tracking bound itself fails, and nan (no sample after after_s) fails.
+@criterion('max_error_after_deg', {'after_s': TRACKING_START_S, 'limit': TRACKING_BOUND_DEG,
+                                   'outside_maneuvers': False}, strict=True)
+def _max_error_after(settings: dict, metrics: dict, series: RunSeries | None) -> float:
+    if settings['after_s'] == TRACKING_START_S:     # the summary holds it: no series needed
+        return _summary_error_after(metrics, settings['outside_maneuvers'])
+    return max_error_after_deg(series, settings['after_s'], settings['outside_maneuvers'])
 
 
-def evaluate(criteria: dict, metrics: dict, series: RunSeries | None = None) -> dict[str, bool]:
-    """criterion name -> passed, for one run's metrics (summary.json ``metrics``)."""
-    verdicts = {}
-    for name, value in values_of(criteria, metrics, series).items():
-        limit = criteria[name]['limit']
-        # The error bound is strict (nan: no sample after after_s, fails); the rest inclusive.
-        verdicts[name] = bool(value < limit if name == 'max_error_after_deg'
-                              else value <= limit)
-    return verdicts
+@criterion('settling_time_s')            # every channel settles within limit
+def _settling_time(settings: dict, metrics: dict, series: RunSeries | None) -> float:
+    times = [metrics['channels'][c]['settling_time_s'] for c in CHANNELS]
+    return float('inf') if any(t is None for t in times) else max(times)
 
 
-def margins(criteria: dict, metrics: dict, series: RunSeries | None = None
-            ) -> dict[str, float]:
-    """criterion name -> (limit - value) / limit: how far from failing, as a fraction of the
-    limit (negative: failed by that much; -inf where the value is nan or inf)."""
-    result = {}
-    for name, value in values_of(criteria, metrics, series).items():
-        limit = criteria[name]['limit']
-        if not np.isfinite(value):
-            result[name] = float('-inf')
-        else:
-            result[name] = float((limit - value) / limit if limit > 0 else limit - value)
-    return result
+@criterion('saturation_time_s')          # time in saturation, on every axis
+def _saturation_time(settings: dict, metrics: dict, series: RunSeries | None) -> float:
+    return max(t['time_in_saturation_s'] for t in metrics['torque'].values())
+
+
+@criterion('chattering_Nmps')            # torque total variation per s, on every axis
+def _chattering(settings: dict, metrics: dict, series: RunSeries | None) -> float:
+    return max(t['total_variation_per_s_Nm'] for t in metrics['torque'].values())
+
+
+@criterion('control_energy_N2m2s')
+def _control_energy(settings: dict, metrics: dict, series: RunSeries | None) -> float:
+    return metrics['control_energy_N2m2s']

@@ -1,4 +1,4 @@
-"""Campaign specs: parsing, validation and sampling of Monte Carlo dispersions.
+"""Campaign specs: parsing and validation of Monte Carlo dispersions and criteria.
 
 A spec names a base scenario, overrides of its keys, dispersions keyed by
 the scenario's own key paths (``duration_s``, ``plant.<parameter>``,
@@ -7,15 +7,8 @@ describes the format. Everything is checked before any run: a bad spec
 raises ``ConfigurationError`` with one line naming the key. No rclpy, no
 Dask.
 
-Sampling: every dispersion maps uniforms u in [0, 1) through the inverse
-CDF of its distribution. With ``sampling: random`` (default) the uniforms of
-one key in run i come from ``numpy.random.default_rng([seed, i, crc32(key)])``:
-a run's samples depend only on (spec, seed, run index), and adding a
-dispersion does not move the others. ``sampling: latin_hypercube`` draws one
-Latin hypercube over every dimension of the spec (scipy.stats.qmc, seeded),
-so there a run's samples also depend on the number of runs. ``sampling: sobol`` is
-Saltelli's design for Sobol indices (SALib, seeded): N (2 D + 2) runs for D dimensions,
-analysed in the report (``rlv_analysis.campaign_sensitivity``).
+Sampling (``campaign_sampling``) is part of the check: a spec whose draws leave a key's
+range is a bad spec, found here.
 """
 
 from __future__ import annotations
@@ -23,13 +16,13 @@ from __future__ import annotations
 import copy
 import math
 import os
-import zlib
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
 import yaml
 
+from rlv_analysis import criteria as run_criteria
 from rlv_common import yaml_documents
 from rlv_common.params import (
     DOUBLE_ARRAY,
@@ -37,6 +30,8 @@ from rlv_common.params import (
     ParameterSpec,
     validate_value,
 )
+from rlv_controller.laws import law_class, validate_params
+from rlv_experiments.campaign_sampling import sample
 from rlv_sil import scenario as scenarios
 
 SPEC_KEYS = ('name', 'description', 'base', 'runs', 'seed', 'sampling', 'dispersions',
@@ -137,7 +132,6 @@ def key_type(path: str, controller: str) -> Key:
                                      f'known: {", ".join(known)}')
         if section == 'plant' or name not in law_parameters(controller):
             return _key(path, rows[name])
-        from rlv_controller.laws import law_class, validate_params
 
         def law_check(value):
             try:
@@ -152,7 +146,6 @@ def key_type(path: str, controller: str) -> Key:
 
 
 def law_parameters(controller: str) -> set[str]:
-    from rlv_controller.laws import law_class
     return set(law_class(controller).PARAMETERS)
 
 
@@ -234,102 +227,6 @@ def parse_dispersion(path: str, entry, controller: str) -> Dispersion:
     return Dispersion(path, kind, values, key, shared)
 
 
-def _inverse_cdf(dispersion: Dispersion, u: np.ndarray):
-    """Map uniforms (one per dimension) to the parameter's value."""
-    arguments = dispersion.arguments
-    if dispersion.kind == 'choice':
-        weights = arguments['weights'] or [1.0 / len(arguments['values'])] * len(
-            arguments['values'])
-        index = min(int(np.searchsorted(np.cumsum(weights), u[0], side='right')),
-                    len(weights) - 1)
-        return copy.deepcopy(arguments['values'][index])
-    from scipy import stats
-    if dispersion.kind == 'uniform':
-        value = arguments['low'] + u * (arguments['high'] - arguments['low'])
-    elif dispersion.kind == 'log_uniform':
-        low, high = np.log(arguments['low']), np.log(arguments['high'])
-        value = np.exp(low + u * (high - low))
-    elif dispersion.kind == 'normal':
-        value = arguments['mean'] + arguments['std'] * stats.norm.ppf(u)
-    else:
-        mean, std = arguments['mean'], arguments['std']
-        value = stats.truncnorm.ppf(u, (arguments['low'] - mean) / std,
-                                    (arguments['high'] - mean) / std, loc=mean, scale=std)
-    value = np.broadcast_to(value, (dispersion.key.length or 1,))
-    if dispersion.key.length is None:
-        return float(value[0])
-    return [float(v) for v in value]
-
-
-def sample(spec: CampaignSpec) -> list[dict[str, Any]]:
-    """Every run's sampled values, key path -> value; checked against each key's range."""
-    dimensions = [d.dimensions for d in spec.dispersions]
-    lhs = None
-    if spec.sampling == 'latin_hypercube' and sum(dimensions):
-        from scipy.stats import qmc
-        lhs = qmc.LatinHypercube(d=sum(dimensions), seed=spec.seed).random(spec.runs)
-    elif spec.sampling == 'sobol':
-        lhs = sobol_design(sum(dimensions), spec.runs, spec.seed)
-    samples = []
-    for index in range(spec.runs):
-        values, offset = {}, 0
-        for dispersion, size in zip(spec.dispersions, dimensions):
-            if lhs is not None:
-                u = lhs[index, offset:offset + size]
-            else:
-                stream = [spec.seed, index, zlib.crc32(dispersion.path.encode())]
-                u = np.random.default_rng(stream).random(size)
-            offset += size
-            value = _inverse_cdf(dispersion, u)
-            try:
-                values[dispersion.path] = dispersion.key.check(value)
-            except ConfigurationError as error:
-                raise ConfigurationError(f'dispersions.{dispersion.path}: run {index} drew a '
-                                         f'value out of range ({error}); use truncated_normal '
-                                         f'or narrower bounds') from None
-            if isinstance(values[dispersion.path], np.ndarray):
-                values[dispersion.path] = [float(v) for v in values[dispersion.path]]
-        samples.append(values)
-    return samples
-
-
-def sobol_base_samples(dimensions: int, runs: int) -> int:
-    """N of Saltelli's design, runs = N (2 D + 2), N a power of two; ConfigurationError
-    naming the run counts that fit."""
-    per_base = 2 * dimensions + 2
-    base = runs // per_base
-    if dimensions == 0 or runs % per_base or base < 1 or base & (base - 1):
-        fits = ', '.join(str(per_base * 2 ** k) for k in range(2, 7))
-        raise ConfigurationError(f'runs: sampling sobol with {dimensions} dispersed dimensions '
-                                 f'needs N (2 D + 2) runs with N a power of two: {fits}, ...; '
-                                 f'got {runs}')
-    return base
-
-
-def sobol_design(dimensions: int, runs: int, seed: int) -> np.ndarray:
-    """Saltelli's design for Sobol indices (SALib, second order, scrambled, seeded) on the
-    unit cube; each column goes through its dispersion's inverse CDF."""
-    from SALib.sample import sobol
-    problem = {'num_vars': dimensions, 'names': [f'x{i}' for i in range(dimensions)],
-               'bounds': [[0.0, 1.0]] * dimensions}
-    design = sobol.sample(problem, sobol_base_samples(dimensions, runs), calc_second_order=True,
-                          scramble=True, seed=seed)
-    # The inverse CDFs of unbounded distributions are infinite at 0 and 1.
-    return np.clip(design, 1e-12, 1.0 - 1e-12)
-
-
-def sample_columns(spec: CampaignSpec, values: dict) -> dict[str, Any]:
-    """One run's samples as results-table columns (one per vector element)."""
-    columns = {}
-    for dispersion in spec.dispersions:
-        value = values[dispersion.path]
-        if dispersion.key.length is None:
-            columns[dispersion.path] = value
-        else:
-            columns.update({f'{dispersion.path}[{i}]': v for i, v in enumerate(value)})
-    return columns
-
-
 def apply_values(base: scenarios.Scenario, values: dict, name: str) -> scenarios.Scenario:
     """The base scenario with key path -> value assignments applied, validated."""
     document = {**base.document(), 'name': name, 'source': base.source}
@@ -405,7 +302,6 @@ def parse_spec(data, source: str = '<spec>', runs: int | None = None) -> Campaig
         raise ConfigurationError('dispersions: must be a mapping of key path -> distribution')
     dispersions = [parse_dispersion(str(path), entry, base.controller)
                    for path, entry in entries.items()]
-    from rlv_analysis.criteria import parse_criteria
     criteria = parse_criteria(data.get('criteria'))
     name = data.get('name') or os.path.splitext(os.path.basename(source))[0]
     if not isinstance(name, str) or not name.replace('-', '').replace('_', '').isalnum():
@@ -418,9 +314,21 @@ def parse_spec(data, source: str = '<spec>', runs: int | None = None) -> Campaig
     return spec
 
 
+def parse_criteria(entries) -> dict[str, dict]:
+    """The spec's ``criteria:``, each a registered criterion (``rlv_analysis.criteria``) with
+    its settings checked and defaults filled in; none given: the tracking verdict.
+    ConfigurationError naming the key."""
+    if entries is None:
+        return run_criteria.default_criteria()
+    if not isinstance(entries, dict) or not entries:
+        raise ConfigurationError('criteria: must be a non-empty mapping of criterion -> settings')
+    return {name: run_criteria.criterion_of(name).settings(settings)
+            for name, settings in entries.items()}
+
+
 def check_criteria_windows(criteria: dict, duration_s: float) -> None:
     """A criterion that cannot judge the runs is a spec error: its window after ``after_s``
-    must lie inside the (shortest) run."""
+    (the setting of that name, in any criterion) must lie inside the (shortest) run."""
     for name, settings in criteria.items():
         after_s = settings.get('after_s')
         if after_s is not None and after_s >= duration_s:
