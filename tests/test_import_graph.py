@@ -47,7 +47,7 @@ RCLPY_IMPORTERS = {
     'rlv_sil.engines.direct': 'serialize_message: the bag messages that have no CDR codec '
                               '(no graph, no context)',
     'rlv_sil.engines.in_process': 'the four nodes under an in-process executor',
-    'rlv_experiments.bench': "the bench's graph probes",
+    'rlv_experiments.bench_floors': "the bench's graph probes",
     'rlv_analysis.run_data': 'deserialize_message: the recorded messages that have no CDR '
                              'codec (no graph, no context)',
 }
@@ -82,15 +82,6 @@ ALLOWED_IMPORTS = {
     'rlv_experiments': {'rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller',
                         'rlv_recording', 'rlv_analysis', 'rlv_sil'},
 }
-
-# (c) Cycles other engineers of the same change are breaking (the campaign report's split,
-# the runner / direct engine restructuring): each is a strict xfail below until it is gone.
-# Empty this once they are merged; no cycle may be added here.
-KNOWN_CYCLES_BEING_BROKEN = (
-    frozenset({'rlv_analysis.campaign_report', 'rlv_analysis.campaign_compare',
-               'rlv_analysis.campaign_sensitivity'}),
-)
-
 
 @dataclass
 class Module:
@@ -293,24 +284,25 @@ def test_the_cycle_finder_finds_a_cycle():
             modules[name].imports = imports
 
 
-def test_no_import_cycle_beyond_those_being_broken():
-    assert {tuple(sorted(cycle)) for cycle in cycles() - set(KNOWN_CYCLES_BEING_BROKEN)} \
-        == set()
-
-
-@pytest.mark.xfail(strict=True, reason='being broken by another part of the same change; '
-                                       'remove it from KNOWN_CYCLES_BEING_BROKEN once merged')
-@pytest.mark.parametrize('cycle', KNOWN_CYCLES_BEING_BROKEN,
-                         ids=lambda cycle: '<->'.join(sorted(cycle)))
-def test_a_known_cycle_is_gone(cycle):
-    assert cycle not in cycles()
+def test_no_import_cycle():
+    assert {tuple(sorted(cycle)) for cycle in cycles()} == set()
 
 
 def loads_rclpy_at_import() -> set[str]:
     """The modules whose import (its module-level imports, through others) imports rclpy."""
-    direct = {name for name, module in graph().items() if module.external.get('rclpy')}
-    return {name for name in graph() if name in direct
-            or reach(name, 'module_level') & direct}
+    modules = graph()
+    loading = {name for name, module in modules.items() if module.external.get('rclpy')}
+    while True:     # importing a.b.c also runs the packages a and a.b first
+        more = {name for name, module in modules.items() if name not in loading and (
+            (module.module_level | _packages_above(name, modules)) & loading)}
+        if not more:
+            return loading
+        loading |= more
+
+
+def _packages_above(name: str, modules) -> set[str]:
+    parts = name.split('.')
+    return {'.'.join(parts[:end]) for end in range(1, len(parts))} & set(modules)
 
 
 # What the unit tier uses and must keep free of rclpy, at import and in these calls.
