@@ -37,7 +37,8 @@ def fly(substeps: int, duration_s: float = 20.0, **plant) -> np.ndarray:
         time_s = step * PERIOD_S
         output = law.step(model.attitude_rad.copy(), model.body_rate_radps.copy(),
                           profile.command_at(time_s))
-        model.advance(time_s, PERIOD_S, model.applied_torque(output.torque_Nm, PERIOD_S))
+        model.advance(time_s, PERIOD_S,
+                      model.non_ideal.applied_torque(output.torque_Nm, time_s, PERIOD_S))
         states[step + 1] = model.state
     return states
 

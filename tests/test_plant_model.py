@@ -6,16 +6,18 @@ import math
 
 import numpy as np
 import pytest
+from non_ideal_pipelines import pipeline, symmetric_limit
 from rotational import angular_momentum_norm, kinematics_matrix, rotational_energy_J
 
+from rlv_common import torque_limit
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM, nominal_inertia_matrix
 from rlv_plant.injections import (
     ReferenceSinusoidDisturbance,
     StepDisturbance,
-    TorqueLimit,
     make_disturbance,
     true_inertia,
 )
+from rlv_plant.non_ideal.actuator import Saturation, SlewLimit
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
 from rlv_plant.six_dof import STATE_NAMES, SixDofModel, VehicleProperties, validate_inertia
 
@@ -74,19 +76,20 @@ def test_rk4_converges_with_fourth_order():
 
 
 def test_symmetric_and_asymmetric_limits():
-    limit = TorqueLimit.symmetric(TORQUE_LIMIT_NM)
-    np.testing.assert_array_equal(limit.apply(np.array([4e5, -5e5, 1e5])),
+    limit = Saturation(symmetric_limit(TORQUE_LIMIT_NM))
+    np.testing.assert_array_equal(limit.apply(np.array([4e5, -5e5, 1e5]), 0.0, 0.01),
                                   [TORQUE_LIMIT_NM, -TORQUE_LIMIT_NM, 1e5])
-    np.testing.assert_array_equal(limit.saturated_axes(np.array([4e5, -5e5, 1e5])),
-                                  [True, True, False])
-    asym = TorqueLimit.asymmetric([-1e5, -2e5, -3e5], [1e5, 2e5, 3e5])
-    np.testing.assert_array_equal(asym.apply(np.array([-9e5, 9e5, 0.0])), [-1e5, 2e5, 0.0])
-    assert not TorqueLimit().active
-    np.testing.assert_array_equal(TorqueLimit().apply(np.array([1e9, 0, 0])), [1e9, 0, 0])
-    with pytest.raises(ValueError, match='positive finite'):
-        TorqueLimit.symmetric(-1.0)
+    asym = Saturation(torque_limit.resolve('asymmetric', [1e5, 2e5, 3e5], [-1e5, -2e5, -3e5]))
+    np.testing.assert_array_equal(asym.apply(np.array([-9e5, 9e5, 0.0]), 0.0, 0.01),
+                                  [-1e5, 2e5, 0.0])
+    unlimited = pipeline(torque_limit_mode='none')
+    assert 'saturation' not in unlimited.names
+    np.testing.assert_array_equal(unlimited.applied_torque(np.array([1e9, 0, 0]), 0.0, 0.01),
+                                  [1e9, 0, 0])
     with pytest.raises(ValueError, match='lower < 0 < upper'):
-        TorqueLimit.asymmetric([1, 1, 1], [2, 2, 2])
+        symmetric_limit(-1.0)
+    with pytest.raises(ValueError, match='lower < 0 < upper'):
+        torque_limit.resolve('asymmetric', [2, 2, 2], [1, 1, 1])
 
 
 def test_reference_disturbance_values_and_bound():
@@ -127,16 +130,13 @@ def test_invalid_states_end_with_a_reason():
 
 
 def test_torque_rate_limit_slews_the_applied_torque():
-    from rlv_plant.injections import TorqueRateLimit
-    model = PlantModel(PlantConfig(inertia_kgm2=J0, initial_attitude_rad=np.zeros(3),
-                                   torque_limit=TorqueLimit.symmetric(TORQUE_LIMIT_NM),
-                                   torque_rate_limit=TorqueRateLimit(1e6)))
-    applied = [model.applied_torque(np.array([5e5, -5e5, 1e3]), 0.01) for _ in range(40)]
+    chain = pipeline(torque_rate_limit_Nmps=1e6)         # the default limit: 3e5 N m
+    applied = [chain.applied_torque(np.array([5e5, -5e5, 1e3]), 0.0, 0.01) for _ in range(40)]
     np.testing.assert_allclose(applied[0], [1e4, -1e4, 1e3])      # 1e6 N m/s * 10 ms
     np.testing.assert_allclose(applied[9], [1e5, -1e5, 1e3])
     np.testing.assert_allclose(applied[-1], [TORQUE_LIMIT_NM, -TORQUE_LIMIT_NM, 1e3])  # the limit
     with pytest.raises(ValueError, match='positive'):
-        TorqueRateLimit(0.0)
+        SlewLimit(0.0)
 
 
 def test_band_limited_random_disturbance_is_seeded_smooth_and_scaled():

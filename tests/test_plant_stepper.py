@@ -38,10 +38,12 @@ class RecordingOutput:
         self.progress_calls: list[tuple] = []
         self.timers: list[float] = []
         self.published = {'/clock': 0}
+        self.measured: list[tuple] = []
 
-    def publish_state(self, time_ns, trajectory):
+    def publish_state(self, time_ns, measured, trajectory):
         self.published['/clock'] += 1
         self.events.append(('state', time_ns))
+        self.measured.append(measured)
 
     def publish_step_torques(self, time_ns, applied, disturbance):
         self.events.append(('torques', time_ns, tuple(applied), tuple(disturbance)))
@@ -170,6 +172,38 @@ def test_the_applied_torque_is_saturated_by_the_model():
     stepper, output = started(torque_limit_Nm=[1.0e4] * 3)
     answer(stepper, (5.0e4, -5.0e4, 1.0e3))
     assert output.applied() == [(1.0e4, -1.0e4, 1.0e3)]
+
+
+def test_drawn_torque_drops_hold_the_last_command_and_are_counted():
+    stepper, output = started(torque_drop_probability=0.5, torque_drop_seed=3,
+                              torque_limit_mode='none')
+    torques = [(1.0e4 * (k + 1), 0.0, 0.0) for k in range(20)]
+    for torque in torques:
+        answer(stepper, torque)
+    lost = np.random.default_rng(3).random(len(torques)) < 0.5     # one draw per message
+    held, expected = (0.0, 0.0, 0.0), []
+    for torque, dropped in zip(torques, lost):
+        held = held if dropped else torque
+        expected.append(held)
+    assert output.applied() == expected
+    assert stepper.counters['torque_drops'] == int(lost.sum()) > 0
+
+
+def test_realtime_runs_have_no_torque_drops():
+    stepper, _ = make(mode='realtime', torque_drop_probability=1.0)
+    assert stepper.non_ideal.lost_torque_message(np.zeros(3)) is None
+
+
+def test_the_state_goes_out_as_the_sensors_measure_it():
+    stepper, output = started(measurement_delay_steps=1)
+    truths = [stepper.model.attitude_rad.copy()]
+    for _ in range(3):
+        answer(stepper)
+        truths.append(stepper.model.attitude_rad.copy())
+    attitudes = [attitude for attitude, _ in output.measured]
+    assert len(attitudes) == 4 and np.array_equal(attitudes[0], truths[0])
+    for k in range(1, 4):
+        assert np.array_equal(attitudes[k], truths[k - 1]), k
 
 
 def test_the_recorder_window_stops_the_plant_until_the_acknowledgement():

@@ -100,7 +100,9 @@ def test_the_schema_class_is_defined_once_and_no_switch_bypasses_the_tables():
 ])
 def test_what_a_limit_setting_means(mode, upper, lower, expected_bound):
     limits = torque_limit.resolve(mode, upper, lower)
-    assert limits.design_bound_Nm == expected_bound
+    assert torque_limit.law_design_bound(limits) == (expected_bound, False)
+    assert torque_limit.law_design_bound(limits, expected_bound) == (expected_bound, False)
+    assert torque_limit.law_design_bound(limits, 5e4) == (5e4, True)
     if mode == 'none':
         assert limits.upper_Nm is None and limits.lower_Nm is None and limits.text == 'none'
         return

@@ -70,20 +70,6 @@ class StartupGate:
         return waiting
 
 
-class ReadyRoster:
-    """The plant's view of which peers announced readiness."""
-
-    def __init__(self, active_roles):
-        self.expected = {role for role in active_roles if role != contract.PLANT}
-        self.ready: set[str] = set()
-
-    def announce(self, role: str) -> None:
-        self.ready.add(role)
-
-    def missing(self) -> list[str]:
-        return sorted(self.expected - self.ready)
-
-
 def period_ns_from_rate(rate_hz: float) -> int:
     """Control period in integer ns; the rate must divide 1 s into whole ns."""
     period_ns = round(1e9 / rate_hz)

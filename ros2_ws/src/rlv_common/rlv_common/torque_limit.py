@@ -1,16 +1,18 @@
-"""What a torque-limit setting means: the one place (no rclpy, no numpy).
+"""What a torque-limit setting means: the one type and the one place (no rclpy, no numpy).
 
 The plant's parameters ``torque_limit_mode`` / ``torque_limit_Nm`` /
-``torque_limit_lower_Nm`` say which limit the actuator applies; ``resolve``
-turns them into per-axis bounds (``symmetric``: lower = -upper; ``none``: no
-bound). The plant model builds its saturation from them, the run settings
-derive the bound a saturation-aware law designs for, and the analysis draws
-and judges against them.
+``torque_limit_lower_Nm`` say which limit the actuator applies; ``of_plant`` turns them
+into the one ``TorqueLimits`` (``resolve``: ``symmetric``, lower = -upper; ``none``, no
+bound). Every reader takes that object: the plant's saturation stage builds its arrays from
+it once (``rlv_plant.non_ideal.actuator``), the run settings carry it (``rlv_sil.scenario``),
+the analysis draws and judges against it. ``law_design_bound`` is the one rule for the bound
+a saturation-aware law designs for (docs/design.md §5, "Reference scenario").
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 NONE, SYMMETRIC, ASYMMETRIC = 'none', 'symmetric', 'asymmetric'
 MODES = (NONE, SYMMETRIC, ASYMMETRIC)
@@ -21,7 +23,9 @@ UNLIMITED_LAW_BOUND_NM = 1.0e9
 
 @dataclass(frozen=True)
 class TorqueLimits:
-    """Per-axis bounds (roll, pitch, yaw) in N m; ``None`` when the plant applies none."""
+    """Per-axis bounds (roll, pitch, yaw) in N m; ``None`` when the plant applies none.
+
+    Made by ``resolve`` (which checks lower < 0 < upper on every axis)."""
 
     mode: str
     upper_Nm: tuple[float, float, float] | None
@@ -30,13 +34,6 @@ class TorqueLimits:
     @property
     def limited(self) -> bool:
         return self.upper_Nm is not None
-
-    @property
-    def design_bound_Nm(self) -> float:
-        """The largest |u| the plant applies on every axis in both directions."""
-        if not self.limited:
-            return UNLIMITED_LAW_BOUND_NM
-        return min(min(self.upper_Nm), min(-value for value in self.lower_Nm))
 
     @property
     def text(self) -> str:
@@ -70,6 +67,22 @@ def resolve(mode: str, upper_Nm, lower_Nm=None) -> TorqueLimits:
 
 
 def of_plant(values: dict) -> TorqueLimits:
-    """The limit the plant's validated parameters ask for."""
+    """The limit the plant's validated parameters ask for: the one reading of those rows."""
     return resolve(values['torque_limit_mode'], values['torque_limit_Nm'],
                    values['torque_limit_lower_Nm'])
+
+
+class LawBound(NamedTuple):
+    bound_Nm: float               # what the law's ``torque_limit_Nm`` is set to
+    differs_from_plant: bool      # a requested bound other than the plant's (on purpose)
+
+
+def law_design_bound(limits: TorqueLimits, requested_Nm: float | None = None) -> LawBound:
+    """The bound a saturation-aware law designs for: the plant's, i.e. the largest |u| it
+    applies on every axis in both directions (``UNLIMITED_LAW_BOUND_NM`` without a limit),
+    unless ``requested_Nm`` (the scenario's ``law_torque_limit_Nm``) names another."""
+    plant_bound = (min(min(limits.upper_Nm), min(-value for value in limits.lower_Nm))
+                   if limits.limited else UNLIMITED_LAW_BOUND_NM)
+    if requested_Nm is None:
+        return LawBound(plant_bound, False)
+    return LawBound(float(requested_Nm), float(requested_Nm) != plant_bound)

@@ -1,82 +1,17 @@
-"""What the plant injects between the controller and the vehicle (pure numpy).
+"""What the plant injects into the equations of motion: disturbance torque, inertia error.
 
-The plant alone owns actuator saturation, disturbance torque and inertia
-error, so every controller is tested against the same, recorded, truth.
+The plant alone owns them, as it owns the non-idealities between the controller and the
+vehicle (``rlv_plant.non_ideal``: sensors, actuator, saturation, message drops), so every
+controller is tested against the same, recorded, truth (pure numpy).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from rlv_common import small_matrix
-
-
-@dataclass(frozen=True)
-class TorqueLimit:
-    """Per-axis actuator limits in N m; ``None`` bounds mean unlimited.
-
-    ``lower_Nm`` and ``upper_Nm`` are 3-vectors (roll, pitch, yaw).
-    """
-
-    lower_Nm: np.ndarray | None = None
-    upper_Nm: np.ndarray | None = None
-
-    @classmethod
-    def symmetric(cls, limit_Nm: float | None) -> 'TorqueLimit':
-        if limit_Nm is None:
-            return cls()
-        if not math.isfinite(limit_Nm) or limit_Nm <= 0.0:
-            raise ValueError(f'torque limit must be a positive finite N m value, got {limit_Nm}')
-        bound = np.full(3, float(limit_Nm))
-        return cls(-bound, bound)
-
-    @classmethod
-    def asymmetric(cls, lower_Nm, upper_Nm) -> 'TorqueLimit':
-        lower = np.asarray(lower_Nm, dtype=float)
-        upper = np.asarray(upper_Nm, dtype=float)
-        if lower.shape != (3,) or upper.shape != (3,):
-            raise ValueError('asymmetric torque limits need three lower and three upper values')
-        if not (np.all(lower < 0.0) and np.all(upper > 0.0)):
-            raise ValueError('torque limits need lower < 0 < upper on every axis')
-        return cls(lower, upper)
-
-    @property
-    def active(self) -> bool:
-        return self.lower_Nm is not None
-
-    def apply(self, torque_Nm: np.ndarray) -> np.ndarray:
-        if not self.active:
-            return np.array(torque_Nm, dtype=float)
-        # np.clip's values, without its dispatch cost (this runs every step)
-        return np.minimum(np.maximum(torque_Nm, self.lower_Nm), self.upper_Nm)
-
-    def saturated_axes(self, torque_Nm: np.ndarray) -> np.ndarray:
-        """Boolean per axis: the command lies outside the limit."""
-        if not self.active:
-            return np.zeros(3, dtype=bool)
-        return (torque_Nm < self.lower_Nm) | (torque_Nm > self.upper_Nm)
-
-
-class TorqueRateLimit:
-    """Actuator slew-rate limit: the applied torque moves at most ``rate_Nmps`` per s."""
-
-    def __init__(self, rate_Nmps: float | None = None):
-        if rate_Nmps is not None and (not math.isfinite(rate_Nmps) or rate_Nmps <= 0.0):
-            raise ValueError(f'torque rate limit must be a positive N m/s value, got {rate_Nmps}')
-        self.rate_Nmps = rate_Nmps
-
-    @property
-    def active(self) -> bool:
-        return self.rate_Nmps is not None
-
-    def apply(self, previous_Nm: np.ndarray, target_Nm: np.ndarray, period_s: float) -> np.ndarray:
-        if not self.active:
-            return target_Nm
-        step = self.rate_Nmps * period_s
-        return previous_Nm + np.clip(target_Nm - previous_Nm, -step, step)
 
 
 class Disturbance:

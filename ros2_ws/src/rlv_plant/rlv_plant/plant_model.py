@@ -1,7 +1,8 @@
-"""The plant as a pure model: vehicle state, injections and fixed-step stepping.
+"""The plant as a pure model: vehicle state, injections, non-idealities, fixed-step stepping.
 
 The plant node only translates messages; everything that decides what the
-controller is tested against lives here, testable without ROS.
+controller is tested against lives here and in ``rlv_plant.non_ideal`` (the pipeline the
+stepper applies around each step), testable without ROS.
 """
 
 from __future__ import annotations
@@ -12,15 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rlv_plant import kernel, six_dof
-from rlv_plant.actuators import ActuatorChain
-from rlv_plant.injections import (
-    Disturbance,
-    NoDisturbance,
-    TorqueLimit,
-    TorqueRateLimit,
-)
+from rlv_plant.injections import Disturbance, NoDisturbance
 from rlv_plant.integrators import rk4_integrate, rk4_sample_times
-from rlv_plant.sensors import SensorModel
+from rlv_plant.non_ideal import NonIdealities
 from rlv_plant.six_dof import SixDofModel, VehicleProperties
 
 # Beyond these the equations are singular or meaningless: the run is void.
@@ -33,8 +28,6 @@ class PlantConfig:
     inertia_kgm2: np.ndarray                   # true inertia J = J0 + dJ
     initial_attitude_rad: np.ndarray           # alpha, beta, sigma
     initial_body_rate_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    torque_limit: TorqueLimit = field(default_factory=TorqueLimit)
-    torque_rate_limit: TorqueRateLimit = field(default_factory=TorqueRateLimit)
     disturbance: Disturbance = field(default_factory=NoDisturbance)
     integration_substeps: int = 1              # RK4 steps per control period
     # Translational initial state and model switches.
@@ -53,10 +46,8 @@ class PlantConfig:
     aerodynamics: object = None                # coefficients(alpha, beta, mach)
     atmosphere_top_m: float = math.inf
     kernel: str = 'python'                     # one of kernel.KERNELS: numerics of a step
-    # The actuator chain's other stages (rlv_plant.actuators; saturation and slew above) and
-    # the sensors (rlv_plant.sensors); the defaults are ideal.
-    actuator: dict = field(default_factory=dict)   # ActuatorChain keyword arguments
-    sensors: SensorModel | None = None
+    # Sensors, actuator, saturation, message drops (rlv_plant.non_ideal); default: none.
+    non_ideal: NonIdealities = field(default_factory=NonIdealities)
 
 
 class InvalidStateError(RuntimeError):
@@ -64,7 +55,8 @@ class InvalidStateError(RuntimeError):
 
 
 class PlantModel:
-    """6-DOF plant: saturation and disturbance applied, RK4 sub-stepped."""
+    """6-DOF plant: disturbance and inertia error in the dynamics, RK4 sub-stepped; its
+    ``non_ideal`` pipeline is applied around each step by the stepper."""
 
     def __init__(self, config: PlantConfig):
         self.config = config
@@ -85,8 +77,7 @@ class PlantModel:
              config.initial_latitude_rad, config.initial_speed_mps,
              config.initial_flight_path_rad, config.initial_heading_rad],
             attitude, rate))
-        self.actuators = ActuatorChain(config.torque_limit, config.torque_rate_limit,
-                                       **config.actuator)
+        self.non_ideal = config.non_ideal
         self.check_state()
         self.compiled = kernel.CompiledStep.for_model(self.dynamics, self.state, config.kernel)
 
@@ -121,24 +112,6 @@ class PlantModel:
             return self.dynamics.air_data(self.state)
         finally:
             self.dynamics.atmosphere = saved
-
-    def applied_torque(self, commanded_Nm: np.ndarray, period_s: float,
-                       time_s: float = 0.0) -> np.ndarray:
-        """What the actuators deliver for the step that starts at ``time_s`` (the chain of
-        ``rlv_plant.actuators``: delay, lag, saturation, slew, quantization, effectiveness,
-        stuck axis; call once per step)."""
-        return self.actuators.apply(commanded_Nm, time_s, period_s)
-
-    @property
-    def last_applied_Nm(self) -> np.ndarray:
-        return self.actuators.last_applied_Nm
-
-    def measurement(self) -> tuple[np.ndarray, np.ndarray]:
-        """(attitude, body rate) the controller is sent for the current step: the sensors'
-        measurement (call once per step), or the truth without sensor models."""
-        if self.config.sensors is None:
-            return self.attitude_rad, self.body_rate_radps
-        return self.config.sensors.measure(self.attitude_rad, self.body_rate_radps)
 
     def disturbance_torque(self, time_s: float) -> np.ndarray:
         return self.config.disturbance.torque_Nm(time_s)

@@ -1,37 +1,30 @@
-"""Plant node: owns simulation time, saturation, disturbance and inertia error.
+"""Plant node: owns simulation time; translates messages and timers for the plant's stepping.
 
-Translates messages and timers for ``rlv_plant.stepper.LockstepStepper``, which
-steps the pure ``rlv_plant.plant_model.PlantModel`` (protocol: docs/design.md,
-section 4 "Lockstep protocol"; parameters: ``rlv_plant.plant_parameters``).
+``rlv_plant.stepper.LockstepStepper`` steps the pure ``rlv_plant.plant_model.PlantModel``
+and applies its non-idealities (protocol: docs/design.md, section 4 "Lockstep protocol");
+parameters: ``rlv_plant.plant_parameters``; the messages of a step:
+``rlv_plant.plant_messages``; the peers waited for before step 0: ``rlv_plant.startup_wait``.
 """
 
 from __future__ import annotations
 
 import time
 
-import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
-from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import String
 
 from rlv_common import cdr, contract, status_file
 from rlv_common.controller_seat import SEAT_SETTLE_S, seat_nodes, seat_problems
-from rlv_common.lockstep import ReadyRoster, StartupGate, period_ns_from_rate
+from rlv_common.lockstep import StartupGate, period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
 from rlv_common.peer import flush_publishers, reader_nodes
-from rlv_plant.plant_model import InvalidStateError
-from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
-from rlv_plant.stepper import OK, LockstepStepper, StepperConfig, format_value
-
-# A participant that was up first announces itself every 3 s (Fast DDS's default
-# leaseDuration_announcementperiod): a newcomer may see it only that late (2 s missed a
-# recorder started first in 1 of 5 starts).
-DISCOVERY_SETTLE_S = 3.5
-OPTIONAL_RECORDER_WAIT_S = 10.0
+from rlv_plant import plant_messages
+from rlv_plant.plant_parameters import PARAMETERS, node_plant_model, ready_line
+from rlv_plant.startup_wait import StartupWait
+from rlv_plant.stepper import OK, LockstepStepper, StepperConfig
 
 
 class PlantNode(Node):
@@ -49,15 +42,9 @@ class PlantNode(Node):
         super().__init__('plant', **node_kwargs)
         values = declare_and_read(self, PARAMETERS)
         reject_undeclared(self)
-        unknown_peers = set(values['lockstep_peers']) - set(contract.ALL_ROLES)
-        if unknown_peers:
-            raise ConfigurationError(f"parameter 'lockstep_peers': unknown role(s) "
-                                     f"{sorted(unknown_peers)}")
+        self.model = node_plant_model(values, self.get_logger().warning)
         try:
-            self.model = build_plant_model(values, self.get_logger().warning)
             period_ns = period_ns_from_rate(values['control_rate_hz'])
-        except InvalidStateError as error:
-            raise ConfigurationError(f'initial state: {error}') from None
         except ValueError as error:
             raise ConfigurationError(str(error)) from None
         status_file.update('plant', **{status_file.EFFECTIVE_PARAMETERS: values})
@@ -81,9 +68,7 @@ class PlantNode(Node):
         if contract.GUIDANCE in active_roles:
             self.subscribe_raw(contract.GUIDANCE_COMMAND, lambda data, _: (
                 self.stepper.on_guidance_command(contract.GUIDANCE_COMMAND.codec.decode(data)[0])))
-        self.roster = ReadyRoster(active_roles)
         self.holding_reported = False
-        self.seat_ready_since_s = None
         self.create_subscription(String, contract.LOCKSTEP_READY.name, self.on_ready,
                                  contract.LOCKSTEP_READY.qos)
         self.gate = StartupGate(contract.PLANT, active_roles, self.publishers_by_topic,
@@ -91,20 +76,17 @@ class PlantNode(Node):
                                 graph_readers=lambda name: reader_nodes(self, name))
         self.wall_clock = RosClock(clock_type=ClockType.STEADY_TIME)
         self.created_wall_s = time.monotonic()
+        self.startup = StartupWait(active_roles, self.created_wall_s, SEAT_SETTLE_S)
         self.stepper = LockstepStepper(self.model, self, StepperConfig.from_values(values),
                                        period_ns, self.created_wall_s)
         self.stepper.wait_for_peers(time.monotonic())
         self.notices = status_file.PeerLossNotices(status_file.status_directory())
         self.heartbeat = status_file.Heartbeat('plant')
         self.watchdog = self.create_timer(0.05, self.on_watchdog, clock=self.wall_clock)
-        self.get_logger().info(
-            f'plant ready to start: mode={values["mode"]}, rate={values["control_rate_hz"]} Hz, '
-            f'duration={values["duration_s"]} s ({self.stepper.final_step} steps), '
-            f'torque limit={values["torque_limit_mode"]}, '
-            f'disturbance={values["disturbance_model"]}, peers={list(values["lockstep_peers"])}')
+        self.get_logger().info(ready_line(values, self.stepper.final_step, self.model))
 
     def on_ready(self, msg: String) -> None:
-        self.roster.announce(msg.data)
+        self.startup.announce(msg.data)
         if msg.data == contract.RECORDER:
             self.stepper.on_recorder_ready()
 
@@ -128,49 +110,17 @@ class PlantNode(Node):
         self.stepper.watchdog(time.monotonic(), self.pending_peers)
 
     def pending_peers(self) -> tuple[list, list, list]:
-        """(peers to wait for, unmatched endpoints, required peers absent from the graph).
-
-        An optional recorder (started first, as one starts ``ros2 bag record`` first) is
-        waited for too: for DISCOVERY_SETTLE_S, the time discovery needs to show it, and
-        while it is in the graph but not ready, OPTIONAL_RECORDER_WAIT_S at most; so it
-        joins the window and records from step 0. It is never named as missing.
-        """
+        """``StartupWait.pending`` on what the graph shows now."""
         names = self.get_node_names()
         # Its acknowledgement publisher is ours alone (any tool may read the applied torque).
         recorder_seen = (contract.RECORDER in names
                          or self.count_publishers(contract.RECORDER_ACK.name) > 0)
-        required = self.roster.missing()
-        age_s = time.monotonic() - self.created_wall_s
-        seat = []
-        if contract.CONTROLLER in required:
-            seat = self.contract_controller_seat()
-            if not seat:
-                required.remove(contract.CONTROLLER)
-        waiting = list(required)
-        if (contract.RECORDER not in self.roster.expected
-                and contract.RECORDER not in self.roster.ready
-                and (age_s < DISCOVERY_SETTLE_S
-                     or (recorder_seen and age_s < OPTIONAL_RECORDER_WAIT_S))):
-            waiting.append(contract.RECORDER)
-        absent = [role for role in required if role not in names
-                  and not (role == contract.CONTROLLER and seat_nodes(self))]
-        return waiting, self.gate.unmatched() + seat, absent
-
-    def contract_controller_seat(self) -> list[str]:
-        """[] once a controller that does not announce itself has been ready in the graph
-        for SEAT_SETTLE_S, else what keeps it from the seat (docs/interface.md)."""
-        problems = seat_problems(self, {topic: self.publishers_by_topic[topic] for topic in
-                                        (contract.ATTITUDE, contract.BODY_RATE)},
-                                 self.torque_subscription)
-        now = time.monotonic()
-        if problems:
-            self.seat_ready_since_s = None
-            return [f'controller seat: {problem}' for problem in problems]
-        if self.seat_ready_since_s is None:
-            self.seat_ready_since_s = now
-        if now - self.seat_ready_since_s < SEAT_SETTLE_S:
-            return ['controller seat: settling']
-        return []
+        state_publishers = {topic: self.publishers_by_topic[topic]
+                            for topic in (contract.ATTITUDE, contract.BODY_RATE)}
+        return self.startup.pending(
+            time.monotonic(), names, recorder_seen,
+            lambda: seat_problems(self, state_publishers, self.torque_subscription),
+            lambda: bool(seat_nodes(self)), self.gate.unmatched())
 
     def on_timer(self) -> None:
         self.check_peer_notices()
@@ -188,45 +138,20 @@ class PlantNode(Node):
     def start_timer(self, period_s: float) -> None:
         self.create_timer(period_s, self.on_timer, clock=self.wall_clock)
 
-    def publish_state(self, time_ns: int, trajectory: bool) -> None:
-        self.publish(contract.CLOCK, contract.CLOCK.codec.encode(time_ns))
-        attitude, body_rate = self.model.measurement()
-        self.publish_vector(contract.ATTITUDE, time_ns, attitude)
-        self.publish_vector(contract.BODY_RATE, time_ns, body_rate)
-        if self.model.config.sensors is not None:
-            self.publish_vector(contract.TRUTH_ATTITUDE, time_ns, self.model.attitude_rad)
-            self.publish_vector(contract.TRUTH_BODY_RATE, time_ns, self.model.body_rate_radps)
-        if not trajectory:
-            return
-        fix = NavSatFix()
-        fix.header.stamp = contract.stamp_from_ns(time_ns)
-        fix.header.frame_id = contract.BODY_FRAME_ID
-        fix.status.status = NavSatStatus.STATUS_FIX
-        fix.latitude, fix.longitude, fix.altitude = self.model.geodetic()
-        fix.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
-        self.publish(contract.GEODETIC, fix)
-        self.publish_vector(contract.FLIGHT_PATH, time_ns, self.model.flight_path)
-        air = self.model.air_data()
-        self.publish_vector(contract.AIR_DATA, time_ns, (air.mach, air.dynamic_pressure_Pa,
-                                                         air.density_kgpm3))
+    def publish_state(self, time_ns: int, measured, trajectory: bool) -> None:
+        self.publish(plant_messages.state_messages(self.model, time_ns, measured, trajectory))
 
-    def publish_step_torques(self, time_ns: int, applied: np.ndarray,
-                             disturbance: np.ndarray) -> None:
-        self.publish_vector(contract.APPLIED_TORQUE, time_ns, applied)
-        self.publish_vector(contract.DISTURBANCE_TORQUE, time_ns, disturbance)
+    def publish_step_torques(self, time_ns: int, applied, disturbance) -> None:
+        self.publish(plant_messages.step_torque_messages(time_ns, applied, disturbance))
 
-    def publish_vector(self, topic, time_ns: int, vector) -> None:
-        x, y, z = (float(value) for value in vector)
-        self.publish(topic, topic.codec.encode(time_ns, x, y, z))
-
-    def publish(self, topic, msg) -> None:
-        self.publishers_by_topic[topic].publish(msg)
-        self.published[topic.name] += 1
+    def publish(self, messages) -> None:
+        for topic, message in messages:
+            self.publishers_by_topic[topic].publish(message)
+            self.published[topic.name] += 1
 
     def status(self, level: int, message: str, values: dict) -> None:
-        self.status_publisher.publish(DiagnosticStatus(
-            level=bytes([level]), name='rlv_plant', message=message, hardware_id='sil',
-            values=[KeyValue(key=key, value=format_value(v)) for key, v in values.items()]))
+        self.status_publisher.publish(plant_messages.status_message(level, message, values,
+                                                                    hardware_id='sil'))
         status_file.update('plant', message=message, level=level, **values)
 
     def log(self, level: int, text: str) -> None:

@@ -1,9 +1,10 @@
 """The plant's parameter table and the translation of its values into ``PlantModel``.
 
-No rclpy use of its own: ``ParameterSpec`` / ``ConfigurationError`` come from
-``rlv_common.params`` and the role names from ``rlv_common.contract``, which
-still import rclpy modules at load time. Vehicle defaults come from
-``rlv_common.reference_vehicle`` (docs/design.md, section 5 "Reference scenario").
+No rclpy (``ParameterSpec`` / ``ConfigurationError`` come from ``rlv_common.params``, the
+role names from ``rlv_common.protocol``). The rows of the sensors, the actuator, the
+saturation and the message drops are their stages' (``rlv_plant.non_ideal``, docs/design.md
+§5 "Non-idealities"); vehicle defaults come from ``rlv_common.reference_vehicle``
+(docs/design.md, section 5 "Reference scenario").
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import math
 
 import numpy as np
 
-from rlv_common import protocol, torque_limit
+from rlv_common import protocol
 from rlv_common.params import EXECUTOR, ConfigurationError, ParameterSpec
 from rlv_common.reference_vehicle import (
     CONTROL_RATE_HZ,
@@ -24,8 +25,8 @@ from rlv_common.reference_vehicle import (
     REFERENCE_AREA_M2,
     REFERENCE_CHORD_M,
     REFERENCE_SPAN_M,
-    TORQUE_LIMIT_NM,
 )
+from rlv_plant import non_ideal
 from rlv_plant.aerodynamics import (
     DEFAULT_TABLE_DIRECTORY,
     ScaledAerodynamics,
@@ -33,16 +34,9 @@ from rlv_plant.aerodynamics import (
 )
 from rlv_plant.atmosphere import MAX_ALTITUDE_M as ATMOSPHERE_TOP_M
 from rlv_plant.atmosphere import atmosphere
-from rlv_plant.injections import (
-    DISTURBANCE_MODELS,
-    TorqueLimit,
-    TorqueRateLimit,
-    make_disturbance,
-    true_inertia,
-)
+from rlv_plant.injections import DISTURBANCE_MODELS, make_disturbance, true_inertia
 from rlv_plant.kernel import KERNELS
-from rlv_plant.plant_model import PlantConfig, PlantModel
-from rlv_plant.sensors import ChannelErrors, SensorModel
+from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
 from rlv_plant.six_dof import VehicleProperties
 
 PARAMETERS = (
@@ -66,17 +60,6 @@ PARAMETERS = (
                   '[p11, p22, p33, p12, p13, p23] of a symmetric P; J becomes E J E with '
                   'E = expm(P/2), so J stays symmetric positive definite (dimensionless)',
                   minimum=-1.0, maximum=1.0, length=6),
-    ParameterSpec('torque_limit_mode', 'symmetric', 'actuator limit: none, symmetric '
-                  '(|u_i| <= torque_limit_Nm), asymmetric (lower..upper)',
-                  choices=torque_limit.MODES),
-    ParameterSpec('torque_limit_Nm', [TORQUE_LIMIT_NM] * 3, 'per-axis upper limit (roll, '
-                  'pitch, yaw), N m (one value: every axis)', minimum=0.0, maximum=1.0e9, length=3,
-                  broadcast=True),
-    ParameterSpec('torque_limit_lower_Nm', [-TORQUE_LIMIT_NM] * 3, 'asymmetric mode: per-axis '
-                  'lower limit, N m (one value: every axis)', minimum=-1.0e9, maximum=0.0,
-                  length=3, broadcast=True),
-    ParameterSpec('torque_rate_limit_Nmps', 0.0, 'actuator slew-rate limit per axis, N m/s '
-                  '(0: none)', minimum=0.0, maximum=1.0e12),
     ParameterSpec('disturbance_model', 'reference_sinusoid', 'external disturbance torque model',
                   choices=DISTURBANCE_MODELS),
     ParameterSpec('disturbance_amplitude_Nm', 1.0e4, 'reference sinusoid amplitude A, N m',
@@ -159,82 +142,8 @@ PARAMETERS = (
 )
 
 
-def _per_axis(name: str, default: float, description: str, maximum: float,
-              minimum: float = 0.0) -> ParameterSpec:
-    return ParameterSpec(name, [default] * 3, f'{description} (per axis; one value: every '
-                         f'axis)', minimum=minimum, maximum=maximum, length=3, broadcast=True)
-
-
-# What the controller sees (rlv_plant.sensors): all off by default (the truth, as sent).
-SENSOR_PARAMETERS = (
-    _per_axis('attitude_noise_std_deg', 0.0, 'white noise on alpha, beta, sigma: standard '
-              'deviation, deg', 10.0),
-    _per_axis('body_rate_noise_std_degps', 0.0, 'white noise on p, q, r: standard deviation, '
-              'deg/s', 100.0),
-    _per_axis('attitude_bias_deg', 0.0, 'constant attitude bias, deg', 10.0, -10.0),
-    _per_axis('body_rate_bias_degps', 0.0, 'constant body-rate bias, deg/s', 100.0, -100.0),
-    _per_axis('attitude_bias_walk_deg_per_sqrt_s', 0.0, 'attitude bias random walk (a Wiener '
-              'process: its step over T has the standard deviation walk sqrt(T)), deg/sqrt(s)',
-              10.0),
-    _per_axis('body_rate_bias_walk_degps_per_sqrt_s', 0.0, 'body-rate bias random walk, '
-              'deg/s/sqrt(s)', 100.0),
-    _per_axis('attitude_quantum_deg', 0.0, 'attitude quantization step, deg (0: none)', 10.0),
-    _per_axis('body_rate_quantum_degps', 0.0, 'body-rate quantization step, deg/s (0: none)',
-              100.0),
-    ParameterSpec('measurement_delay_steps', 0, 'the state message stamped t_k carries the '
-                  'measurement of t_(k-N) (the first N steps carry the initial one)',
-                  minimum=0, maximum=protocol.CONTROL_LOOP_DEPTH // 4),
-    ParameterSpec('sensor_seed', 0, 'seed of every sensor draw (same seed, same '
-                  'measurements)', minimum=0, maximum=2**31 - 1),
-)
-
-# What acts on the body (rlv_plant.actuators): ideal by default but for saturation and slew.
-ACTUATOR_PARAMETERS = (
-    ParameterSpec('actuator_delay_steps', 0, 'the command of step k acts at step k+N (zero '
-                  'torque in the first N steps)', minimum=0,
-                  maximum=protocol.CONTROL_LOOP_DEPTH // 4),
-    _per_axis('actuator_bandwidth_hz', 0.0, 'first-order actuator lag: bandwidth, Hz (0: '
-              'ideal); y_k = a y_(k-1) + (1 - a) u_k, a = exp(-2 pi f T)', 1.0e4),
-    _per_axis('actuator_quantum_Nm', 0.0, 'actuator torque quantization step, N m (0: none)',
-              1.0e7),
-    _per_axis('actuator_effectiveness', 1.0, 'loss of effectiveness: the factor on the torque '
-              'from actuator_effectiveness_time_s on (1: none)', 1.0),
-    _per_axis('actuator_effectiveness_time_s', 0.0, 'when the loss of effectiveness begins, s',
-              1.0e5),
-    _per_axis('actuator_stuck_time_s', -1.0, 'from this time on the axis holds the torque it '
-              'delivered last, s (< 0: never)', 1.0e5, -1.0),
-    ParameterSpec('torque_drop_probability', 0.0, 'lockstep: probability that a torque '
-                  'message is dropped (the step then holds the last applied torque, or zero '
-                  'by torque_drop_policy; counted, not a lost peer)', minimum=0.0, maximum=1.0),
-    ParameterSpec('torque_drop_policy', 'hold', 'what a dropped torque step applies: the last '
-                  'applied torque (hold) or zero', choices=('hold', 'zero')),
-    ParameterSpec('torque_drop_seed', 0, 'seed of the torque drops', minimum=0,
-                  maximum=2**31 - 1),
-)
-
-PARAMETERS = PARAMETERS + SENSOR_PARAMETERS + ACTUATOR_PARAMETERS
-
-
-def sensor_model(values: dict, period_s: float):
-    """The sensors the parameters ask for, or None (the controller sees the truth)."""
-    attitude = ChannelErrors(*(np.radians(values[f'attitude_{name}']) for name in (
-        'noise_std_deg', 'bias_deg', 'bias_walk_deg_per_sqrt_s', 'quantum_deg')))
-    body_rate = ChannelErrors(*(np.radians(values[f'body_rate_{name}']) for name in (
-        'noise_std_degps', 'bias_degps', 'bias_walk_degps_per_sqrt_s', 'quantum_degps')))
-    model = SensorModel(attitude, body_rate, values['measurement_delay_steps'], period_s,
-                        values['sensor_seed'])
-    return model if model.active else None
-
-
-def actuator_settings(values: dict) -> dict:
-    """ActuatorChain's keyword arguments beyond saturation and slew."""
-    stuck = np.array(values['actuator_stuck_time_s'])
-    return {'delay_steps': values['actuator_delay_steps'],
-            'bandwidth_hz': np.array(values['actuator_bandwidth_hz']),
-            'quantum_Nm': np.array(values['actuator_quantum_Nm']),
-            'effectiveness': np.array(values['actuator_effectiveness']),
-            'effectiveness_time_s': np.array(values['actuator_effectiveness_time_s']),
-            'stuck_time_s': np.where(stuck < 0.0, math.inf, stuck)}
+# Sensors, actuator, saturation, message drops: the rows the non-ideal stages own.
+PARAMETERS = PARAMETERS + non_ideal.PARAMETERS
 
 
 def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
@@ -243,9 +152,6 @@ def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
     inertia = true_inertia(nominal, values['inertia_error_scale'],
                            np.array(values['inertia_error_matrix_kgm2']).reshape(3, 3),
                            values['inertia_perturbation'])
-    limits = torque_limit.of_plant(values)
-    limit = (TorqueLimit.asymmetric(limits.lower_Nm, limits.upper_Nm) if limits.limited
-             else TorqueLimit())
     disturbance = make_disturbance(values['disturbance_model'],
                                    values['disturbance_amplitude_Nm'],
                                    values['disturbance_constant_Nm'],
@@ -254,14 +160,12 @@ def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
                                    values['disturbance_random_bandwidth_hz'],
                                    values['disturbance_random_seed'],
                                    math.radians(values['disturbance_phase_deg']))
-    rate = values['torque_rate_limit_Nmps']
     atmosphere_model, aerodynamics = environment_models(values, on_out_of_range)
     config = PlantConfig(
         inertia_kgm2=inertia,
         initial_attitude_rad=np.radians(values['initial_attitude_deg']),
         initial_body_rate_radps=np.radians(values['initial_body_rate_degps']),
-        torque_limit=limit, disturbance=disturbance,
-        torque_rate_limit=TorqueRateLimit(rate if rate > 0.0 else None),
+        disturbance=disturbance,
         integration_substeps=values['integration_substeps'],
         initial_altitude_m=values['initial_altitude_m'],
         initial_latitude_rad=math.radians(values['initial_latitude_deg']),
@@ -277,9 +181,32 @@ def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
         aerodynamic_moments=values['aerodynamic_moments'],
         atmosphere=atmosphere_model, aerodynamics=aerodynamics,
         atmosphere_top_m=ATMOSPHERE_TOP_M, kernel=values['kernel'],
-        actuator=actuator_settings(values),
-        sensors=sensor_model(values, 1.0 / values['control_rate_hz']))
+        non_ideal=non_ideal.build(values, 1.0 / values['control_rate_hz']))
     return PlantModel(config)
+
+
+def node_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
+    """``build_plant_model`` for the plant node's parameters as read: ConfigurationError
+    (one line, naming what is wrong) for peers that are no role, an initial state outside
+    the model's domain or values the model cannot take."""
+    unknown_peers = set(values['lockstep_peers']) - set(protocol.ALL_ROLES)
+    if unknown_peers:
+        raise ConfigurationError(f"parameter 'lockstep_peers': unknown role(s) "
+                                 f"{sorted(unknown_peers)}")
+    try:
+        return build_plant_model(values, on_out_of_range)
+    except InvalidStateError as error:
+        raise ConfigurationError(f'initial state: {error}') from None
+    except ValueError as error:
+        raise ConfigurationError(str(error)) from None
+
+
+def ready_line(values: dict, steps: int, model: PlantModel) -> str:
+    """How the plant node announces the run it is ready to fly (its start-up log)."""
+    return (f'plant ready to start: mode={values["mode"]}, rate={values["control_rate_hz"]} '
+            f'Hz, duration={values["duration_s"]} s ({steps} steps), non-ideal stages='
+            f'{", ".join(model.non_ideal.names) or "none"}, '
+            f'disturbance={values["disturbance_model"]}, peers={list(values["lockstep_peers"])}')
 
 
 def environment_models(values: dict, on_out_of_range=None):

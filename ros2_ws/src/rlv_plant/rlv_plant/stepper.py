@@ -1,12 +1,15 @@
 """The plant's lockstep stepping as a pure class (no rclpy, no clocks, no publishing).
 
 Protocol: docs/design.md, section 4 "Lockstep protocol". The plant publishes
-the state stamped t_k; the torque stamped t_k comes back; the plant applies
-saturation and disturbance, integrates to t_{k+1} and publishes that state
-first, then the applied / disturbance torques of step k. ``LockstepStepper``
-holds everything this needs (step, torque validation, recorder window,
-realtime deadlines, peer loss, end of run, counters) and talks to the node
-through a narrow ``PlantOutput``; wall time comes in as float seconds.
+the state stamped t_k; the torque stamped t_k comes back; the plant passes it
+through its actuator, integrates to t_{k+1} with the disturbance and publishes
+that state first, then the applied / disturbance torques of step k.
+``LockstepStepper`` holds everything this needs (step, torque validation,
+recorder window, realtime deadlines, peer loss, end of run, counters) and talks
+to the node through a narrow ``PlantOutput``; wall time comes in as float seconds.
+It applies the model's non-idealities (``rlv_plant.non_ideal``, docs/design.md §5
+"Non-idealities") where each acts: the measured state as the state goes out, the
+message stages as the torque arrives, the torque stages before the integration.
 """
 
 from __future__ import annotations
@@ -53,8 +56,10 @@ class PlantOutput(Protocol):
 
     published: dict[str, int]       # messages published per topic name
 
-    def publish_state(self, time_ns: int, trajectory: bool) -> None:
-        """/clock, attitude, body rate of the model's state (and geodetic, path, air data)."""
+    def publish_state(self, time_ns: int, measured: tuple[np.ndarray, np.ndarray],
+                      trajectory: bool) -> None:
+        """/clock, the ``measured`` (attitude, body rate) and, with a sensor model, the
+        model's truth (and with ``trajectory`` geodetic, path, air data)."""
 
     def publish_step_torques(self, time_ns: int, applied: np.ndarray,
                              disturbance: np.ndarray) -> None: ...
@@ -87,9 +92,6 @@ class StepperConfig:
     max_abs_torque_Nm: float
     auxiliary_every_steps: int
     progress_period_s: float
-    torque_drop_probability: float = 0.0
-    torque_drop_policy: str = 'hold'
-    torque_drop_seed: int = 0
 
     @classmethod
     def from_values(cls, values: dict) -> 'StepperConfig':
@@ -133,9 +135,7 @@ class LockstepStepper:
         self.pending_torque_Nm: np.ndarray | None = None     # realtime: arrived before the tick
         self.last_valid_torque_Nm = np.zeros(3)
         self.held_command_Nm = np.zeros(3)       # what the last step commanded (drops hold it)
-        self.drops = (np.random.default_rng(config.torque_drop_seed)
-                      if config.torque_drop_probability > 0.0 and self.mode == 'lockstep'
-                      else None)
+        self.non_ideal = model.non_ideal
         self.last_guidance_stamp_ns = -1
         self.consecutive_misses = 0
         self.lost_roles: set[str] = set()
@@ -286,7 +286,9 @@ class LockstepStepper:
     # ----------------------------------------------------------------- stepping
     def publish_state(self, now_s: float) -> None:
         time_ns = self.step * self.period_ns
-        self.output.publish_state(time_ns, self.step % self.config.auxiliary_every_steps == 0)
+        measured = self.non_ideal.measurement(self.model.attitude_rad, self.model.body_rate_radps)
+        self.output.publish_state(time_ns, measured,
+                                  self.step % self.config.auxiliary_every_steps == 0)
         # Degraded (controller lost): nobody answers, the degraded timer steps on.
         self.awaiting_torque = not self.degraded
         self.step_wall_s = now_s
@@ -314,11 +316,11 @@ class LockstepStepper:
             self.counters['stale_or_duplicate'] += 1
             return
         torque = np.array((torque_x, torque_y, torque_z))
-        if self.drops is not None and self.drops.random() < self.config.torque_drop_probability:
+        replacement = self.non_ideal.lost_torque_message(self.held_command_Nm)
+        if replacement is not None:
             # Lost on the way (a drawn drop): the step still completes, not a lost peer.
             self.counters['torque_drops'] += 1
-            torque = (np.zeros(3) if self.config.torque_drop_policy == 'zero'
-                      else self.held_command_Nm)
+            torque = replacement
         elif not frame_ok:
             self.counters['rejected_wrong_frame'] += 1
             torque = self.last_valid_torque_Nm
@@ -380,7 +382,8 @@ class LockstepStepper:
         self.complete_step(torque, now_s)
 
     def complete_step(self, commanded_Nm: np.ndarray, now_s: float) -> None:
-        """Apply saturation and disturbance for step k, integrate to k+1, publish.
+        """Pass the command of step k through the torque stages, integrate to k+1 with the
+        disturbance, publish.
 
         The state of k+1 goes out first (the controller and the guidance wait
         for it); the applied and disturbance torques of step k, read only by
@@ -389,7 +392,7 @@ class LockstepStepper:
         self.awaiting_torque = False
         time_ns = self.step * self.period_ns
         time_s = time_ns * 1e-9
-        applied = self.model.applied_torque(commanded_Nm, self.period_s, time_s)
+        applied = self.non_ideal.applied_torque(commanded_Nm, time_s, self.period_s)
         disturbance = self.model.disturbance_torque(time_s)
         self.counters['steps'] = self.step + 1
         if self.step >= self.final_step:

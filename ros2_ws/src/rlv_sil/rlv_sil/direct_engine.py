@@ -32,9 +32,10 @@ from rlv_controller.laws import law_class, make_law
 from rlv_controller.laws.kernel_law import KernelLaw
 from rlv_controller.laws.law_kernel import OUTPUTS as KERNEL_OUTPUTS
 from rlv_guidance.command_profile import ProfileError, load_profile, resolve_profile_path
+from rlv_plant import plant_messages
 from rlv_plant.plant_model import InvalidStateError
 from rlv_plant.plant_parameters import build_plant_model
-from rlv_plant.stepper import ERROR, OK, LockstepStepper, StepperConfig, format_value
+from rlv_plant.stepper import ERROR, OK, LockstepStepper, StepperConfig
 
 ENGINE_LOG = 'direct.log'
 # (diagnostic, its offset in a kernel law's flat output)
@@ -273,15 +274,13 @@ class DirectLoop:
         stepper steps from its timer, here at once."""
         self.timer_driven = True
 
-    def publish_state(self, time_ns: int, trajectory: bool) -> None:
+    def publish_state(self, time_ns: int, measured, trajectory: bool) -> None:
         self.count(contract.CLOCK)
         self.recording.clock(time_ns)
-        attitude, body_rate = self.model.measurement()
-        self.measured = (self.vector(contract.ATTITUDE, time_ns, attitude),
-                         self.vector(contract.BODY_RATE, time_ns, body_rate))
-        if self.model.config.sensors is not None:
-            self.vector(contract.TRUTH_ATTITUDE, time_ns, self.model.attitude_rad)
-            self.vector(contract.TRUTH_BODY_RATE, time_ns, self.model.body_rate_radps)
+        vectors = plant_messages.state_vectors(self.model, measured)
+        for topic, values in vectors:
+            self.vector(topic, time_ns, values)
+        self.measured = (vectors[0][1], vectors[1][1])     # what the controller is sent
         self.awaiting = time_ns
         if not trajectory:
             return
@@ -293,41 +292,26 @@ class DirectLoop:
                 self.count(topic)
                 self.recording.counts[topic.name] += 1
             return
-        self.recording.message(contract.GEODETIC, self.navsat_fix(time_ns))
-        self.vector(contract.FLIGHT_PATH, time_ns, self.model.flight_path)
-        air = self.model.air_data()
-        self.vector(contract.AIR_DATA, time_ns,
-                    (air.mach, air.dynamic_pressure_Pa, air.density_kgpm3))
-
-    def navsat_fix(self, time_ns: int):
-        from sensor_msgs.msg import NavSatFix, NavSatStatus
-        fix = NavSatFix()
-        fix.header.stamp = contract.stamp_from_ns(time_ns)
-        fix.header.frame_id = contract.BODY_FRAME_ID
-        fix.status.status = NavSatStatus.STATUS_FIX
-        fix.latitude, fix.longitude, fix.altitude = self.model.geodetic()
-        fix.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
-        return fix
+        self.recording.message(contract.GEODETIC, plant_messages.geodetic_fix(self.model,
+                                                                              time_ns))
+        for topic, values in plant_messages.trajectory_vectors(self.model):
+            self.vector(topic, time_ns, values)
 
     def publish_step_torques(self, time_ns: int, applied: np.ndarray,
                              disturbance: np.ndarray) -> None:
-        self.vector(contract.APPLIED_TORQUE, time_ns, applied)
-        self.vector(contract.DISTURBANCE_TORQUE, time_ns, disturbance)
+        for topic, values in plant_messages.step_torque_vectors(applied, disturbance):
+            self.vector(topic, time_ns, values)
 
-    def vector(self, topic: contract.Topic, time_ns: int, vector) -> tuple:
-        values = tuple(vector.tolist() if type(vector) is np.ndarray else map(float, vector))
+    def vector(self, topic: contract.Topic, time_ns: int, values: tuple) -> None:
         self.published[topic.name] += 1
         self.recording.vector(topic, time_ns, values)
-        return values
 
     def count(self, topic: contract.Topic) -> None:
         self.published[topic.name] += 1
 
     def status(self, level: int, message: str, values: dict) -> None:
-        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-        self.recording.message(contract.PLANT_STATUS, DiagnosticStatus(
-            level=bytes([level]), name='rlv_plant', message=message, hardware_id='direct',
-            values=[KeyValue(key=key, value=format_value(v)) for key, v in values.items()]))
+        self.recording.message(contract.PLANT_STATUS, plant_messages.status_message(
+            level, message, values, hardware_id='direct'))
 
     def log(self, level: int, text: str) -> None:
         self.log_line(f'[{"INFO" if level == OK else "ERROR"}] {text}')

@@ -266,16 +266,14 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
         limits = torque_limit.of_plant(plant)
     except ValueError as error:
         raise ConfigurationError(f'plant: {error}') from None
-    plant_bound = limits.design_bound_Nm
-    law_bound = (plant_bound if scenario.law_torque_limit_Nm is None
-                 else scenario.law_torque_limit_Nm)
+    law_bound = torque_limit.law_design_bound(limits, scenario.law_torque_limit_Nm)
     law = law_class(scenario.controller)
     controller_values = {**law.preset_gains(scenario.preset), **scenario.controller_gains,
                          'controller': scenario.controller,
                          'control_rate_hz': scenario.control_rate_hz}
     if 'torque_limit_Nm' in law.PARAMETERS:
         # One setting: the law designs for what the plant applies, unless told otherwise.
-        controller_values['torque_limit_Nm'] = law_bound
+        controller_values['torque_limit_Nm'] = law_bound.bound_Nm
     try:
         validate_params(law, {key: value for key, value in controller_values.items()
                               if key in law.PARAMETERS})     # the law's consistency rules
@@ -303,9 +301,8 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
         preset='' if external else scenario.preset, mode=scenario.mode,
         control_rate_hz=scenario.control_rate_hz, duration_s=scenario.duration_s,
         realtime_factor=scenario.realtime_factor, guidance=scenario.guidance,
-        torque_limits=limits, law_torque_limit_Nm=float(law_bound),
-        law_torque_limit_differs_from_plant=scenario.law_torque_limit_Nm is not None
-        and law_bound != plant_bound,
+        torque_limits=limits, law_torque_limit_Nm=law_bound.bound_Nm,
+        law_torque_limit_differs_from_plant=law_bound.differs_from_plant,
         nodes=nodes, controller_command=scenario.controller_command)
 
 
