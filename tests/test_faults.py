@@ -228,13 +228,14 @@ class BadController:
 
     def __init__(self, node, faults):
         from rlv_common import contract
+        from rlv_common.ros_qos import profile
         self.contract = contract
         self.faults = faults
         self.publisher = node.create_publisher(contract.TORQUE_COMMAND.msg_type,
                                                contract.TORQUE_COMMAND.name,
-                                               contract.TORQUE_COMMAND.qos)
+                                               profile(contract.TORQUE_COMMAND.qos))
         node.create_subscription(contract.ATTITUDE.msg_type, contract.ATTITUDE.name,
-                                 self.on_attitude, contract.ATTITUDE.qos)
+                                 self.on_attitude, profile(contract.ATTITUDE.qos))
 
     def on_attitude(self, msg):
         from rlv_common.messages import torque_stamped
@@ -274,9 +275,10 @@ def test_bad_torque_messages_are_rejected_counted_and_never_integrated(ros_conte
         from std_msgs.msg import String
 
         from rlv_common import contract
+        from rlv_common.ros_qos import profile
         BadController(helper, {5: 'nan', 6: 'absurd', 7: 'future', 8: 'duplicate', 9: 'stale'})
         ready = helper.create_publisher(String, contract.LOCKSTEP_READY.name,
-                                        contract.LOCKSTEP_READY.qos)
+                                        profile(contract.LOCKSTEP_READY.qos))
         nodes = [plant, probe, helper]
         executor = SingleThreadedExecutor(context=context)
         for node in nodes:

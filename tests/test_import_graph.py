@@ -31,9 +31,9 @@ PACKAGES = ('rlv_common', 'rlv_plant', 'rlv_guidance', 'rlv_controller', 'rlv_re
 # (a) The modules that import rclpy, and why; nothing else may (design.md §2, the
 # "imports rclpy" column). The nodes, and the few pure-looking uses with a reason.
 RCLPY_IMPORTERS = {
-    'rlv_common.contract': 'the QoS profiles of the topic contract',
     'rlv_common.peer': "the lockstep peer's clocks, durations and parameters",
     'rlv_common.node_runtime': "a node process's init, executor and signals",
+    'rlv_common.ros_qos': "the rclpy profile of a contract Qos (a node's endpoints)",
     'rlv_common.controller_seat': "the QoS compatibility of a contract-only controller's "
                                   'endpoints, read from the graph by the plant and replay',
     'rlv_common.params': "declare_and_read: the exceptions a node's declare raises "
@@ -44,12 +44,8 @@ RCLPY_IMPORTERS = {
     'rlv_recording.recorder_node': 'a node',
     'rlv_recording.replay_node': 'a node',
     'rlv_sil.composed': 'the four nodes in one process',
-    'rlv_sil.engines.direct': 'serialize_message: the bag messages that have no CDR codec '
-                              '(no graph, no context)',
     'rlv_sil.engines.in_process': 'the four nodes under an in-process executor',
     'rlv_experiments.bench_floors': "the bench's graph probes",
-    'rlv_analysis.run_data': 'deserialize_message: the recorded messages that have no CDR '
-                             'codec (no graph, no context)',
 }
 
 # The modules that import a ROS message package (``*_msgs``, ``*_interfaces``): the
@@ -62,7 +58,7 @@ MESSAGE_TYPE_IMPORTERS = {
     'rlv_plant.plant_node': 'a node',
     'rlv_recording.recorder_node': 'a node',
     'rlv_recording.replay_node': 'a node',
-    'rlv_sil.engines.direct': 'the bag messages that have no CDR codec',
+    'rlv_plant.plant_messages': 'the messages of a step that have no CDR codec',
 }
 
 # (b) Dependencies point one way (design.md §2): rlv_experiments -> rlv_sil ->

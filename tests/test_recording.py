@@ -16,6 +16,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rlv_recording.run_layout import find_mcap
 
+from rlv_common.ros_qos import profile
+
 STEPS = REFERENCE_STEPS
 
 
@@ -152,7 +154,7 @@ def feed_recorder(context, seconds: float) -> int:
     node = rclpy.create_node('feeder', context=context)
     try:
         publisher = node.create_publisher(contract.ATTITUDE.msg_type, contract.ATTITUDE.name,
-                                          contract.ATTITUDE.qos)
+                                          profile(contract.ATTITUDE.qos))
         deadline = time.monotonic() + 20.0
         while publisher.get_subscription_count() == 0:
             assert time.monotonic() < deadline, 'recorder never subscribed'

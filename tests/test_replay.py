@@ -9,6 +9,8 @@ import subprocess
 import pytest
 from conftest import REFERENCE_DURATION_S, REFERENCE_STEPS, REPO_ROOT
 
+from rlv_common.ros_qos import profile
+
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPLAY = os.path.join(REPO_ROOT, 'scripts', 'replay.sh')
 
@@ -98,7 +100,8 @@ def collect_while(process, context, topics, max_wall_s=60.0, stop_after=None):
             topic = by_name[name]
             node.create_subscription(
                 topic.msg_type, name,
-                lambda msg, name=name: received[name].append((time.monotonic(), msg)), topic.qos)
+                lambda msg, name=name: received[name].append((time.monotonic(), msg)),
+                profile(topic.qos))
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         deadline = time.monotonic() + max_wall_s

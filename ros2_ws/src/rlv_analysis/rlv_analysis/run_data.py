@@ -3,31 +3,43 @@ statuses, published against recorded counts.
 
 The bag itself (where a run keeps it, its raw MCAP reading, ``RunDataError``) is
 ``rlv_recording``'s: ``run_layout`` and ``bag_reader`` (docs/design.md §9). This module
-decodes what they read: the stamped contract topics by their CDR codecs, the rest through
-``rclpy.serialization`` (no graph, no context: the one rclpy use of rlv_analysis).
+decodes what they read with the contract's CDR codecs (``rlv_common.cdr``): no ROS runtime.
 """
 
 from __future__ import annotations
 
 import hashlib
+import struct
 from collections import defaultdict
 
 import numpy as np
-from rclpy.serialization import deserialize_message
 from rlv_recording.bag_reader import iter_raw_messages, recorded_counts
 from rlv_recording.run_layout import RunDataError
 
 from rlv_analysis.metrics import RunSeries
-from rlv_common import contract
+from rlv_common import cdr, contract
 
 
 def read_topics(path: str, topics, recover: bool = False) -> dict[str, list]:
     """Decoded messages per topic name, in file order."""
-    types = {topic.name: topic.msg_type for topic in topics}
+    by_name = {topic.name: topic for topic in topics}
     messages: dict[str, list] = defaultdict(list)
-    for topic, message in iter_raw_messages(path, types, recover):
-        messages[topic].append(deserialize_message(message.data, types[topic]))
+    for name, message in iter_raw_messages(path, by_name, recover):
+        messages[name].append(decode_message(by_name[name], message.data, path))
     return messages
+
+
+def decode_message(topic: contract.Topic, data: bytes, path: str):
+    """A recorded message of ``topic`` as its message object; RunDataError naming the
+    topic where the bytes are not its CDR."""
+    if topic.message_codec is None:
+        raise RunDataError(f'{path}: {topic.name} has no message decoder (read it as a '
+                           f'stamped series)')
+    try:
+        return topic.message_codec.decode(data)
+    except cdr.CdrError as error:
+        raise RunDataError(f'{path}: a {topic.name} message is not {topic.type_name} '
+                           f'({error})') from None
 
 
 def published_and_recorded(path: str, recover: bool = False, statuses=None
@@ -62,7 +74,7 @@ def published_counts(statuses) -> dict[str, int]:
 
 
 # The encapsulation the contract's codecs read (XCDR1, little endian): every rmw on the
-# machines we target writes it; anything else is decoded by rclpy instead.
+# machines we target writes it; anything else is read field by field.
 CDR_LITTLE_ENDIAN = b'\x00\x01'
 
 
@@ -78,16 +90,18 @@ def read_stamped(path: str, topics, recover: bool = False, others=()
     messages: dict[str, list] = {name: [] for name in decoded}
     for name, message in iter_raw_messages(path, [*stamped, *decoded], recover):
         if name in decoded:
-            messages[name].append(deserialize_message(message.data, decoded[name].msg_type))
+            messages[name].append(decode_message(decoded[name], message.data, path))
             continue
         topic, data = stamped[name], message.data
-        if data[:2] == CDR_LITTLE_ENDIAN:
-            stamp_ns, x, y, z = topic.codec.decode(data)
-        else:
-            msg = deserialize_message(data, topic.msg_type)
-            vector = msg.wrench.torque if hasattr(msg, 'wrench') else msg.vector
-            stamp_ns, x, y, z = contract.ns_from_stamp(msg.header.stamp), vector.x, vector.y, \
-                vector.z
+        try:
+            if data[:2] == CDR_LITTLE_ENDIAN:
+                stamp_ns, x, y, z = topic.codec.decode(data)
+            else:
+                stamp_ns, x, y, z = cdr.unpack_stamped_any(
+                    data, torque=topic.msg_type.__name__ == 'WrenchStamped')
+        except (cdr.CdrError, struct.error) as error:
+            raise RunDataError(f'{path}: a {name} message is not {topic.type_name} '
+                               f'({error})') from None
         series[name][stamp_ns] = (x, y, z)
     return series, messages
 

@@ -104,3 +104,155 @@ class ClockCodec:
 
     encode = staticmethod(clock)
     decode = staticmethod(unpack_stamp_ns)
+
+
+# ---- Any-layout messages, field by field: the plant status and the geodetic fix (the few
+# recorded types with variable content), so that reading a bag and writing one in the
+# direct engine need no ROS runtime. Alignment counts from the byte after the
+# encapsulation header; a big-endian stream (encapsulation 00 00) is read too.
+_CDR_BIG_ENDIAN, _CDR_LITTLE_ENDIAN = b'\x00\x00', b'\x00\x01'
+
+
+class CdrError(ValueError):
+    """Bytes that are not the CDR of the expected type (truncated, foreign layout)."""
+
+
+def _alignment(fmt: str) -> int:
+    """A primitive's CDR alignment is its size (``'9d'``: 8)."""
+    return struct.calcsize(fmt.lstrip('0123456789')[0])
+
+
+class CdrWriter:
+    def __init__(self):
+        self.parts = [_ENCAPSULATION]
+        self.size = 0
+
+    def _align(self, alignment: int) -> None:
+        padding = -self.size % alignment
+        if padding:
+            self.parts.append(b'\x00' * padding)
+            self.size += padding
+
+    def put(self, fmt: str, *values) -> None:
+        item = struct.Struct('<' + fmt)
+        self._align(_alignment(fmt))
+        self.parts.append(item.pack(*values))
+        self.size += item.size
+
+    def string(self, text: str) -> None:
+        data = text.encode('utf-8') + b'\x00'
+        self.put('I', len(data))
+        self.parts.append(data)
+        self.size += len(data)
+
+    def getvalue(self) -> bytes:
+        return b''.join(self.parts)
+
+
+class CdrReader:
+    def __init__(self, data: bytes):
+        if len(data) < 4 or data[:2] not in (_CDR_BIG_ENDIAN, _CDR_LITTLE_ENDIAN):
+            raise CdrError('not a plain CDR stream (encapsulation header)')
+        self.data = data
+        self.order = '<' if data[:2] == _CDR_LITTLE_ENDIAN else '>'
+        self.offset = 4
+
+    def get(self, fmt: str):
+        self.offset += -(self.offset - 4) % _alignment(fmt)
+        try:
+            values = struct.unpack_from(self.order + fmt, self.data, self.offset)
+        except struct.error:
+            raise CdrError(f'truncated at byte {self.offset}') from None
+        self.offset += struct.calcsize(fmt)
+        return values if len(values) > 1 else values[0]
+
+    def string(self) -> str:
+        length = self.get('I')
+        end = self.offset + length
+        if length < 1 or end > len(self.data) or self.data[end - 1] != 0:
+            raise CdrError(f'a string of {length} bytes at byte {self.offset} does not fit')
+        text = self.data[self.offset:end - 1]
+        self.offset = end
+        try:
+            return text.decode('utf-8')
+        except UnicodeDecodeError:
+            raise CdrError(f'a string at byte {self.offset - length} is not UTF-8') from None
+
+
+def _put_header(writer: CdrWriter, stamp, frame_id: str) -> None:
+    writer.put('iI', stamp.sec, stamp.nanosec)
+    writer.string(frame_id)
+
+
+def _get_header(reader: CdrReader, header) -> None:
+    header.stamp.sec, header.stamp.nanosec = reader.get('iI')
+    header.frame_id = reader.string()
+
+
+class DiagnosticStatusCodec:
+    """diagnostic_msgs/DiagnosticStatus <-> CDR bytes (the message classes are given)."""
+
+    def __init__(self, status_type, key_value_type):
+        self.status_type, self.key_value_type = status_type, key_value_type
+
+    def encode(self, msg) -> bytes:
+        writer = CdrWriter()
+        writer.put('B', msg.level[0] if isinstance(msg.level, bytes) else msg.level)
+        for text in (msg.name, msg.message, msg.hardware_id):
+            writer.string(text)
+        writer.put('I', len(msg.values))
+        for item in msg.values:
+            writer.string(item.key)
+            writer.string(item.value)
+        return writer.getvalue()
+
+    def decode(self, data: bytes):
+        reader = CdrReader(data)
+        msg = self.status_type()
+        msg.level = bytes([reader.get('B')])
+        msg.name, msg.message, msg.hardware_id = (reader.string() for _ in range(3))
+        count = reader.get('I')
+        if count > len(data):
+            raise CdrError(f'{count} key-value pairs cannot fit in {len(data)} bytes')
+        msg.values = [self.key_value_type(key=reader.string(), value=reader.string())
+                      for _ in range(count)]
+        return msg
+
+
+class NavSatFixCodec:
+    """sensor_msgs/NavSatFix <-> CDR bytes (the message class is given)."""
+
+    def __init__(self, fix_type):
+        self.fix_type = fix_type
+
+    def encode(self, msg) -> bytes:
+        writer = CdrWriter()
+        _put_header(writer, msg.header.stamp, msg.header.frame_id)
+        writer.put('b', msg.status.status)
+        writer.put('H', msg.status.service)
+        writer.put('3d', msg.latitude, msg.longitude, msg.altitude)
+        writer.put('9d', *msg.position_covariance)
+        writer.put('B', msg.position_covariance_type)
+        return writer.getvalue()
+
+    def decode(self, data: bytes):
+        reader = CdrReader(data)
+        msg = self.fix_type()
+        _get_header(reader, msg.header)
+        msg.status.status = reader.get('b')
+        msg.status.service = reader.get('H')
+        msg.latitude, msg.longitude, msg.altitude = reader.get('3d')
+        msg.position_covariance = list(reader.get('9d'))
+        msg.position_covariance_type = reader.get('B')
+        return msg
+
+
+def unpack_stamped_any(data: bytes, torque: bool) -> tuple[int, float, float, float]:
+    """(stamp_ns, x, y, z) of a Vector3Stamped or a WrenchStamped's torque in either byte
+    order and with any frame id (the codecs above read the contract's own layout only)."""
+    reader = CdrReader(data)
+    sec, nanosec = reader.get('iI')
+    reader.string()
+    values = reader.get('6d' if torque else '3d')
+    x, y, z = values[3:] if torque else values
+    return sec * NS_PER_S + nanosec, x, y, z

@@ -1,8 +1,10 @@
 """The topic contract of the RLV SIL graph: names, types, QoS, frame, time.
 
-This is the only place that names a topic or builds a QoS profile; nodes,
-recorder, replay and tests all import from here. Names can still be remapped
-per node with ``--ros-args -r old:=new``.
+This is the only place that names a topic or states a QoS; nodes, recorder, replay and
+tests all import from here. Names can still be remapped per node with ``--ros-args -r
+old:=new``. It imports no rclpy (the message types are plain rosidl classes): a node makes
+the rclpy profile of a ``Qos`` with ``rlv_common.ros_qos.profile``, and the data at rest
+(bag reading, analysis, the direct engine) needs no ROS runtime.
 """
 
 from __future__ import annotations
@@ -10,9 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import String
@@ -42,38 +43,51 @@ BODY_FRAME_ID = 'rlv/body_frd'
 FLIGHT_PATH_FRAME_ID = 'rlv/flight_path'
 
 
+RELIABLE, BEST_EFFORT = 'reliable', 'best_effort'
+TRANSIENT_LOCAL, VOLATILE = 'transient_local', 'volatile'
+KEEP_LAST = 'keep_last'
+
+
+@dataclass(frozen=True)
+class Qos:
+    """A topic's QoS as the contract states it, in rosbag2's spelling; every other policy
+    (deadline, lifespan, liveliness) is the rmw default."""
+
+    depth: int
+    reliability: str = RELIABLE
+    durability: str = VOLATILE
+    history: str = KEEP_LAST
+
+
 # TRANSIENT_LOCAL: a reader that matches a writer a moment late (discovery is
 # asynchronous, and a writer's matched count can be met by another reader
 # first) still gets the samples it missed from the writer's history, so the
 # first steps of a run are never lost. Volatile readers (tools) stay compatible.
-CONTROL_LOOP_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=CONTROL_LOOP_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CONTROL_LOOP_QOS = Qos(CONTROL_LOOP_DEPTH, RELIABLE, TRANSIENT_LOCAL)
 
 # What the bench's readers ask of a topic the controller under test publishes: reliable,
 # volatile (a controller on ROS defaults - reliable, volatile, keep-last 10 - is matched;
 # a transient-local request would refuse it). History as the loop's.
-CONTROLLER_OUTPUT_READER_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=CONTROL_LOOP_DEPTH,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+CONTROLLER_OUTPUT_READER_QOS = Qos(CONTROL_LOOP_DEPTH, RELIABLE, VOLATILE)
 
 # Latched: a node that joins late still sees the last status / readiness.
-LATCHED_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=10,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED_QOS = Qos(10, RELIABLE, TRANSIENT_LOCAL)
 
 
 @dataclass(frozen=True, eq=False)   # identity hash: topics are singletons
 class Topic:
     name: str
     msg_type: type
-    qos: QoSProfile
+    qos: Qos
     description: str
     codec: object = None      # rlv_common.cdr codec for raw (bytes) publish / subscribe
-    reader_qos: QoSProfile | None = None    # what the bench's readers ask, where not qos
+    reader_qos: Qos | None = None    # what the bench's readers ask, where not qos
+    # message object <-> CDR bytes without a ROS runtime (bag reading, the direct engine's
+    # bag) for the topics whose layout is not fixed: encode(msg), decode(data)
+    message_codec: object = None
 
     @property
-    def subscription_qos(self) -> QoSProfile:
+    def subscription_qos(self) -> Qos:
         """The QoS the bench's own subscriptions of this topic request."""
         return self.reader_qos or self.qos
 
@@ -113,7 +127,8 @@ APPLIED_TORQUE = Topic('/rlv/applied_torque', WrenchStamped, CONTROL_LOOP_QOS,
 DISTURBANCE_TORQUE = Topic('/rlv/disturbance_torque', WrenchStamped, CONTROL_LOOP_QOS,
                            'injected external disturbance torque (N m)', codec=_BODY_TORQUE)
 GEODETIC = Topic('/rlv/geodetic', NavSatFix, CONTROL_LOOP_QOS,
-                 'latitude, longitude (deg), altitude (m)')
+                 'latitude, longitude (deg), altitude (m)',
+                 message_codec=cdr.NavSatFixCodec(NavSatFix))
 FLIGHT_PATH = Topic('/rlv/flight_path', Vector3Stamped, CONTROL_LOOP_QOS,
                     'x=V (m/s), y=gamma (rad), z=chi (rad)', codec=_PATH_VECTOR)
 AIR_DATA = Topic('/rlv/air_data', Vector3Stamped, CONTROL_LOOP_QOS,
@@ -132,7 +147,8 @@ CONTROLLER_SATURATION = Topic('/rlv/controller/saturation_degree', Vector3Stampe
                               CONTROL_LOOP_QOS, 'saturation degree estimate per axis',
                               codec=_BODY_VECTOR)
 PLANT_STATUS = Topic('/rlv/plant/status', DiagnosticStatus, LATCHED_QOS,
-                     'run state: running / finished / aborted, with reason and counters')
+                     'run state: running / finished / aborted, with reason and counters',
+                     message_codec=cdr.DiagnosticStatusCodec(DiagnosticStatus, KeyValue))
 LOCKSTEP_READY = Topic('/rlv/lockstep/ready', String, LATCHED_QOS,
                        'a lockstep peer announces its role once its endpoints are matched')
 RECORDER_ACK = Topic('/rlv/recorder/ack', Clock, CONTROL_LOOP_QOS,

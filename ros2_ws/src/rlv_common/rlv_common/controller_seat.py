@@ -14,6 +14,7 @@ from __future__ import annotations
 from rclpy.qos import QoSCompatibility, qos_check_compatible
 
 from rlv_common import contract
+from rlv_common.ros_qos import profile
 
 INPUT_TOPICS = (contract.ATTITUDE, contract.BODY_RATE, contract.GUIDANCE_COMMAND)
 # A contract-only controller is seated once the graph has shown it ready for this long: its
@@ -62,7 +63,8 @@ def seat_problems(node, state_publishers: dict, torque_subscription) -> list[str
     if not writers:
         return [f'no node publishes {contract.TORQUE_COMMAND.name}']
     requested = _as_the_graph_reports(node, contract.TORQUE_COMMAND.name,
-                                      contract.TORQUE_COMMAND.subscription_qos, publisher=False)
+                                      profile(contract.TORQUE_COMMAND.subscription_qos),
+                                      publisher=False)
     problems, seats = [], set()
     for info in writers:
         compatibility, reason = qos_check_compatible(info.qos_profile, requested)
@@ -83,7 +85,7 @@ def seat_problems(node, state_publishers: dict, torque_subscription) -> list[str
         if not readers:
             problems.append(f'{", ".join(sorted(seats))} does not subscribe to {topic.name}')
         writers = node.get_publishers_info_by_topic(topic.name)
-        offered = writers[0].qos_profile if writers else topic.qos
+        offered = writers[0].qos_profile if writers else profile(topic.qos)
         for info in readers:
             compatibility, reason = qos_check_compatible(offered, info.qos_profile)
             if compatibility == QoSCompatibility.ERROR:
@@ -91,7 +93,7 @@ def seat_problems(node, state_publishers: dict, torque_subscription) -> list[str
                                 f'incompatible QoS: requested {describe_qos(info.qos_profile)};'
                                 f' offered {describe_qos(offered)} ({reason.strip()})')
     for topic, publisher in state_publishers.items():
-        offered = _as_the_graph_reports(node, topic.name, topic.qos, publisher=True)
+        offered = _as_the_graph_reports(node, topic.name, profile(topic.qos), publisher=True)
         compatible = [info for info in node.get_subscriptions_info_by_topic(topic.name)
                       if qos_check_compatible(offered, info.qos_profile)[0]
                       != QoSCompatibility.ERROR]

@@ -26,6 +26,7 @@ from rlv_common import contract, status_file
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK
 from rlv_common.lockstep import StartupGate
 from rlv_common.params import ConfigurationError
+from rlv_common.ros_qos import profile
 
 FLUSH_SLICE_S = 0.02
 
@@ -81,16 +82,17 @@ class LockstepPeer:
         self.last_plant_message_wall_s = None
         self.plant_final_status = None
         self.ready_publisher = self.create_publisher(
-            String, contract.LOCKSTEP_READY.name, contract.LOCKSTEP_READY.qos)
+            String, contract.LOCKSTEP_READY.name, profile(contract.LOCKSTEP_READY.qos))
         self.create_subscription(DiagnosticStatus, contract.PLANT_STATUS.name,
-                                 self.on_plant_status, contract.PLANT_STATUS.qos)
+                                 self.on_plant_status, profile(contract.PLANT_STATUS.qos))
         self.peer_timer = self.create_timer(
             0.05, self.on_peer_timer, clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.recorder_ack_ns = -1
         self.end_ack_ns = None          # set at the run's end while a recorder finishes
         if role != contract.RECORDER:
             self.create_subscription(contract.RECORDER_ACK.msg_type, contract.RECORDER_ACK.name,
-                                     self.on_recorder_ack, contract.RECORDER_ACK.qos, raw=True)
+                                     self.on_recorder_ack, profile(contract.RECORDER_ACK.qos),
+                                     raw=True)
 
     def on_recorder_ack(self, data: bytes) -> None:
         self.recorder_ack_ns = max(self.recorder_ack_ns, contract.RECORDER_ACK.codec.decode(data))

@@ -21,6 +21,7 @@ from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
 from rlv_common.peer import LockstepPeer
+from rlv_common.ros_qos import profile
 from rlv_controller.controller_parameters import node_parameters
 from rlv_controller.laws import law_class, make_law
 
@@ -52,17 +53,17 @@ class ControllerNode(LockstepPeer, Node):
         self.last_step_ns = -1
         self.torque_publisher = self.create_publisher(
             contract.TORQUE_COMMAND.msg_type, contract.TORQUE_COMMAND.name,
-            contract.TORQUE_COMMAND.qos)
+            profile(contract.TORQUE_COMMAND.qos))
         self.diagnostic_publishers = {}
         if self.publish_diagnostics:
             self.diagnostic_publishers = {
-                key: self.create_publisher(topic.msg_type, topic.name, topic.qos)
+                key: self.create_publisher(topic.msg_type, topic.name, profile(topic.qos))
                 for key, topic in contract.CONTROLLER_DIAGNOSTICS.items()}
         # Control-loop messages travel as CDR bytes, packed by each topic's codec.
         subscriptions = {
             topic: self.create_subscription(
                 topic.msg_type, topic.name,
-                lambda data, kind=kind: self.on_input(kind, data), topic.qos, raw=True)
+                lambda data, kind=kind: self.on_input(kind, data), profile(topic.qos), raw=True)
             for kind, topic in INPUTS.items()}
         publishers = {contract.TORQUE_COMMAND: self.torque_publisher}
         publishers.update({contract.CONTROLLER_DIAGNOSTICS[key]: publisher

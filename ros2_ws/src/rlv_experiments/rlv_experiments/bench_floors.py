@@ -23,6 +23,7 @@ from rlv_recording.bag_writer import BagWriter
 from rlv_common import contract
 from rlv_common.messages import vector3_stamped
 from rlv_common.node_runtime import make_executor
+from rlv_common.ros_qos import profile
 from rlv_controller.laws import make_law
 from rlv_experiments.bench_graph import percentile
 from rlv_guidance.command_profile import load_profile, resolve_profile_path
@@ -38,9 +39,9 @@ def echo_main() -> int:
     rclpy.init()
     node = rclpy.create_node('bench_echo')
     publisher = node.create_publisher(contract.ATTITUDE.msg_type, PONG_TOPIC,
-                                      contract.ATTITUDE.qos)
+                                      profile(contract.ATTITUDE.qos))
     node.create_subscription(contract.ATTITUDE.msg_type, PING_TOPIC, publisher.publish,
-                             contract.ATTITUDE.qos)
+                             profile(contract.ATTITUDE.qos))
     executor = make_executor()
     executor.add_node(node)
     try:
@@ -63,10 +64,10 @@ def measure_floor(round_trips: int, domain_id: int) -> dict:
     received = []
     try:
         publisher = node.create_publisher(contract.ATTITUDE.msg_type, PING_TOPIC,
-                                          contract.ATTITUDE.qos)
+                                          profile(contract.ATTITUDE.qos))
         node.create_subscription(contract.ATTITUDE.msg_type, PONG_TOPIC,
                                  lambda msg: received.append(time.perf_counter()),
-                                 contract.ATTITUDE.qos)
+                                 profile(contract.ATTITUDE.qos))
         executor = make_executor(context=context)
         executor.add_node(node)
         deadline = time.monotonic() + 30

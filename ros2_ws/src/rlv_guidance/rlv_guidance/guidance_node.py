@@ -24,6 +24,7 @@ from rlv_common.lockstep import period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
 from rlv_common.peer import LockstepPeer
+from rlv_common.ros_qos import profile
 from rlv_guidance.command_profile import (
     ProfileError,
     load_profile,
@@ -57,10 +58,10 @@ class GuidanceNode(LockstepPeer, Node):
         self.deferred_timer = None
         self.command_publisher = self.create_publisher(
             contract.GUIDANCE_COMMAND.msg_type, contract.GUIDANCE_COMMAND.name,
-            contract.GUIDANCE_COMMAND.qos)
+            profile(contract.GUIDANCE_COMMAND.qos))
         clock_subscription = self.create_subscription(
-            contract.CLOCK.msg_type, contract.CLOCK.name, self.on_clock, contract.CLOCK.qos,
-            raw=True)
+            contract.CLOCK.msg_type, contract.CLOCK.name, self.on_clock,
+            profile(contract.CLOCK.qos), raw=True)
         self.setup_peer(contract.GUIDANCE, values,
                         {contract.GUIDANCE_COMMAND: self.command_publisher},
                         {contract.CLOCK: clock_subscription})

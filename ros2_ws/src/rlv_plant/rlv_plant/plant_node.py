@@ -21,6 +21,7 @@ from rlv_common.lockstep import StartupGate, period_ns_from_rate
 from rlv_common.node_runtime import main_for
 from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
 from rlv_common.peer import flush_publishers, reader_nodes
+from rlv_common.ros_qos import profile
 from rlv_plant import plant_messages
 from rlv_plant.plant_parameters import PARAMETERS, node_plant_model, ready_line
 from rlv_plant.startup_wait import StartupWait
@@ -51,10 +52,11 @@ class PlantNode(Node):
         active_roles = (contract.PLANT,) + tuple(values['lockstep_peers'])
         self.published = {topic.name: 0 for topic in contract.PLANT_OUTPUTS}
         self.publishers_by_topic = {
-            topic: self.create_publisher(topic.msg_type, topic.name, topic.qos)
+            topic: self.create_publisher(topic.msg_type, topic.name, profile(topic.qos))
             for topic in contract.PLANT_OUTPUTS}
         self.status_publisher = self.create_publisher(
-            contract.PLANT_STATUS.msg_type, contract.PLANT_STATUS.name, contract.PLANT_STATUS.qos)
+            contract.PLANT_STATUS.msg_type, contract.PLANT_STATUS.name,
+            profile(contract.PLANT_STATUS.qos))
         # Control-loop messages travel as CDR bytes, packed by the contract's codecs.
         self.torque_subscription = self.subscribe_raw(
             contract.TORQUE_COMMAND, lambda data, now: self.stepper.on_torque_command(
@@ -70,7 +72,7 @@ class PlantNode(Node):
                 self.stepper.on_guidance_command(contract.GUIDANCE_COMMAND.codec.decode(data)[0])))
         self.holding_reported = False
         self.create_subscription(String, contract.LOCKSTEP_READY.name, self.on_ready,
-                                 contract.LOCKSTEP_READY.qos)
+                                 profile(contract.LOCKSTEP_READY.qos))
         self.gate = StartupGate(contract.PLANT, active_roles, self.publishers_by_topic,
                                 subscriptions,
                                 graph_readers=lambda name: reader_nodes(self, name))
@@ -94,7 +96,7 @@ class PlantNode(Node):
         """Subscribe to the CDR bytes of ``topic``; ``callback(data, wall_now_s)``."""
         return self.create_subscription(topic.msg_type, topic.name,
                                         lambda data: callback(data, time.monotonic()),
-                                        topic.subscription_qos, raw=True)
+                                        profile(topic.subscription_qos), raw=True)
 
     def recorder_connected(self) -> bool:
         # Only a recorder reads the applied torque (docs/design.md, topic contract).

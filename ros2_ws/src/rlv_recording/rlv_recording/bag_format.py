@@ -79,6 +79,13 @@ def qos_profile_map(history: str, depth: int, reliability: str, durability: str,
             'avoid_ros_namespace_conventions': avoid_ros_namespace_conventions}
 
 
+def contract_qos_map(qos) -> dict:
+    """A contract ``Qos`` (rlv_common.contract) as its publisher offers it: the other
+    policies are the rmw defaults, as the graph reports them (zero durations)."""
+    return qos_profile_map(qos.history, qos.depth, qos.reliability, qos.durability, 0, 0,
+                           'system_default', 0, False)
+
+
 def offered_qos_map(qos) -> dict:
     """A publisher's QoS as the graph reports it, in rosbag2's spelling (enum names)."""
     return qos_profile_map(

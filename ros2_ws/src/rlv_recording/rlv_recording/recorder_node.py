@@ -41,6 +41,7 @@ from rlv_common.messages import message_class
 from rlv_common.node_runtime import main_for
 from rlv_common.params import ConfigurationError, declare_and_read, reject_undeclared
 from rlv_common.peer import LockstepPeer
+from rlv_common.ros_qos import profile
 from rlv_recording.bag_format import offered_qos_map
 from rlv_recording.bag_writer import BagWriteError, BagWriter
 from rlv_recording.live import LiveError, LiveServer
@@ -153,7 +154,7 @@ class RecorderNode(LockstepPeer, Node):
         self.sim_now_ns = 0          # the latest /clock received: the log time
         self.first_clock_ns: int | None = None
         self.ack_publisher = self.create_publisher(Clock, contract.RECORDER_ACK.name,
-                                                   contract.RECORDER_ACK.qos)
+                                                   profile(contract.RECORDER_ACK.qos))
         subscriptions = {}
         self.polled = PolledCallbackGroup()
         self.polled_topics = []
@@ -165,7 +166,7 @@ class RecorderNode(LockstepPeer, Node):
                 self.awaiting_writers[topic] = record
                 continue
             subscriptions[topic] = self.subscribe_polled(
-                topic.msg_type, topic.name, self.make_callback(topic, record), topic.qos)
+                topic.msg_type, topic.name, self.make_callback(topic, record), profile(topic.qos))
         self.create_timer(values['poll_period_s'], self.take_pending,
                           clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.expected_counts: dict[str, int] | None = None

@@ -38,6 +38,7 @@ from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from rlv_common.messages import message_class, torque_array
 from rlv_common.node_runtime import make_executor
 from rlv_common.peer import LockstepPeer
+from rlv_common.ros_qos import profile
 from rlv_recording.live import DEFAULT_LIVE_PORT, LiveError, serve_recording
 from rlv_recording.playback import NOT_REPLAYED_BY_DEFAULT, Pace, load_recording
 from rlv_recording.run_layout import RunDataError
@@ -50,7 +51,7 @@ TOPICS_BY_NAME.update({topic.name: topic for topic in (contract.LOCKSTEP_READY,
 def qos_for(topic_name: str) -> QoSProfile:
     topic = TOPICS_BY_NAME.get(topic_name)
     if topic is not None:
-        return topic.qos
+        return profile(topic.qos)
     return QoSProfile(depth=contract.CONTROL_LOOP_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -77,7 +78,8 @@ class ReplayNode(LockstepPeer, Node):
             for message in messages:
                 self.by_stamp[message.stamp_ns].append(message)
             clock_subscription = self.create_subscription(
-                contract.CLOCK.msg_type, contract.CLOCK.name, self.on_clock, contract.CLOCK.qos)
+                contract.CLOCK.msg_type, contract.CLOCK.name, self.on_clock,
+                profile(contract.CLOCK.qos))
             publishers = {TOPICS_BY_NAME[name]: publisher
                           for name, publisher in self.publishers_by_topic.items()
                           if name in TOPICS_BY_NAME and TOPICS_BY_NAME[name] in contract.TOPOLOGY}
@@ -132,9 +134,9 @@ class ReplayNode(LockstepPeer, Node):
         self.step_wall = time.monotonic()
         self.torque_subscription = self.create_subscription(
             contract.TORQUE_COMMAND.msg_type, contract.TORQUE_COMMAND.name, self.on_torque,
-            contract.TORQUE_COMMAND.subscription_qos)
+            profile(contract.TORQUE_COMMAND.subscription_qos))
         self.create_subscription(String, contract.LOCKSTEP_READY.name, self.on_ready,
-                                 contract.LOCKSTEP_READY.qos)
+                                 profile(contract.LOCKSTEP_READY.qos))
         self.create_timer(0.05, self.watch_drive)
 
     def on_ready(self, msg) -> None:

@@ -22,6 +22,7 @@ from rclpy.parameter import Parameter
 
 from rlv_common import contract
 from rlv_common.messages import torque_array, vector3_array
+from rlv_common.ros_qos import profile
 
 
 @dataclass
@@ -58,7 +59,7 @@ class ProbeNode(Node):
                 (contract.TORQUE_COMMAND, self.data.torque_command, torque_array),
                 (contract.APPLIED_TORQUE, self.data.applied_torque, torque_array)):
             self.create_subscription(topic.msg_type, topic.name, self._store(store, extract),
-                                     topic.qos)
+                                     profile(topic.qos))
 
     @staticmethod
     def _store(store, extract):

@@ -24,7 +24,7 @@ import tempfile
 import time
 
 import numpy as np
-from rlv_recording.bag_format import offered_qos_map
+from rlv_recording.bag_format import contract_qos_map
 from rlv_recording.bag_writer import DEFAULT_CHUNK_SIZE_BYTES, BagWriter
 from rlv_recording.message_definitions import type_description_hash
 from rlv_recording.run_layout import RunDataError
@@ -152,13 +152,12 @@ class DirectRecording:
             self._write(topic.name, topic.codec.encode(time_ns, *values), time_ns)
 
     def message(self, topic: contract.Topic, msg) -> None:
-        """A message object (NavSatFix, DiagnosticStatus), serialised as rclpy does."""
+        """A message object (NavSatFix, DiagnosticStatus), in the CDR its publisher sends."""
         self.counts[topic.name] += 1
         if topic is contract.PLANT_STATUS:
             self.statuses.append(msg)
         if self.bag is not None:
-            from rclpy.serialization import serialize_message  # no context needed
-            self._write(topic.name, serialize_message(msg), self.sim_now_ns)
+            self._write(topic.name, topic.message_codec.encode(msg), self.sim_now_ns)
 
     def _write(self, name: str, data: bytes, log_time_ns: int) -> None:
         self.bag.write(self.records[name], data, log_time_ns, time.time_ns())
@@ -351,7 +350,7 @@ def fly(settings: RunSettings, bag_dir: str | None = None, log=None, on_progress
     if bag_dir is not None:
         qos_by_name = {topic.name: topic.qos for topic in contract.RECORDED_TOPICS}
         bag = BagWriter(bag_dir, lambda name, type_name: (
-            [offered_qos_map(qos_by_name[name])], type_description_hash(type_name)),
+            [contract_qos_map(qos_by_name[name])], type_description_hash(type_name)),
             os.environ.get('ROS_DISTRO') or 'jazzy',
             chunk_size_bytes or DEFAULT_CHUNK_SIZE_BYTES, compression)
     recording = DirectRecording(bag)
