@@ -1,10 +1,26 @@
 #!/usr/bin/env bash
-# Bootstrap if needed, lint (ruff, ruff.toml), then run the test suite:
-#   scripts/test.sh [pytest args...]      e.g. scripts/test.sh -m unit (no ROS graph, seconds)
-# RLV_TEST_WORKERS=N: N pytest-xdist workers (default 0: one process, what CI runs). Tests
-# marked timing run one after the other on one worker; see README "Tests" for what load
-# from the other workers can still do to wall-clock checks.
+# Bootstrap if needed, lint (ruff, ruff.toml), then the suite in its two tiers:
+#   scripts/test.sh                  tests/unit (no rclpy: its guard on), then tests/graph
+#   scripts/test.sh -q -x            the same, these pytest options for both
+#   scripts/test.sh tests/unit/test_atmosphere.py -k sutton    one pytest session as given
+# RLV_TEST_WORKERS=N: pytest-xdist workers per tier (default 2; 0: one process). Tests
+# marked timing run one after the other on one worker.
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
 cd "$RLV_ROOT"
 ruff check --quiet ros2_ws/src tests examples || { echo 'test.sh: ruff found the problems above' >&2; exit 1; }
-exec python3 -m pytest -n "${RLV_TEST_WORKERS:-0}" --dist loadgroup "$@"
+workers=(-n "${RLV_TEST_WORKERS:-2}" --dist loadgroup)
+for arg in "$@"; do
+    case "$arg" in
+        tests|tests/*|*.py|*::*) exec python3 -m pytest "${workers[@]}" "$@" ;;
+    esac
+done
+status=0
+for tier in tests/unit tests/graph; do
+    python3 -m pytest "${workers[@]}" "$@" "$tier"
+    code=$?
+    # A -k or -m that selects nothing in one tier is not a failure of that tier.
+    if [ "$code" -ne 0 ] && [ "$code" -ne 5 ]; then status=$code; fi
+    [ "$code" -eq 5 ] && [ "$status" -eq 0 ] && [ "$tier" = tests/graph ] && [ "${unit_code:-}" = 5 ] && status=5
+    unit_code=$code
+done
+exit "$status"

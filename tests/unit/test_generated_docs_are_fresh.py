@@ -1,0 +1,68 @@
+"""The committed generated documents were made by the code of this tree (issue 25).
+
+A document whose runs HEAD would not fly the same way is stale. Each check flies one of
+the document's runs again in the direct engine (the graph's digest, docs/design.md §11) and
+compares the state digest the document stores; a law, plant or guidance change that moves
+the digest fails here until the document is regenerated.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+
+import pytest
+from helpers import REPO_ROOT
+
+from rlv_sil import engines
+from rlv_sil import scenario as scenarios
+
+
+def flown_digest(scenario, tmp_path) -> str:
+    outcome = engines.fly_scenario(scenario, str(tmp_path / 'run'), engine=engines.DIRECT,
+                                   report=False, record=False)
+    assert outcome.failure is None, outcome.failure
+    return outcome.summary['state_digest_sha256']
+
+
+@pytest.mark.parametrize('key', ['case2', 'paper_case2'])
+def test_the_reproduction_holds_the_case_2_digest_head_flies(tmp_path, key):
+    with open(os.path.join(REPO_ROOT, 'docs', 'reproduction', 'results.json'),
+              encoding='utf-8') as handle:
+        case2 = json.load(handle)['runs'].get(key, {})
+    request = case2.get('request', {})
+    if not request:
+        pytest.fail(f'docs/reproduction has no {key} run: run scripts/reproduce.sh',
+                    pytrace=False)
+    limit = request['law_torque_limit_Nm']
+    scenario = scenarios.apply_overrides(
+        scenarios.load_scenario(request['base']), duration_s=request['duration_s'],
+        plant=request['plant'], controller_gains=request['controller_gains'],
+        law_torque_limit='plant' if limit is None else limit,
+        preset=request.get('preset', 'bench'))
+    if flown_digest(scenario, tmp_path) != case2.get('state_digest_sha256'):
+        pytest.fail('docs/reproduction is stale: run scripts/reproduce.sh', pytrace=False)
+
+
+@pytest.mark.parametrize('name,spec_name,runs', [('envelope', 'envelope', None),
+                                                 ('envelope-10k', 'envelope', 10000),
+                                                 ('edge', 'edge', None)])
+def test_a_committed_campaign_holds_the_digest_head_flies(tmp_path, name, spec_name, runs):
+    import pyarrow.parquet as pq
+    from rlv_experiments import campaign_spec
+    spec = campaign_spec.load_spec(os.path.join(REPO_ROOT, 'campaigns', f'{spec_name}.yaml'), runs)
+    rows = pq.read_table(os.path.join(REPO_ROOT, 'docs', 'campaigns', name, 'results.parquet'),
+                         columns=['run', 'state_digest']).to_pylist()
+    first = min(rows, key=lambda row: row['run'])
+    if spec.sampling == 'random':
+        # A random-sampled run's values depend on (spec, seed, index) alone: draw only the
+        # runs up to the first (10,000 draws take half a minute).
+        spec = dataclasses.replace(spec, runs=first['run'] + 1)
+    scenario = campaign_spec.apply_values(spec.base, campaign_spec.sample(spec)[first['run']],
+                                          f'{spec.name}-{first["run"]:04d}')
+    if flown_digest(scenario, tmp_path) != first['state_digest']:
+        pytest.fail(f'docs/campaigns/{name} is stale: run scripts/campaign.sh '
+                    f'campaigns/{spec_name}.yaml --engine direct '
+                    f'{"" if runs is None else f"--runs {runs} "}(docs/campaigns.md)',
+                    pytrace=False)
