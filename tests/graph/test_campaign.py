@@ -13,6 +13,7 @@ import time
 
 import pytest
 from campaign_specs import campaign, rows_of, write_spec
+from helpers import plant_sim_time_s, still_running, wait_for
 
 
 def test_bad_spec_exits_2_before_any_run(tmp_path):
@@ -63,6 +64,14 @@ def test_local_campaign_end_to_end_and_rerun_digest(tmp_path):
     assert summary['state_digest_sha256'] == table['state_digest'][1]
 
 
+def scheduler_address(path) -> str | None:
+    """The address a scheduler wrote to its file, once the file is whole."""
+    try:
+        return json.loads(path.read_text())['address']
+    except (OSError, ValueError, KeyError):
+        return None
+
+
 def test_interrupted_campaign_resumes(tmp_path):
     out = tmp_path / 'out'
     spec = write_spec(tmp_path, runs=3)
@@ -70,10 +79,8 @@ def test_interrupted_campaign_resumes(tmp_path):
                                 str(out), '--workers', '1'], stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 120
-        while not (out / 'rows' / '0000.json').exists():
-            assert time.monotonic() < deadline and process.poll() is None
-            time.sleep(0.1)
+        wait_for(lambda: still_running(process, 'the campaign') or (
+            out / 'rows' / '0000.json').exists(), 120, 'the first row')
         process.send_signal(signal.SIGINT)
         _, stderr = process.communicate(timeout=240)
     finally:
@@ -101,12 +108,8 @@ def test_external_scheduler_two_workers_and_a_killed_worker(tmp_path):
                                  '--no-dashboard', '--scheduler-file', str(scheduler_file)],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists():
-            assert time.monotonic() < deadline
-            time.sleep(0.1)
-        time.sleep(0.2)
-        address = json.loads(scheduler_file.read_text())['address']
+        address = wait_for(lambda: scheduler_address(scheduler_file), 60,
+                           'the scheduler file')
         for _ in range(2):
             started.append(subprocess.Popen(
                 [dask, 'worker', address, '--nthreads', '1', '--no-nanny', '--no-dashboard',
@@ -118,11 +121,8 @@ def test_external_scheduler_two_workers_and_a_killed_worker(tmp_path):
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                    stdin=subprocess.DEVNULL)
         status = out / 'runs' / '0000' / 'status' / 'plant.json'
-        deadline = time.monotonic() + 120
-        while not status.exists() or json.loads(status.read_text() or '{}').get(
-                'sim_time_s', 0) < 0.5:
-            assert time.monotonic() < deadline and process.poll() is None
-            time.sleep(0.05)
+        wait_for(lambda: still_running(process, 'the campaign') or plant_sim_time_s(
+            status.parent) >= 0.5, 120, 'run 0 to fly 0.5 s')
         started[1].kill()                          # a worker dies with a graph running
         stdout, stderr = process.communicate(timeout=300)
         assert process.returncode == 0, stderr
@@ -230,12 +230,8 @@ def test_a_tls_campaign_on_loopback_completes(tmp_path):
                                  str(scheduler_file), *tls_args],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists():
-            assert time.monotonic() < deadline
-            time.sleep(0.1)
-        time.sleep(0.2)
-        address = json.loads(scheduler_file.read_text())['address']
+        address = wait_for(lambda: scheduler_address(scheduler_file), 60,
+                           'the scheduler file')
         assert address.startswith('tls://127.0.0.1:')
         started.append(subprocess.Popen(
             [dask, 'worker', address, '--nthreads', '1', '--no-nanny', '--no-dashboard',

@@ -8,11 +8,10 @@ import re
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 import yaml
-from helpers import REPO_ROOT, wait_for_sim_time
+from helpers import REPO_ROOT, wait_for, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
@@ -66,8 +65,7 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            stdin=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 60
-        wait_for_sim_time(out / 'status', 1.0, max(1.0, deadline - time.monotonic()))
+        wait_for_sim_time(out / 'status', 1.0, 60)
         # What a terminal's Ctrl-C does: SIGINT to the foreground process (sil.sh execs it).
         sil.send_signal(signal.SIGINT)
         stdout, stderr = sil.communicate(timeout=120)
@@ -93,28 +91,32 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
     assert (out / 'FAILED').exists()
 
 
+def node_environments(out) -> dict[str, dict]:
+    """role -> environment of the node processes of the run in ``out`` (from /proc)."""
+    environments = {}
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
+        try:
+            cmdline = open(f'/proc/{entry}/cmdline', 'rb').read().decode(errors='replace')
+            if str(out) not in cmdline:
+                continue
+            environ = open(f'/proc/{entry}/environ', 'rb').read().decode(errors='replace')
+        except OSError:
+            continue
+        for role in ('plant', 'guidance', 'controller', 'recorder'):
+            if f'params/{role}.yaml' in cmdline:
+                environments[role] = dict(item.split('=', 1) for item in
+                                          environ.split('\0') if '=' in item)
+    return environments
+
+
 def test_every_node_process_keeps_discovery_local(tmp_path):
     out = tmp_path / 'env'
     sil = start_sil(out, '--duration', '30')
     try:
-        deadline = time.monotonic() + 60
-        environments = {}
-        while time.monotonic() < deadline and len(environments) < 4:
-            for entry in os.listdir('/proc'):
-                if not entry.isdigit():
-                    continue
-                try:
-                    cmdline = open(f'/proc/{entry}/cmdline', 'rb').read().decode(errors='replace')
-                    if str(out) not in cmdline:
-                        continue
-                    environ = open(f'/proc/{entry}/environ', 'rb').read().decode(errors='replace')
-                except OSError:
-                    continue
-                for role in ('plant', 'guidance', 'controller', 'recorder'):
-                    if f'params/{role}.yaml' in cmdline:
-                        environments[role] = dict(item.split('=', 1) for item in
-                                                  environ.split('\0') if '=' in item)
-            time.sleep(0.1)
+        environments = wait_for(lambda: len(found := node_environments(out)) == 4 and found,
+                                60, 'the four node processes')
     finally:
         sil.send_signal(signal.SIGINT)
         sil.communicate(timeout=120)
@@ -148,6 +150,18 @@ def test_a_failed_bootstrap_stops_every_wrapper_with_its_error(tmp_path, script)
     assert 'must not be reached' not in result.stderr
 
 
+def alive(pids) -> list[int]:
+    """Those of ``pids`` whose process still runs (not a zombie)."""
+    running = []
+    for pid in pids:
+        try:
+            if open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()[0] != 'Z':
+                running.append(pid)
+        except OSError:
+            continue
+    return running
+
+
 def test_a_killed_runner_takes_its_nodes_along(tmp_path):
     """No orphan node may stay on the run's ROS domain (it would cross-talk later)."""
     out = tmp_path / 'orphans'
@@ -157,8 +171,7 @@ def test_a_killed_runner_takes_its_nodes_along(tmp_path):
                            stdin=subprocess.DEVNULL)
     children = []
     try:
-        deadline = time.monotonic() + 60
-        wait_for_sim_time(out / 'status', 1.0, max(1.0, deadline - time.monotonic()))
+        wait_for_sim_time(out / 'status', 1.0, 60)
         for entry in os.listdir('/proc'):
             if entry.isdigit():
                 try:
@@ -170,13 +183,8 @@ def test_a_killed_runner_takes_its_nodes_along(tmp_path):
         assert len(children) == 4, children
         sil.kill()                      # SIGKILL: the runner cannot clean up
         sil.wait(timeout=10)
-        deadline = time.monotonic() + 20
-        alive = children
-        while alive and time.monotonic() < deadline:
-            time.sleep(0.2)
-            alive = [pid for pid in children if os.path.exists(f'/proc/{pid}')
-                     and open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()[0] != 'Z']
-        assert not alive, f'orphaned nodes still running: {alive}'
+        wait_for(lambda: not alive(children), 20,
+                 f'the orphaned nodes {alive(children)} to end')
     finally:
         for pid in children:        # only our own nodes: their command line names our run
             try:

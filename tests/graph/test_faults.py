@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 import yaml
-from helpers import REPO_ROOT, every_step_has_a_torque_or_a_miss, wait_for_sim_time
+from helpers import REPO_ROOT, every_step_has_a_torque_or_a_miss, wait_for, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
@@ -102,11 +102,10 @@ MAX_STEPS_BEFORE_LOSS_ACTED = 10
 
 def recorded_applied_torques(run_dir):
     """Every step's applied torque (N m, by stamp), also the steps no controller answered."""
-    from rlv_analysis.run_data import read_topics
+    from rlv_analysis.run_data import read_stamped
     from rlv_common import contract
-    messages = read_topics(str(run_dir), [contract.APPLIED_TORQUE])[contract.APPLIED_TORQUE.name]
-    by_stamp = {contract.ns_from_stamp(m.header.stamp): (m.wrench.torque.x, m.wrench.torque.y,
-                                                         m.wrench.torque.z) for m in messages}
+    stamped, _ = read_stamped(str(run_dir), [contract.APPLIED_TORQUE])
+    by_stamp = stamped[contract.APPLIED_TORQUE.name]
     return np.array([by_stamp[stamp] for stamp in sorted(by_stamp)])
 
 
@@ -367,10 +366,11 @@ def node_reached_sim_time(pids: dict, role: str, status_dir: str, sim_time_s: fl
         status = status_file.read(status_dir, 'plant') or {}
         lag_s = status.get('recorder_lag_steps', 0) * (recorded_period_s or 0.0)
         return status.get('sim_time_s', -1.0) - lag_s
-    while role not in pids or reached() < sim_time_s - 1e-9:
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.01)
+    try:
+        wait_for(lambda: role in pids and reached() >= sim_time_s - 1e-9,
+                 deadline - time.monotonic(), f't = {sim_time_s} s', poll_s=0.01)
+    except AssertionError:
+        return False
     return True
 
 
@@ -398,10 +398,8 @@ def test_a_recorder_paused_at_the_end_still_records_the_whole_run(tmp_path):
         paused.set()
         try:        # the plant flies to the end (the window is wider than the rest)
             # Until the plant, its end reported, says it holds for the recorder's confirmation.
-            while 'holding_for' not in (status_file.read(status_dir, 'plant') or {}):
-                if time.monotonic() > deadline:
-                    return
-                time.sleep(0.05)
+            wait_for(lambda: 'holding_for' in (status_file.read(status_dir, 'plant') or {}),
+                     deadline - time.monotonic(), 'the plant to hold for the recorder')
             if not process_ended(pids['plant']):
                 plant_waited.set()
         finally:

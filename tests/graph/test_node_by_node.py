@@ -10,7 +10,7 @@ import subprocess
 import time
 
 import yaml
-from helpers import REPO_ROOT
+from helpers import REPO_ROOT, still_running, wait_for
 
 RUN_NODE = os.path.join(REPO_ROOT, 'scripts', 'run_node.sh')
 
@@ -56,11 +56,8 @@ def wait_until_up(status_dir, role: str, process, timeout_s: float = 60.0) -> No
     """Wait until ``role``'s node is constructed (its status file names its pid), as
     launch_testing waits on a process's event rather than on time."""
     from rlv_common import status_file
-    deadline = time.monotonic() + timeout_s
-    while 'pid' not in (status_file.read(str(status_dir), role) or {}):
-        assert process.poll() is None, f'{role} ended before it was up'
-        assert time.monotonic() < deadline, f'{role} not up within {timeout_s} s'
-        time.sleep(0.05)
+    wait_for(lambda: still_running(process, role) or 'pid' in (
+        status_file.read(str(status_dir), role) or {}), timeout_s, f'{role} to be up')
 
 
 def plant_status(status_dir) -> dict:

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 import yaml
-from helpers import REFERENCE_STEPS
+from helpers import REFERENCE_STEPS, wait_for
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rlv_recording.run_layout import find_mcap
@@ -155,10 +155,7 @@ def feed_recorder(context, seconds: float) -> int:
     try:
         publisher = node.create_publisher(contract.ATTITUDE.msg_type, contract.ATTITUDE.name,
                                           profile(contract.ATTITUDE.qos))
-        deadline = time.monotonic() + 20.0
-        while publisher.get_subscription_count() == 0:
-            assert time.monotonic() < deadline, 'recorder never subscribed'
-            time.sleep(0.05)
+        wait_for(lambda: publisher.get_subscription_count() > 0, 20, 'the recorder to subscribe')
         count = 0
         stop = time.monotonic() + seconds
         while time.monotonic() < stop:
@@ -175,6 +172,15 @@ def feed_recorder(context, seconds: float) -> int:
 def count_readable(path) -> int:
     from rlv_recording.bag_reader import iter_raw_messages
     return sum(1 for _ in iter_raw_messages(str(path), recover=True))
+
+
+def readable_so_far(path) -> int:
+    """``count_readable`` of a file the recorder is still writing (0 before its header)."""
+    from rlv_recording.run_layout import RunDataError
+    try:
+        return count_readable(path)
+    except (OSError, RunDataError):
+        return 0
 
 
 @pytest.mark.parametrize('stop_signal', [signal.SIGINT, signal.SIGTERM])
@@ -203,7 +209,9 @@ def test_killed_recorder_leaves_the_completed_chunks_readable(tmp_path, domain_i
     recorder = start_recorder(tmp_path, domain_id)
     try:
         published = feed_recorder(ros_context, 1.5)
-        time.sleep(0.5)
+        # Killed once it has written what it received, but for the chunk it is filling.
+        wait_for(lambda: readable_so_far(tmp_path / 'bag' / 'bag_0.mcap') >= published - 60,
+                 20, 'the recorder to write the completed chunks')
         recorder.send_signal(signal.SIGKILL)
         recorder.wait(timeout=10)
     finally:
@@ -232,10 +240,8 @@ def test_recorder_also_records_topics_matching_a_pattern(tmp_path, domain_id, ro
     try:
         publisher = node.create_publisher(String, '/rlv_test/chatter', 100)
         ignored = node.create_publisher(String, '/elsewhere/chatter', 10)
-        deadline = time.monotonic() + 30
-        while publisher.get_subscription_count() == 0:
-            assert time.monotonic() < deadline, 'the pattern was never subscribed'
-            time.sleep(0.05)
+        wait_for(lambda: publisher.get_subscription_count() > 0, 30,
+                 'the pattern to be subscribed')
         for index in range(25):
             publisher.publish(String(data=f'hello {index}'))
             ignored.publish(String(data='nobody records me'))

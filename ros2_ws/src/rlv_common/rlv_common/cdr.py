@@ -2,7 +2,7 @@
 
 rclpy converts every message object to C and back; for the few fixed-layout
 types of the lockstep cycle, ``struct`` packs the same little-endian XCDR1
-bytes directly (``tests/test_cdr.py`` checks them against rclpy's own
+bytes directly (``tests/graph/test_cdr.py`` checks them against rclpy's own
 serialisation), and publishers / raw subscriptions carry the bytes.
 
 Each contract topic carries its codec (``contract.ATTITUDE.codec.encode(...)``):

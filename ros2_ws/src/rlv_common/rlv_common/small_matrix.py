@@ -6,7 +6,7 @@ next: the same run then leaves a different state digest on another machine (meas
 reference run's digest changed with OPENBLAS_CORETYPE). The numbers that set a run's state
 (the plant's inertia and its inverse, the filters' transitions) are computed here instead,
 with IEEE additions and multiplications in a fixed order only, so they are the same bits on
-every machine (tests/test_small_matrix.py).
+every machine (tests/graph/test_small_matrix.py).
 
 Matrices are lists of row lists of floats.
 """

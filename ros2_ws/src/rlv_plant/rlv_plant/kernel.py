@@ -11,7 +11,7 @@ Anything unusual (an altitude outside the atmosphere, an aerodynamic query
 outside a table, a non-finite result) makes the kernel give up on the segment:
 the caller then repeats it on the pure-Python path, which reports, raises and
 clamps exactly as before. A given segment therefore yields the same state on
-both paths (``tests/test_plant_kernel.py``).
+both paths (``tests/unit/test_plant_kernel.py``).
 
 The plant parameter ``kernel: compiled`` (``PlantConfig.kernel``) selects this
 path (the default is pure Python: with one

@@ -6,7 +6,7 @@ presets (``paper``: every addition of the bench off; ``bench``: the shipped laws
 tags it with ``preset``. Every measured number comes from the runs'
 recordings (metrics: :func:`rlv_analysis.metrics.compute_metrics`, docs/design.md §7
 (Metrics)); the module-level constants below are the claims' thresholds, and
-tests/test_paper_claims.py imports them.
+tests/graph/test_paper_claims.py imports them.
 """
 
 from __future__ import annotations

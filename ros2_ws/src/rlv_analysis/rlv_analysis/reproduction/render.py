@@ -506,7 +506,7 @@ def run_data(run: RunResult) -> dict:
     request = {k: v for k, v in run.request.items() if k not in ('run_dir', 'log_path')}
     return {'scenario': run.spec.base, 'request': request, 'exit_code': run.exit_code,
             'wall_s': run.wall_s, 'failure': run.failure,
-            # what tests/test_reproduction_fresh.py flies again
+            # what tests/unit/test_generated_docs_are_fresh.py flies again
             'state_digest_sha256': (series_digest(run.record.series)
                                     if run.record is not None else None),
             'plant_final_status': run.final_status, 'metrics': run.metrics,

@@ -5,7 +5,7 @@ array once compiled by ``law_kernel_numba``) and uses only IEEE operations and t
 math library (``math.sqrt``, ``math.pow``, ``math.sin``, ``math.cos``, ``math.exp``), in a
 fixed order. numba compiles the same operations to the same machine operations and the
 same libm calls (no fast-math, no contraction), so both paths give the same bits
-(``tests/test_law_kernel.py``). numpy is avoided on purpose: its vectorised ``power``
+(``tests/unit/test_law_kernel.py``). numpy is avoided on purpose: its vectorised ``power``
 and ``einsum`` round differently from the scalar libm path (docs/design.md section 6).
 
 Layouts (offsets into the flat sequences):

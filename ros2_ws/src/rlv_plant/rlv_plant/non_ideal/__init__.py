@@ -26,7 +26,7 @@ from rlv_plant.non_ideal.stage import (
 )
 
 # Place by place in the order of PLACES, and within a place in the order they act
-# (tests/test_non_ideal_pipeline.py holds it).
+# (tests/unit/test_non_ideal_pipeline.py holds it).
 STAGES: tuple[Stage, ...] = (
     sensors.SENSOR_ERRORS, sensors.MEASUREMENT_DELAY,
     messages.TORQUE_DROP,

@@ -6,7 +6,7 @@ implements its ``PlantOutput`` as the plant node does, and where the node would 
 calls what the guidance and the controller nodes do with the message: the profile's command
 of the stamp (``GuidanceNode.publish_command``), the law's step on the state and command
 stamped t_k (``ControllerNode.compute``). Every value crosses the same float64 conversions
-as a CDR message, so the state digest equals the graph's (tests/test_direct_engine.py).
+as a CDR message, so the state digest equals the graph's (tests/graph/test_direct_engine.py).
 
 What the graph would record goes to a ``DirectRecording``: in memory (the series the
 metrics and the digest are computed from, the message counts) and, with ``record``, to an
@@ -186,8 +186,8 @@ class DirectLoop:
         self.on_progress = on_progress
         warnings: list[str] = []
         try:
-            # The compiled numerics where they can serve: bit-identical to the pure ones
-            # the graph's nodes run by default (tests/test_plant_kernel.py, test_law_kernel.py).
+            # The compiled numerics where they can serve: bit-identical to the pure ones the
+            # graph's nodes run by default (tests/unit/test_plant_kernel.py, test_law_kernel.py).
             self.model = build_plant_model({**plant, 'kernel': 'compiled'}, warnings.append)
             period_ns = period_ns_from_rate(plant['control_rate_hz'])
             self.profile = profile or cached_profile(resolve_profile_path(
