@@ -13,6 +13,7 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 from rlv_common.domain import acquire_domain_id  # noqa: E402
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
+pytest_plugins = ('law_plugins',)     # the pd_law fixture of both tiers
 TIERS = ('unit', 'graph')
 
 

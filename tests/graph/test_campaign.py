@@ -64,6 +64,17 @@ def test_local_campaign_end_to_end_and_rerun_digest(tmp_path):
     assert summary['state_digest_sha256'] == table['state_digest'][1]
 
 
+def stop_all(processes) -> None:
+    """SIGTERM, then SIGKILL after 10 s, to the processes this test started (last first)."""
+    for child in reversed(processes):
+        if child.poll() is None:
+            child.terminate()
+            try:
+                child.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                child.kill()
+
+
 def scheduler_address(path) -> str | None:
     """The address a scheduler wrote to its file, once the file is whole."""
     try:
@@ -132,13 +143,7 @@ def test_external_scheduler_two_workers_and_a_killed_worker(tmp_path):
         assert len({row['worker'] for row in rows.values()}) >= 1
         assert 'campaign: 3/3 done' in stdout
     finally:
-        for child in reversed(started):
-            if child.poll() is None:
-                child.terminate()
-                try:
-                    child.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    child.kill()
+        stop_all(started)
 
 
 def test_a_direct_campaign_equals_the_graph_on_the_runs_both_flew(tmp_path):
@@ -249,12 +254,6 @@ def test_a_tls_campaign_on_loopback_completes(tmp_path):
         assert plain.returncode != 0
         assert not (tmp_path / 'plain' / 'rows' / '0000.json').exists()
     finally:
-        for child in reversed(started):
-            if child.poll() is None:
-                child.terminate()
-                try:
-                    child.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    child.kill()
+        stop_all(started)
 
 

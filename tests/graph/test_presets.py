@@ -12,7 +12,6 @@ import yaml
 from helpers import REPO_ROOT
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
-CRITERIA = {'max_error_after_deg': {'after_s': 1.5, 'limit': 5.0}}
 
 
 def test_sil_flies_the_paper_preset_and_the_run_says_so(tmp_path):

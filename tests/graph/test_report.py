@@ -22,7 +22,6 @@ pytestmark = pytest.mark.xdist_group('report')
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 REPORT = os.path.join(REPO_ROOT, 'scripts', 'report.sh')
 COMPARE = os.path.join(REPO_ROOT, 'scripts', 'compare.sh')
-LAYOUT = os.path.join(REPO_ROOT, 'docs', 'foxglove-layout.json')
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 FIGURES = ('attitude.png', 'body_rates.png', 'torque.png', 'tracking_error.png',
            'disturbance.png', 'controller.png')
@@ -278,18 +277,6 @@ def test_reproduction_through_an_injected_runner(case2_run, tmp_path):
     assert reproduction.main(['--quick', '--reuse', '--out', str(out), '--work-dir',
                               str(work)], run_scenario=runner) == 0
     assert calls == []
-
-
-# ----------------------------------------------------------------- Foxglove layout
-
-def _layout_leaves(node):
-    if isinstance(node, str):
-        yield node
-        return
-    assert set(node) >= {'first', 'second', 'direction'}, node
-    assert node['direction'] in ('row', 'column')
-    yield from _layout_leaves(node['first'])
-    yield from _layout_leaves(node['second'])
 
 
 def test_figures_on_forked_workers_equal_one_by_one_and_print_nothing(reported_run, tmp_path,

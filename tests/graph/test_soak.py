@@ -9,9 +9,6 @@ import subprocess
 import pytest
 from helpers import REPO_ROOT
 
-PERIOD_S = 0.01
-COUNTS = {'/clock': (1000, 1000), '/rlv/torque_command': (1000, 1000)}
-
 
 @pytest.mark.timing
 def test_a_short_real_soak_reports_zero_loss(tmp_path):

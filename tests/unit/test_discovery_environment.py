@@ -7,9 +7,6 @@ import os
 import pytest
 from helpers import REPO_ROOT
 
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
-
-
 WRAPPERS = ['sil.sh', 'test.sh', 'run_node.sh', 'replay.sh', 'report.sh', 'compare.sh',
             'reproduce.sh', 'bench.sh', 'law_study.sh']
 

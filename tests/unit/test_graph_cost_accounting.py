@@ -3,12 +3,7 @@ layer, the process groups, the start-up gate's roster."""
 
 from __future__ import annotations
 
-import os
-
 import pytest
-from helpers import REPO_ROOT
-
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
 
 def test_threads_are_grouped_by_kind_and_their_cpu_is_this_process():

@@ -3,15 +3,8 @@ subscriber, a port in use, the live keys, the campaign's progress line."""
 
 from __future__ import annotations
 
-import os
-
 import pytest
-from helpers import REPO_ROOT
 
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
-REPLAY = os.path.join(REPO_ROOT, 'scripts', 'replay.sh')
-LOOP_TOPICS = ('/rlv/attitude', '/rlv/body_rate', '/rlv/guidance/command',
-               '/rlv/torque_command', '/rlv/applied_torque')
 # A port chosen free here is bound by the run later: no other live server in between.
 pytestmark = pytest.mark.timing
 

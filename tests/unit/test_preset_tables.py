@@ -12,7 +12,6 @@ from helpers import REPO_ROOT
 from rlv_common.params import ConfigurationError
 from rlv_controller.laws import PRESETS, additions_table, law_class, law_names
 
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 CRITERIA = {'max_error_after_deg': {'after_s': 1.5, 'limit': 5.0}}
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 
 import pytest
 from helpers import REPO_ROOT
@@ -13,19 +12,7 @@ from helpers import REPO_ROOT
 # One worker for the module: its module-scoped runs are flown once, not once per worker.
 pytestmark = pytest.mark.xdist_group('report')
 
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
-REPORT = os.path.join(REPO_ROOT, 'scripts', 'report.sh')
-COMPARE = os.path.join(REPO_ROOT, 'scripts', 'compare.sh')
 LAYOUT = os.path.join(REPO_ROOT, 'docs', 'foxglove-layout.json')
-PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
-FIGURES = ('attitude.png', 'body_rates.png', 'torque.png', 'tracking_error.png',
-           'disturbance.png', 'controller.png')
-
-
-def run_script(script, *args, timeout=240, cwd=None):
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    return subprocess.run([script, *args], capture_output=True, text=True, timeout=timeout,
-                          env=env, cwd=cwd, stdin=subprocess.DEVNULL)
 
 
 def test_empty_run_dir_gives_one_line_error_in_process(tmp_path, capsys):

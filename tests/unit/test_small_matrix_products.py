@@ -3,16 +3,11 @@ state independent of the BLAS kernel)."""
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
-from helpers import REPO_ROOT
 from scipy.linalg import expm
 
 from rlv_common import small_matrix
-
-SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
 
 def test_products_inverses_and_exponentials_agree_with_numpy():

@@ -142,9 +142,14 @@ def run_graph(domain_id: int, plant: dict | None = None, guidance: dict | None =
             executor.spin_once(timeout_sec=0.01)
         return plant_node, probe.data
     finally:
-        for node in reversed(nodes):
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        destroy_nodes(nodes, context)
+
+
+def destroy_nodes(nodes, context) -> None:
+    """Close (files, status) and destroy ``nodes`` in reverse order, then shut ``context``."""
+    for node in reversed(nodes):
+        close = getattr(node, 'close', None)
+        if close is not None:
+            close()
+        node.destroy_node()
+    rclpy.try_shutdown(context=context)

@@ -16,7 +16,7 @@ from rlv_common import status_file
 from rlv_common.domain import acquire_domain_id
 from rlv_common.params import ConfigurationError
 from rlv_common.run_settings import RunSettings
-from rlv_sil.composed import graph_node_classes, overrides
+from rlv_sil.composed import destroy_nodes, graph_node_classes, overrides
 from rlv_sil.engines.options import RunOptions
 from rlv_sil.engines.recorded import summarise_recording
 from rlv_sil.outcome import FAILURE_INFRASTRUCTURE, FAILURE_RUN, RunOutcome, conclude
@@ -92,9 +92,4 @@ def spin_graph(settings: RunSettings, domain: int, options: RunOptions):
                     FAILURE_RUN)
         return None, None
     finally:
-        for node in reversed(nodes):
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        destroy_nodes(nodes, context)
