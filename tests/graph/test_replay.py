@@ -85,7 +85,9 @@ def test_replay_of_a_missing_or_corrupt_recording_is_one_line(tmp_path):
 
 
 def collect_while(process, context, topics, max_wall_s=60.0, stop_after=None):
-    """Spin a collector node until ``process`` exits (or ``stop_after`` messages)."""
+    """Spin a collector node until ``process`` exits (or ``stop_after`` messages): per topic
+    (DDS source timestamp in s, message). The source stamp is the replay's own clock at each
+    publish, so its pacing is judged as the replay paced, whatever delays the delivery."""
     import time
 
     import rclpy
@@ -100,7 +102,8 @@ def collect_while(process, context, topics, max_wall_s=60.0, stop_after=None):
             topic = by_name[name]
             node.create_subscription(
                 topic.msg_type, name,
-                lambda msg, name=name: received[name].append((time.monotonic(), msg)),
+                lambda msg, info, name=name: received[name].append(
+                    (info['source_timestamp'] * 1e-9, msg)),
                 profile(topic.qos))
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
@@ -146,7 +149,8 @@ def test_original_timing_rate_and_topic_filter(first_run, domain_id, ros_context
     assert not received['/rlv/body_rate'], 'only the chosen topic'
     stamps = [msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec for _, msg in attitude]
     assert stamps == [k * 10_000_000 for k in range(REFERENCE_STEPS)]
-    # Paced, not dumped: the replay takes at least half the recorded span / 4 (no ceiling:
+    # Paced, not dumped: the replay publishes over at least half the recorded span / 4 (its
+    # own clock, the DDS source stamps: load delays delivery, never the pacing; no ceiling:
     # a shared machine may be slow, and a slow replay is not wrong).
     span = attitude[-1][0] - attitude[0][0]
     expected = recorded_log_span_s(first_run, '/rlv/attitude') / 4.0
