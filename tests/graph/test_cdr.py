@@ -84,3 +84,62 @@ def test_every_contract_codec_speaks_its_topic_type():
         vector = decoded.wrench.torque if topic.msg_type is WrenchStamped else decoded.vector
         assert (vector.x, vector.y, vector.z) == values, topic.name
         assert topic.codec.decode(data) == (stamp_ns, *values), topic.name
+
+
+def random_status(rng):
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
+    def text(letters='plant é/'):
+        return ''.join(rng.choice(list(letters)) for _ in range(rng.integers(0, 12)))
+    return DiagnosticStatus(level=bytes([int(rng.integers(0, 4))]), name=text(),
+                            message=text(), hardware_id=text(),
+                            values=[KeyValue(key=text(), value=text())
+                                    for _ in range(rng.integers(0, 8))])
+
+
+def random_fix(rng):
+    from sensor_msgs.msg import NavSatFix
+    fix = NavSatFix()
+    fix.header.stamp = stamp_from_ns(int(rng.integers(0, 2**40)))
+    fix.header.frame_id = 'rlv/' * int(rng.integers(0, 4))
+    fix.status.status, fix.status.service = int(rng.integers(-2, 3)), int(rng.integers(0, 16))
+    fix.latitude, fix.longitude, fix.altitude = (float(value) for value in rng.normal(size=3))
+    fix.position_covariance = [float(value) for value in rng.normal(size=9)]
+    fix.position_covariance_type = int(rng.integers(0, 4))
+    return fix
+
+
+@pytest.mark.parametrize('topic_name, make', [('PLANT_STATUS', random_status),
+                                              ('GEODETIC', random_fix)])
+def test_the_message_codecs_read_and_write_what_rclpy_does(topic_name, make):
+    """The plant status and the geodetic fix without a ROS runtime (bag reading, the direct
+    engine's bag): each way against rclpy's serialisation, on 300 random messages."""
+    import numpy as np
+
+    from rlv_common import contract
+    topic = getattr(contract, topic_name)
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        msg = make(rng)
+        theirs, ours = serialize_message(msg), topic.message_codec.encode(msg)
+        assert len(ours) == len(theirs)          # the same layout; rclpy's padding is undefined
+        assert deserialize_message(ours, topic.msg_type) == msg
+        assert topic.message_codec.decode(theirs) == msg
+
+
+def test_a_truncated_or_foreign_message_is_a_cdr_error():
+    from rlv_common import contract
+    data = serialize_message(random_status(__import__('numpy').random.default_rng(1)))
+    for broken in (data[:3], b'\x02\x00' + data[2:], data[:-1] if len(data) > 8 else b''):
+        with pytest.raises(cdr.CdrError):
+            contract.PLANT_STATUS.message_codec.decode(broken)
+
+
+def test_the_contract_qos_is_what_its_rclpy_profile_offers():
+    from rlv_recording.bag_format import contract_qos_map, offered_qos_map
+
+    from rlv_common import contract
+    from rlv_common.ros_qos import profile
+    for qos in (contract.CONTROL_LOOP_QOS, contract.LATCHED_QOS,
+                contract.CONTROLLER_OUTPUT_READER_QOS):
+        assert contract_qos_map(qos) == offered_qos_map(profile(qos))
