@@ -17,7 +17,8 @@ from campaign_specs import SHORT
 
 from rlv_common.exit_codes import EXIT_USAGE, EXIT_WORSE
 
-# One worker for the module: its module-scoped runs are flown once, not once per worker.
+# One worker for the module, whose runs are session-scoped fixtures: each is flown once
+# (a module fixture would be flown again whenever another module's test ran between).
 pytestmark = pytest.mark.xdist_group('verdicts')
 
 MIXED = {**SHORT, 'runs': 8, 'criteria': {'max_error_after_deg': {'after_s': 1.5,
@@ -37,7 +38,7 @@ def campaign(*args, timeout=300):
                           stdin=subprocess.DEVNULL)
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def baseline(tmp_path_factory):
     root = tmp_path_factory.mktemp('verdicts')
     out = root / 'baseline'

@@ -14,11 +14,12 @@ from helpers import REPO_ROOT
 COMPARE = os.path.join(REPO_ROOT, 'scripts', 'compare.sh')
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
-# One worker for the module: its module-scoped runs are flown once, not once per worker.
+# One worker for the module, whose runs are session-scoped fixtures: each is flown once
+# (a module fixture would be flown again whenever another module's test ran between).
 pytestmark = pytest.mark.xdist_group('golden')
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def runs(tmp_path_factory):
     """Two identical CABFTSMC runs, an ABFTSMC run, a shorter one and one at 200 Hz."""
     root = tmp_path_factory.mktemp('golden')

@@ -41,7 +41,8 @@ from rlv_analysis.reproduction.claims import (
 )
 from rlv_analysis.run_data import load_series
 
-# One worker for the module: its module-scoped runs are flown once, not once per worker.
+# One worker for the module, whose runs are session-scoped fixtures: each is flown once
+# (a module fixture would be flown again whenever another module's test ran between).
 pytestmark = pytest.mark.xdist_group('paper_claims')
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
@@ -91,26 +92,26 @@ def record(name, tmp_path_factory) -> Run:
     return Run(name, run_dir, result)
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def case1(tmp_path_factory):
     run = record('case1', tmp_path_factory)
     assert run.returncode == 0, run.output[-3000:]
     return run
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def bosmc(tmp_path_factory):
     run = record('case1_bosmc', tmp_path_factory)
     assert run.returncode == 0, run.output[-3000:]
     return run
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def case1c(tmp_path_factory):
     return record('case1c', tmp_path_factory)     # may stop on a validity limit: exit 1
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def case2(tmp_path_factory):
     run = record('case2', tmp_path_factory)
     assert run.returncode == 0, run.output[-3000:]

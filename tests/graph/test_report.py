@@ -16,7 +16,8 @@ from helpers import REPO_ROOT
 
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
 
-# One worker for the module: its module-scoped runs are flown once, not once per worker.
+# One worker for the module, whose runs are session-scoped fixtures: each is flown once
+# (a module fixture would be flown again whenever another module's test ran between).
 pytestmark = pytest.mark.xdist_group('report')
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
@@ -43,7 +44,7 @@ def record(directory, *args):
     return json.loads((directory / 'summary.json').read_text())
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def reported_run(tmp_path_factory):
     """An unlimited ABFTSMC run, then scripts/report.sh on it."""
     run_dir = tmp_path_factory.mktemp('report') / 'run'
@@ -53,7 +54,7 @@ def reported_run(tmp_path_factory):
     return run_dir, runner_summary, result
 
 
-@pytest.fixture(scope='module')
+@pytest.fixture(scope='session')
 def limited_run(tmp_path_factory):
     """ABFTSMC with the torque limit clipped at the plant (may abort: still a recording)."""
     run_dir = tmp_path_factory.mktemp('report_limited') / 'run'
