@@ -9,6 +9,7 @@ import glob
 import hashlib
 import os
 import shutil
+import signal
 import subprocess
 import time
 
@@ -55,6 +56,13 @@ def still_running(process, what: str):
     """A predicate's guard: AssertionError at once if ``process`` ended."""
     if process.poll() is not None:
         raise AssertionError(f'{what} ended (exit {process.returncode}) while waited on')
+
+
+def interruptible() -> None:
+    """``preexec_fn`` of a child a test stops with SIGINT, as a terminal's Ctrl-C stops its
+    foreground process: SIGINT at its default. A test runner started in the background
+    (``cmd &`` without job control) ignores SIGINT, and its children would inherit that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def every_step_has_a_torque_or_a_miss(counters: dict) -> bool:

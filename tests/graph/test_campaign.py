@@ -13,7 +13,7 @@ import time
 
 import pytest
 from campaign_specs import campaign, rows_of, write_spec
-from helpers import plant_sim_time_s, still_running, wait_for
+from helpers import interruptible, plant_sim_time_s, still_running, wait_for
 
 
 def test_bad_spec_exits_2_before_any_run(tmp_path):
@@ -88,7 +88,8 @@ def test_interrupted_campaign_resumes(tmp_path):
     spec = write_spec(tmp_path, runs=3)
     process = subprocess.Popen([sys.executable, '-m', 'rlv_experiments.campaign', spec, '--out',
                                 str(out), '--workers', '1'], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+                               stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+                               preexec_fn=interruptible)
     try:
         wait_for(lambda: still_running(process, 'the campaign') or (
             out / 'rows' / '0000.json').exists(), 120, 'the first row')

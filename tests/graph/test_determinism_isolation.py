@@ -11,7 +11,7 @@ import sys
 
 import pytest
 import yaml
-from helpers import REPO_ROOT, wait_for, wait_for_sim_time
+from helpers import REPO_ROOT, interruptible, wait_for, wait_for_sim_time
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
@@ -19,7 +19,7 @@ SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 def start_sil(out, *args):
     return subprocess.Popen([SIL, '--duration', '3', '--out', str(out), '--no-report', *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            stdin=subprocess.DEVNULL)
+                            stdin=subprocess.DEVNULL, preexec_fn=interruptible)
 
 
 def digest(run_dir) -> str:
@@ -63,7 +63,7 @@ def test_ctrl_c_stops_the_graph_cleanly_and_keeps_the_recording(tmp_path):
     # Long enough that it cannot end by itself before the Ctrl-C, however fast it flies.
     sil = subprocess.Popen([SIL, '--duration', '600', '--out', str(out), '--no-report'],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           stdin=subprocess.DEVNULL)
+                           stdin=subprocess.DEVNULL, preexec_fn=interruptible)
     try:
         wait_for_sim_time(out / 'status', 1.0, 60)
         # What a terminal's Ctrl-C does: SIGINT to the foreground process (sil.sh execs it).
