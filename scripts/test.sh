@@ -14,13 +14,17 @@ for arg in "$@"; do
         tests|tests/*|*.py|*::*) exec python3 -m pytest "${workers[@]}" "$@" ;;
     esac
 done
-status=0
+# Both tiers run whatever the first gives; a -k or -m that selects nothing in one tier
+# (pytest's exit 5) fails only if it selects nothing in either.
+status=0 selected=0
 for tier in tests/unit tests/graph; do
-    python3 -m pytest "${workers[@]}" "$@" "$tier"
-    code=$?
-    # A -k or -m that selects nothing in one tier is not a failure of that tier.
-    if [ "$code" -ne 0 ] && [ "$code" -ne 5 ]; then status=$code; fi
-    [ "$code" -eq 5 ] && [ "$status" -eq 0 ] && [ "$tier" = tests/graph ] && [ "${unit_code:-}" = 5 ] && status=5
-    unit_code=$code
+    code=0
+    python3 -m pytest "${workers[@]}" "$@" "$tier" || code=$?
+    case "$code" in
+        0) selected=1 ;;
+        5) ;;
+        *) selected=1; status=$code ;;
+    esac
 done
+[ "$status" -eq 0 ] && [ "$selected" -eq 0 ] && status=5
 exit "$status"
