@@ -20,6 +20,9 @@ TIERS = ('unit', 'graph')
 def pytest_addoption(parser):
     parser.addoption('--run-slow', action='store_true',
                      help='also run the tests marked slow (long closed-loop runs)')
+    parser.addoption('--fuzz-long', action='store_true',
+                     help='the fuzz tests at their long budget (tests/fuzzing.py: >= 10,000 '
+                          'cases per format) instead of the suite\'s short one')
 
 
 def pytest_configure(config):
@@ -32,6 +35,11 @@ def pytest_configure(config):
                                        'deadlines, signals, CPU burners, a port chosen '
                                        'before it is bound): under pytest-xdist these run '
                                        'one after the other on one worker')
+
+
+def pytest_sessionstart(session):
+    import fuzzing
+    fuzzing.configure(long_run=session.config.getoption('--fuzz-long'))
 
 
 def tier_of(path) -> str | None:
