@@ -137,6 +137,14 @@ def test_3_is_partly_when_other_gains_keep_tracking():
 
 
 # ------------------------------------------------------------------------ 4a-4d, 5
+def test_3_reads_each_presets_own_gain_check():
+    tracking = run(limit=LIMIT, value=(1.0, 0.4))
+    runs = {'case1c': diverging(), 'paper_case1c': diverging()}
+    judged = claims.evaluate_claims(runs, {'paper': [diverging(), tracking], 'bench': []})
+    verdicts = {c['preset']: c['verdict'] for c in judged if c['id'] == '3'}
+    assert verdicts == {'paper': 'partly', 'bench': 'yes'}
+
+
 def test_4a_says_no_when_a_channel_does_not_settle():
     assert claims.claim_4a(run(limit=LIMIT))['verdict'] == 'yes'
     assert claims.claim_4a(run(settling_s=(1.0, 1.0, None), limit=LIMIT))['verdict'] == 'no'
@@ -160,12 +168,42 @@ def test_4c_says_no_when_case_2_is_faster_than_case_1():
                            run(settling_s=(1.0, 2.5, 2.5)))['verdict'] == 'no'
 
 
-def test_4d_is_judged_against_bosmc_and_says_no_for_a_chattering_torque():
-    bosmc = run(torque=chattering(smooth_torque(), 5.0e4))
-    smooth = run(torque=chattering(smooth_torque(), 1.0e3), limit=LIMIT)
-    assert claims.claim_4d(smooth, bosmc)['verdict'] == 'yes'
-    rough = run(torque=chattering(smooth_torque(), 2.0e4), limit=LIMIT)     # 40 % of BOSMC's
-    assert claims.claim_4d(rough, bosmc)['verdict'] == 'no'
+def test_4c_calls_a_difference_of_one_sample_equal():
+    """The paper preset's +0.01 s in beta was scored "slower": one control period either
+    side is now "equal", so such a channel makes the claim only partly true."""
+    tolerance = claims.SETTLING_TOLERANCE_SAMPLES * PERIOD_S
+    case1 = run(settling_s=(1.0, 1.0, 1.0))
+    one_sample = claims.claim_4c(case1, run(settling_s=(1.5, 1.0 + tolerance, 1.5)))
+    assert one_sample['verdict'] == 'partly' and 'beta equal' in one_sample['why']
+    assert claims.claim_4c(case1, run(settling_s=(1.5, 1.0 + 2 * tolerance, 1.5)))[
+        'verdict'] == 'yes'
+    assert claims.claim_4c(case1, run(settling_s=(1.0 + tolerance, 1.0, 1.0 - tolerance)))[
+        'verdict'] == 'no'                      # equal everywhere: not slower
+    assert claims.claim_4c(case1, run(settling_s=(1.5, 1.0 - 2 * tolerance, 1.5)))[
+        'verdict'] == 'no'                      # faster on beta
+
+
+def relay_per_axis(amplitudes_Nm) -> np.ndarray:
+    """The smooth torque plus a +-amplitude relay per axis at the control rate."""
+    relay = np.where(np.arange(TIME_S.size) % 2 == 0, 1.0, -1.0)
+    return smooth_torque() + relay[:, None] * np.asarray(amplitudes_Nm, float)
+
+
+def test_4d_holds_the_absolute_mark_not_a_fraction_of_bosmc():
+    """Peak to peak 2A: A = 0.25 % of the limit is smooth, A = 2.5 % is not, although 2.5 %
+    is below a tenth of this BOSMC's (the mark 3c6ae8a had moved to) - the paper preset's
+    case."""
+    bosmc = run(torque=relay_per_axis([1.0e5] * 3))
+    quiet, loud = 0.0025 * LIMIT, 0.025 * LIMIT
+    smooth = claims.claim_4d(run(torque=relay_per_axis([quiet] * 3), limit=LIMIT), bosmc)
+    assert smooth['verdict'] == 'yes'
+    mixed = claims.claim_4d(run(torque=relay_per_axis([quiet, loud, loud]), limit=LIMIT),
+                            bosmc)
+    assert mixed['verdict'] == 'partly' and 'roll within' in mixed['why']
+    rough = claims.claim_4d(run(torque=relay_per_axis([loud] * 3), limit=LIMIT), bosmc)
+    assert rough['verdict'] == 'no'
+    assert 2 * loud < bosmc.metrics['torque']['pitch']['steady_oscillation_pp_Nm'] / 10
+    assert '% of it' in rough['measured']       # BOSMC's ratio is shown, beside the mark
 
 
 def test_5_says_no_when_tracking_is_lost_between_maneuvers():
@@ -180,7 +218,7 @@ def test_every_claim_is_judged_for_both_presets():
     runs = {key: case for key in ('case1', 'case1_bosmc', 'case1c', 'case2', 'case2_long',
                                   'paper_case1', 'paper_case1c', 'paper_case2',
                                   'paper_case2_long')}
-    judged = claims.evaluate_claims(runs, [])
+    judged = claims.evaluate_claims(runs, {})
     ids = ['1a', '1b', '1c', '2a', '2b', '3', '4a', '4b', '4c', '4d', '5']
     for preset in ('paper', 'bench'):
         assert [c['id'] for c in judged if c['preset'] == preset] == ids

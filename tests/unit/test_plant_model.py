@@ -16,6 +16,8 @@ from rotational import (
 
 from rlv_common import torque_limit
 from rlv_common.reference_vehicle import TORQUE_LIMIT_NM
+from rlv_plant.aerodynamics import AnalyticAerodynamics, load_default_aerodynamics
+from rlv_plant.atmosphere import atmosphere
 from rlv_plant.injections import (
     ReferenceSinusoidDisturbance,
     StepDisturbance,
@@ -134,6 +136,28 @@ def test_invalid_states_end_with_a_reason():
         validate_inertia(-J0)
 
 
+def test_an_angle_of_attack_outside_the_aerodynamic_data_stops_the_run():
+    tables = load_default_aerodynamics()
+    low, high = tables.alpha_range_deg
+    assert (low, high) == (-10.0, 40.0)
+
+    def plant(alpha_deg, rate_degps=0.0, **switches):
+        return PlantModel(PlantConfig(
+            inertia_kgm2=J0, initial_attitude_rad=np.radians([alpha_deg, 0.0, 0.0]),
+            initial_body_rate_radps=np.radians([0.0, rate_degps, 0.0]),
+            aerodynamics=tables, atmosphere=atmosphere, **switches))
+
+    with pytest.raises(InvalidStateError, match=r'angle of attack 41\.0 deg left .* -10\.\.40'):
+        plant(41.0)
+    model = plant(39.9, rate_degps=20.0)         # pitching up through the table's edge
+    with pytest.raises(InvalidStateError, match='angle of attack 40.1 deg'):
+        model.advance(0.0, 0.01, np.zeros(3))
+    # No aerodynamic forces (or a model with no stated range): no data to leave.
+    plant(60.0, aerodynamic_forces=False)
+    PlantModel(PlantConfig(inertia_kgm2=J0, initial_attitude_rad=np.radians([60.0, 0, 0]),
+                           aerodynamics=AnalyticAerodynamics(), atmosphere=atmosphere))
+
+
 def test_torque_rate_limit_slews_the_applied_torque():
     chain = pipeline(torque_rate_limit_Nmps=1e6)         # the default limit: 3e5 N m
     applied = [chain.applied_torque(np.array([5e5, -5e5, 1e3]), 0.0, 0.01) for _ in range(40)]
@@ -163,21 +187,25 @@ def test_band_limited_random_disturbance_is_seeded_smooth_and_scaled():
 
 
 def test_rk4_step_halving_changes_the_20s_six_dof_end_state_little():
-    """Full 6-DOF with atmosphere and aerodynamic tables, torque history fixed."""
-    from rlv_plant.aerodynamics import load_default_aerodynamics
-    from rlv_plant.atmosphere import MAX_ALTITUDE_M, atmosphere
+    """Full 6-DOF with atmosphere and aerodynamic tables, torque history fixed: it cancels
+    the disturbance's sampled value and adds small sinusoids, so the vehicle stays inside
+    the tables (alpha 9-11 deg, beta < 7 deg: no clamped query, no validity stop)."""
+    from rlv_plant.atmosphere import MAX_ALTITUDE_M
+
+    disturbance = ReferenceSinusoidDisturbance()
 
     def end_state(substeps):
+        tables = load_default_aerodynamics()
         model = PlantModel(PlantConfig(
             inertia_kgm2=1.2 * J0, initial_attitude_rad=np.radians([10.0, 0.0, 20.0]),
-            disturbance=ReferenceSinusoidDisturbance(), integration_substeps=substeps,
-            atmosphere=atmosphere, aerodynamics=load_default_aerodynamics(),
-            atmosphere_top_m=MAX_ALTITUDE_M))
+            disturbance=disturbance, integration_substeps=substeps,
+            atmosphere=atmosphere, aerodynamics=tables, atmosphere_top_m=MAX_ALTITUDE_M))
         for step in range(2000):
             t = step * 0.01
-            torque = np.array([2e4 * math.sin(0.8 * t), 1.5e4 * math.cos(0.5 * t),
-                               -1e4 * math.sin(0.3 * t)])
+            torque = -disturbance.torque_Nm(t) + np.array(
+                [4e3 * math.sin(0.8 * t), 3e3 * math.cos(0.5 * t), -2e3 * math.sin(0.3 * t)])
             model.advance(t, 0.01, torque)
+        assert tables.out_of_range_queries == 0
         return model.state.copy()
     coarse, fine = end_state(10), end_state(20)          # 1 ms and 0.5 ms RK4 steps
     print("RK4 halving: |delta end state| =", dict(zip(STATE_NAMES, np.abs(coarse - fine))))

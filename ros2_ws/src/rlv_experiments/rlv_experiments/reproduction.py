@@ -45,7 +45,7 @@ from rlv_recording.run_layout import RunDataError, find_mcap
 
 from rlv_analysis.reproduction import claims as claims_mod
 from rlv_analysis.reproduction import figures, render
-from rlv_analysis.reproduction.plan import RunSpec, plan_runs
+from rlv_analysis.reproduction.plan import GAIN_GROUPS, RunSpec, plan_runs
 from rlv_analysis.reproduction.results import RunResult, collect, load_record
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rlv_common.params import ConfigurationError
@@ -233,7 +233,8 @@ def record_all(args, specs, work_dir: str, run_scenario):
 
 def build_report(args, specs, out_dir, work_dir, done, dropped, started, t0) -> render.Report:
     runs, sweeps = collect(specs, done)
-    claims = claims_mod.evaluate_claims(runs, sweeps.get('gains', []))
+    claims = claims_mod.evaluate_claims(runs, {preset: sweeps.get(group, [])
+                                               for preset, group in GAIN_GROUPS.items()})
     rows = {group: render.sweep_rows(members) for group, members in sweeps.items()}
     written = figures.write_figures(runs, sweeps, os.path.join(out_dir, 'figures'))
     return render.Report(argv=args.argv, quick=args.quick, engine=args.engine,

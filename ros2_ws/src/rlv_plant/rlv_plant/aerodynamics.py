@@ -52,9 +52,15 @@ violation raises ``AerodynamicTableError`` (a ValueError) naming the file
 and line. Interpolation is bilinear in (alpha_deg, Mach) and linear in
 beta_deg, i.e. exact for functions bilinear in the breakpoints.
 
-Out-of-range queries: CLAMP AND WARN ONCE. A query outside a table's
-breakpoints is evaluated at the nearest edge (no extrapolation of fits
-that are already extrapolated); the first excursion per table, axis and side
+Angle of attack outside the tables: a VALIDITY LIMIT. ``alpha_range_deg`` is the range
+CL and CD both cover; a run whose alpha leaves it is stopped by the plant with one line
+(like the sideslip and flight-path limits, ``rlv_plant.plant_model``): the vehicle is then
+flying where the bench has no aerodynamic data. Within a step RK4's intermediate
+evaluations may still touch the edge and are clamped as below.
+
+Other out-of-range queries (Mach, sideslip; alpha inside an RK4 step): CLAMP AND WARN
+ONCE. A query outside a table's breakpoints is evaluated at the nearest edge (no
+extrapolation of fits that are already extrapolated); the first excursion per table, axis and side
 is reported once through ``on_out_of_range(message)`` if given (the ROS node
 passes its logger), else via ``warnings.warn`` with
 ``AerodynamicRangeWarning``. ``out_of_range_queries`` counts every clamped
@@ -115,6 +121,10 @@ class AerodynamicRangeWarning(UserWarning):
 class AerodynamicModel(ABC):
     """Base class: force coefficients, and moment coefficients that default to zero."""
 
+    # The angles of attack the data covers, (low, high) in deg; None: no stated range. The
+    # plant stops a run that leaves it (rlv_plant.plant_model.PlantModel.check_state).
+    alpha_range_deg: tuple[float, float] | None = None
+
     @abstractmethod
     def coefficients(self, alpha_rad: float, beta_rad: float,
                      mach: float) -> tuple[float, float, float]:
@@ -153,6 +163,7 @@ class ScaledAerodynamics(AerodynamicModel):
                  drag_scale: float = 1.0, side_force_scale: float = 1.0):
         self.model = model
         self.scales = (float(lift_scale), float(drag_scale), float(side_force_scale))
+        self.alpha_range_deg = model.alpha_range_deg
 
     def coefficients(self, alpha_rad, beta_rad, mach):
         lift, drag, side = self.model.coefficients(alpha_rad, beta_rad, mach)
@@ -287,6 +298,9 @@ class TableAerodynamics(AerodynamicModel):
         self._reported: set[tuple[str, str, str]] = set()
         self.out_of_range_queries = 0
         self.source = source
+        # CL and CD share the angles of attack a run may fly: where both have data.
+        self.alpha_range_deg = (max(lift.row_breakpoints[0], drag.row_breakpoints[0]),
+                                min(lift.row_breakpoints[-1], drag.row_breakpoints[-1]))
 
     # Clamp one coordinate; returns (index of the lower breakpoint, fraction).
     def _locate(self, breakpoints: list[float], value: float, table: str, axis: str,

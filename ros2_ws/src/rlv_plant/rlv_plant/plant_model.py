@@ -78,6 +78,9 @@ class PlantModel:
              config.initial_flight_path_rad, config.initial_heading_rad],
             attitude, rate))
         self.non_ideal = config.non_ideal
+        # Only where the aerodynamic forces fly: without them alpha reaches no data.
+        self.aerodynamic_alpha_range_deg = (
+            getattr(config.aerodynamics, 'alpha_range_deg', None) if aero_on else None)
         self.check_state()
         self.compiled = kernel.CompiledStep.for_model(self.dynamics, self.state, config.kernel)
 
@@ -162,6 +165,13 @@ class PlantModel:
             raise InvalidStateError(
                 f'sideslip {math.degrees(state[six_dof.BETA]):.1f} deg reached the '
                 f'{math.degrees(MAX_ABS_SIDESLIP_RAD):.0f} deg validity limit')
+        alpha_range = self.aerodynamic_alpha_range_deg
+        if alpha_range is not None:
+            alpha_deg = math.degrees(state[six_dof.ALPHA])
+            if not alpha_range[0] <= alpha_deg <= alpha_range[1]:
+                raise InvalidStateError(
+                    f'angle of attack {alpha_deg:.1f} deg left the aerodynamic data\'s '
+                    f'{alpha_range[0]:g}..{alpha_range[1]:g} deg validity limit')
         if self.config.translational:
             if self.altitude_m < 0.0:
                 raise InvalidStateError(f'altitude {self.altitude_m:.0f} m is below 0')

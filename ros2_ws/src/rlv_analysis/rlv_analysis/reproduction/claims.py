@@ -26,8 +26,16 @@ PAPER_CASE1_SETTLING_S = {'alpha': 2.2, 'beta': 3.2, 'sigma': 3.0}
 # Acceptance thresholds used for the verdicts (the claims are qualitative beyond these).
 CASE1_SETTLING_BOUND_S = 4.0      # "about 2-3.5 s": every channel within 4 s
 CASE1_SETTLING_MARGIN_S = 1.0     # 1a: within +-1 s of the paper's figure, faster or slower
-CHATTER_RATIO_MIN = 10.0          # BOSMC torque total variation >= 10x ABFTSMC's; 4d: the
-                                  # smooth law's oscillation <= 1/10 of BOSMC's
+CHATTER_RATIO_MIN = 10.0          # BOSMC torque total variation >= 10x ABFTSMC's
+# 4d, "smooth": the steady torque oscillation (peak to peak above the cutoff) at most 1 % of
+# the limit on every axis, the mark set before any run was judged (controller README, "the
+# 1 % target"): on the paper's Fig. 4(e), drawn on the ±limit scale, a 1 % swing is about a
+# line's width, so a smooth curve there oscillates by no more. BOSMC's ratio is reported
+# beside it, never the mark.
+SMOOTH_OSCILLATION_PERCENT_MAX = 1.0
+# 4c: settling times are read at the control period; a difference within this many samples
+# on either side is "equal" (the two runs' band exits can each fall one sample either way).
+SETTLING_TOLERANCE_SAMPLES = 1
 DIVERGED_ERROR_DEG = 5.0          # Case 1c: |e| beyond this after the Case 1 settling time
 LOSS_CHECK_FROM_S = 4.0           # ... counted from this time on
 ENVELOPE_WINDOW_S = 2.0           # Case 1c: error envelope after LOSS_CHECK_FROM_S and at the end
@@ -408,48 +416,81 @@ def claim_4b(c2: RunResult) -> dict:
                  'saturation outside the first seconds')
 
 
+def sample_period_s(run: RunResult) -> float:
+    """The recording's control period (the median step of its time axis)."""
+    return float(np.median(np.diff(run.record.series.time_s)))
+
+
 def claim_4c(c1: RunResult, c2: RunResult) -> dict:
+    """Slower on every channel by more than SETTLING_TOLERANCE_SAMPLES (yes); slower on some
+    and equal within the tolerance on the rest (partly); faster on any channel, equal on all
+    or unsettled (no)."""
     s1, s2 = channel_settling(c1), channel_settling(c2)
-    slower = all(a is not None and b is not None and b > a for a, b in zip(s1, s2))
+    tolerance = SETTLING_TOLERANCE_SAMPLES * max(sample_period_s(c1), sample_period_s(c2))
+    known = all(a is not None and b is not None for a, b in zip(s1, s2))
+    differences = [b - a for a, b in zip(s1, s2)] if known else []
+    # A margin of 1e-9 s: settling times are sums of periods, their difference a float.
+    slower = [d > tolerance + 1e-9 for d in differences]
+    faster = [d < -tolerance - 1e-9 for d in differences]
+    equal = [CHANNELS[i] for i, d in enumerate(differences) if not slower[i] and not faster[i]]
+    if known and all(slower):
+        verdict = 'yes'
+        why = (f'with |u| ≤ {LIMIT_TEXT} N m the attitude cannot be turned as fast as with '
+               f'the {sci(max(peak_command(c1)))} N m of Case 1')
+    elif known and any(slower) and not any(faster):
+        verdict = 'partly'
+        why = (f'slower on {", ".join(n for n, x in zip(CHANNELS, slower) if x)}, but '
+               f'{", ".join(equal)} equal within ±{tolerance:g} s '
+               f'({SETTLING_TOLERANCE_SAMPLES} sample)')
+    else:
+        verdict = 'no'
+        why = ('a channel did not settle' if not known else
+               f'faster on {", ".join(n for n, x in zip(CHANNELS, faster) if x)}'
+               if any(faster) else f'equal within ±{tolerance:g} s on every channel')
     return claim('4c', 'Case 2 responds slower than Case 1', 'slower than Case 1',
                  'settling Case 2 − Case 1: ' + ' / '.join(
                      f2(b - a, '+.2f') if a is not None and b is not None else '—'
-                     for a, b in zip(s1, s2)) + ' s',
-                 'yes' if slower else 'no',
-                 f'with |u| ≤ {LIMIT_TEXT} N m the attitude cannot be turned as fast as with '
-                 f'the {sci(max(peak_command(c1)))} N m of Case 1' if slower else
-                 'not slower on every channel')
+                     for a, b in zip(s1, s2)) + f' s (equal within ±{tolerance:g} s)',
+                 verdict, why)
 
 
 def claim_4d(c2: RunResult, bo: RunResult) -> dict:
-    """Smooth: on every axis the steady-state oscillation of Case 2's torque (peak-to-peak
-    less its content below the cutoff) is at most 1/CHATTER_RATIO_MIN of BOSMC's (the
-    sign-switching law of the paper's comparison, Case 1) - a threshold set by the
-    chattering law, not by the fix."""
+    """Smooth: the steady-state oscillation of Case 2's torque (peak-to-peak less its content
+    below the cutoff) is at most SMOOTH_OSCILLATION_PERCENT_MAX of the limit on every axis
+    (yes), on some axes (partly), on none (no). BOSMC's oscillation (the sign-switching law
+    of the paper's comparison) is reported beside it."""
     torque, reference = c2.metrics['torque'], bo.metrics['torque']
     pp = [torque[a]['steady_oscillation_pp_Nm'] for a in AXES]
     bosmc_pp = [reference[a]['steady_oscillation_pp_Nm'] for a in AXES]
     percent = oscillation_percent(c2)
     hz = [torque[a]['steady_oscillation_frequency_Hz'] for a in AXES]
     windows = c2.metrics['steady_oscillation']['windows_s']
-    known = (bool(windows) and all(v is not None for v in pp + bosmc_pp))
-    fractions = [a / b if b > 0 else math.inf for a, b in zip(pp, bosmc_pp)] if known else []
-    smooth = known and max(fractions) <= 1.0 / CHATTER_RATIO_MIN
+    known = bool(windows) and all(v is not None for v in pp + percent)
+    fractions = [a / b if b and b > 0 else None for a, b in zip(pp, bosmc_pp)] if known else []
+    within = [v <= SMOOTH_OSCILLATION_PERCENT_MAX for v in percent] if known else []
+    mark = f'{SMOOTH_OSCILLATION_PERCENT_MAX:g} % of the limit'
+    if known and all(within):
+        verdict, why = 'yes', f'every axis oscillates by at most {mark}'
+    elif known and any(within):
+        verdict = 'partly'
+        why = (f'{", ".join(a for a, ok in zip(AXES, within) if ok)} within {mark}; '
+               f'{", ".join(a for a, ok in zip(AXES, within) if not ok)} above it')
+    else:
+        verdict = 'no'
+        why = ('no steady-state window (not settled)' if not known else
+               f'every axis oscillates by more than {mark} (up to {max(percent):.1f} %)')
     cutoff = c2.metrics['steady_oscillation']['cutoff_Hz']
     return claim('4d', 'Case 2: the control inputs are smooth in the steady state',
                  '"the behaviors of three control inputs are smooth" (Fig. 4(e))',
                  'peak-to-peak of u less its content below '
                  f'{cutoff:g} Hz: ' + ' / '.join(sci(v) for v in pp) + ' N m = '
-                 + triple(percent, '.2f', '—') + ' % of the limit (dominant '
+                 + triple(percent, '.2f', '—') + f' % of the limit (mark ≤ {mark}; dominant '
                  + triple(hz, '.1f', '—') + ' Hz) over '
                  + ', '.join(f'{a:.1f}–{b:.1f} s' for a, b in windows)
-                 + '; of BOSMC\'s (Case 1) ' + ' / '.join(sci(v) for v in bosmc_pp)
-                 + ' N m: ' + triple([100.0 * f for f in fractions], '.2f', '—') + ' %',
-                 'yes' if smooth else 'no',
-                 f'every axis oscillates by at most 1/{CHATTER_RATIO_MIN:g} of the '
-                 'sign-switching BOSMC\'s' if smooth else
-                 'no steady-state window (not settled)' if not known else
-                 f'an axis oscillates by more than 1/{CHATTER_RATIO_MIN:g} of BOSMC\'s')
+                 + '; beside BOSMC\'s (Case 1) ' + ' / '.join(sci(v) for v in bosmc_pp)
+                 + ' N m: ' + triple([None if f is None else 100.0 * f for f in fractions],
+                                     '.2f', '—') + ' % of it',
+                 verdict, why)
 
 
 def claim_5(long: RunResult) -> dict:
@@ -487,13 +528,15 @@ def claims_of(runs: dict[str, RunResult], gain_runs: list[RunResult]) -> list[di
             if all(key in runs for key in keys)]
 
 
-def evaluate_claims(runs: dict[str, RunResult], gain_runs: list[RunResult]) -> list[dict]:
-    """Every claim on the paper preset's runs, then on the bench's (the gain check is the
-    bench's: it varies the shipped gains)."""
+def evaluate_claims(runs: dict[str, RunResult],
+                    gain_runs: dict[str, list[RunResult]]) -> list[dict]:
+    """Every claim on the paper preset's runs, then on the bench's; ``gain_runs`` holds
+    each preset's Case 1c gain check (plan.GAIN_GROUPS), so claim 3 is judged the same way
+    on both."""
     judged = []
     for preset, keys in PRESET_RUNS.items():
         cases = {case: runs[key] for case, key in keys.items() if key in runs}
-        for item in claims_of(cases, gain_runs if preset == 'bench' else []):
+        for item in claims_of(cases, gain_runs.get(preset, [])):
             if preset == 'bench' and item['id'] == '2a':
                 item['why'] += ('; this row compares the bench\'s ABFTSMC, whose boundary '
                                 'layers φ1, φ2 smooth it further: the paper row (sign '

@@ -148,23 +148,33 @@ def shipped_abftsmc_gains() -> dict:
     return defaults(law_class('abftsmc').PARAMETERS)
 
 
-def gain_specs(case_s: float) -> list[RunSpec]:
+# The gain check's group per preset (claim 3 is judged on each preset's own check).
+GAIN_GROUPS = {'bench': 'gains', 'paper': 'paper_gains'}
+
+
+def gain_specs(case_s: float, preset: str = 'bench') -> list[RunSpec]:
     """Case 1c's divergence depends on the outer-loop gains of the alpha and sigma
-    channels: the shipped gains and three others, same plant, same clipping."""
+    channels: the shipped gains and three others, same plant, same clipping, flown with
+    ``preset``'s law."""
     base_gains = shipped_abftsmc_gains()
     l11, l12 = list(base_gains['lambda11']), list(base_gains['lambda12'])
     shipped = (float(l11[0]), float(l12[0]))
+    prefix = '' if preset == 'bench' else f'{preset}_'
+    case_key = f'{prefix}case1c'
+    group, label = GAIN_GROUPS[preset], f'{preset} preset'
     specs = []
     for pair in ((0.9, 0.45), (1.0, 0.4), (1.0, 0.5), shipped):
         if pair == shipped:
-            specs.append(RunSpec('case1c', 'Case 1c (shipped gains)', 'case1c', case_s,
-                                 group='gains', value=pair, same_as='case1c'))
+            specs.append(RunSpec(case_key, f'Case 1c (shipped gains, {label})', 'case1c',
+                                 case_s, preset=preset, group=group, value=pair,
+                                 same_as=case_key))
             continue
         gains = {'lambda11': [pair[0], float(l11[1]), pair[0]],
                  'lambda12': [pair[1], float(l12[1]), pair[1]]}
-        specs.append(RunSpec(f'gains_case1c_{pair[0]:g}_{pair[1]:g}'.replace('.', 'p'),
-                             f'Case 1c, λ11/λ12 = {pair[0]:g}/{pair[1]:g}', 'case1c', case_s,
-                             controller_gains=gains, group='gains', value=pair))
+        specs.append(RunSpec(f'{prefix}gains_case1c_{pair[0]:g}_{pair[1]:g}'.replace('.', 'p'),
+                             f'Case 1c, λ11/λ12 = {pair[0]:g}/{pair[1]:g}, {label}', 'case1c',
+                             case_s, controller_gains=gains, preset=preset, group=group,
+                             value=pair))
     return specs
 
 
@@ -182,5 +192,6 @@ def plan_runs(quick: bool, skip_sweep: bool) -> list[RunSpec]:
     specs += limit_specs(limits, sweep_s, case_s)
     specs += inertia_specs(inertias, sweep_s, case_s)
     if not quick:
-        specs += gain_specs(case_s) + saturation_specs(case_s)
+        specs += (gain_specs(case_s) + gain_specs(case_s, 'paper')
+                  + saturation_specs(case_s))
     return specs

@@ -376,13 +376,16 @@ def sensitivity_section(report: Report) -> list[str]:
                   '`paper_case2` run has every addition off, β̂\'s gating and leakage too.', '']
         lines += saturation_table(rows['saturation']) + ['', 'Fig. 4e (Case 2 section) plots '
                                                            'β̂ of these runs.', '']
-    if rows.get('gains'):
+    if rows.get('gains') or rows.get('paper_gains'):
         lines += ['### Case 1c and the outer-loop gains', '',
                   'Whether plain clipping makes ABFTSMC diverge depends on the attitude-loop '
                   'gains: the same plant and clipping with λ11/λ12 changed on the α and σ '
-                  'channels (β unchanged). "diverges" = the plant stopped on a validity '
+                  'channels (β unchanged), on each preset (claim 3 reads its own preset\'s '
+                  'check). "diverges" = the plant stopped on a validity '
                   f'limit or |e| > {DIVERGED_ERROR_DEG:g}° for t ≥ {LOSS_CHECK_FROM_S:g} s.', '']
-        lines += gains_table(rows['gains']) + ['']
+        for group, preset in (('gains', 'bench'), ('paper_gains', 'paper')):
+            if rows.get(group):
+                lines += [f'{preset} preset:', ''] + gains_table(rows[group]) + ['']
         lines += figure_lines([f for f in report.figures.get('case1c', [])
                                if f[0].startswith('fig3c')])
     return lines
@@ -477,7 +480,9 @@ def render(report: Report) -> str:
               'Each claim is judged twice: on the `paper` preset (the laws as the seed writes '
               'them: every addition of the bench off) and on the `bench` preset (the shipped '
               'laws). BOSMC has no additions: both presets use the same BOSMC run. Claim 3\'s '
-              'gain check varies the shipped gains, so it informs the bench rows only. '
+              'gain check is flown on each preset. Pass marks are fixed in '
+              '`rlv_analysis.reproduction.claims` before the runs are judged (4d: ≤ 1 % of '
+              'the limit; 4c: differences within one control period are "equal"). '
               'Verdicts: **yes** = the claim holds here; **partly** = it holds qualitatively but '
               'a figure differs from the paper, or it holds only for some gains; **no** = it '
               'does not hold here. Triples are α / β / σ (angles) or roll / pitch / yaw '
