@@ -12,7 +12,7 @@ import pytest
 from rotational import nominal_inertia_matrix
 from scipy import signal
 
-from rlv_analysis.reproduction import conditions
+from rlv_analysis.reproduction import condition_rows, conditions
 
 J0 = nominal_inertia_matrix()
 
@@ -84,7 +84,7 @@ def recorded(tmp_path, name, **gains):
     run_dir = str(tmp_path / name)
     outcome = engines.fly_scenario(scenario, run_dir, engine=engines.DIRECT, report=False)
     assert outcome.failure is None, outcome.failure
-    return {row.assumption: row for row in conditions.law_conditions(
+    return {row.assumption: row for row in condition_rows.law_conditions(
         SimpleNamespace(record=load_run(run_dir)))}
 
 
@@ -104,3 +104,51 @@ def test_a_switching_gain_that_dominates_the_uncertainty_holds_and_the_shipped_o
     assert shipped['Remark 10'].holds is True
     small = recorded(tmp_path, 'small_lipschitz', attitude_differentiator_lipschitz=0.01)
     assert small['Remark 10'].holds is False
+
+
+def test_a_condition_is_judged_at_each_instant_not_peak_against_peak():
+    """The requirement peaks early (2 at t = 1 s), the estimate late (3 at t = 9 s): peak
+    against peak it "holds", at the same instant it does not - for 1 s of the 10."""
+    t = np.linspace(0.0, 10.0, 1001)
+    required = np.where((t >= 0.5) & (t < 1.5), 2.0, 0.05)
+    estimate = 0.3 * t                               # 0.3 at t = 1 s, 3 at t = 10 s
+    row = conditions.judged_in_time('law', 'A', 'r', t, required,
+                                    conditions.switching_gain([0.1, 0.2, 0.3], estimate),
+                                    'u', '')
+    assert row.holds is False
+    assert row.share == pytest.approx(0.9, abs=0.002)
+    assert row.required == 2.0 and row.available == pytest.approx(0.1 + 0.3 * 0.5)
+    assert 'least margin at t = 0.50 s' in row.note
+    # Dominated at every instant: holds, share 1; unknown samples are not judged.
+    held = conditions.judged_in_time('law', 'A', 'r', t, required, required + 0.01, 'u', '')
+    assert held.holds is True and held.share == 1.0
+    unknown = conditions.judged_in_time('law', 'A', 'r', t, np.full(t.size, np.nan),
+                                        required, 'u', '')
+    assert unknown.holds is None and unknown.share is None
+
+
+def test_the_model_simplification_term_is_the_plants_attitude_rate_less_r_omega(tmp_path):
+    """Delta_Omega from the plant's equations at the recorded states, against an
+    independent truth: the recorded attitude differentiated numerically, less R omega."""
+    from rlv_analysis.run_record import load_run
+    from rlv_sil import engines
+    from rlv_sil import scenario as scenarios
+    scenario = scenarios.apply_overrides(scenarios.load_scenario('case2'), duration_s=4.0)
+    run_dir = str(tmp_path / 'run')
+    assert engines.fly_scenario(scenario, run_dir, engine=engines.DIRECT,
+                                report=False).failure is None
+    record = load_run(run_dir)
+    series = record.series
+    from_plant = condition_rows.plant_attitude_rate(record)
+    numeric = conditions.derivative(series.time_s, series.attitude_rad)
+    later = series.time_s >= 2.0            # past the transient's torque steps
+    assert np.abs(from_plant - numeric)[later].max() < 1e-4
+    delta_omega = conditions.model_simplification(from_plant, series.attitude_rad,
+                                                  series.body_rate_radps)
+    # Lift and gravity turn the velocity frame by ~g/V ~ 3e-3 rad/s at 40 km, 3000 m/s.
+    assert 5e-4 < np.abs(delta_omega[later]).max() < 1e-2
+    rows = {row.assumption: row for row in condition_rows.law_conditions(
+        SimpleNamespace(record=record))}
+    assert rows['Assumption 2'].required == pytest.approx(np.abs(delta_omega).max())
+    assert 0.0 < rows['Assumption 3'].share <= 1.0
+    assert rows['Assumption 7'].share < 1.0          # Case 2 saturates: β̂ϑ < 1 then

@@ -8,10 +8,13 @@ differentiators whose constant L bounds the differentiated signal's second deriv
 (Remark 10), and terminal exponents q/p of positive odd integers below 1. For each, the
 functions below compute what the scenario requires - from its disturbance, the true and
 the nominal inertia, the torque limit and the recorded run - and ``law_conditions`` sets
-it beside the shipped gain (or the recorded adaptive estimate that must reach it).
+it beside the shipped gain (or the recorded adaptive estimate that must reach it). The rows
+of a recorded run are ``condition_rows.law_conditions``.
 
-The required bounds are computed along the recorded run (the conditions must hold at
-every instant of it); the lumped uncertainty is exact, from the true model:
+Conditions on a run's signals are judged in time (``judged_in_time``): at each sample, what
+the run requires then against what the law brings then, reported as the share of the run
+where it holds and the instant of least margin (a theorem needs it at every instant); the
+lumped uncertainty is exact, from the true model:
     Delta(t) = J^-1 (u + d - omega x J omega) - J0^-1 (u - omega x J0 omega)   (rad/s^2),
 the part of omega' the controller's model J0 does not predict. With J = (1 + s) J0 it is
 J0^-1 (d - s u) / (1 + s), which ``lumped_bound`` bounds for |d_i| <= d_max, |u_i| <= u_max.
@@ -39,6 +42,8 @@ class Condition:
     unit: str
     holds: bool | None           # None: not computable from this run
     note: str = ''
+    share: float | None = None   # fraction of the run's samples where it holds (judged in
+                                 # time); None for a condition on constants only
 
 
 # ------------------------------------------------------------------ pure computations
@@ -95,153 +100,59 @@ def odd_ratio(q: int, p: int) -> bool:
 
 
 # ------------------------------------------------------------------ from a recorded run
-def _g(value) -> str:
+def shown(value) -> str:
     """A number in a note ('—' where the run has none)."""
     return '—' if value is None else f'{value:.3g}'
 
 
-def _peak(values) -> float | None:
+def peak(values) -> float | None:
     values = np.asarray(values, float)
     values = values[np.isfinite(values)]
     return float(values.max()) if values.size else None
 
 
-def dominated(law: str, assumption: str, requirement: str, required, gain, estimate,
-              unit: str, note: str) -> Condition:
-    """A switching-gain condition: the fixed gain (its smallest axis) plus the adaptive
-    estimate's peak must reach what the scenario requires."""
-    available = None if estimate is None else min(gain) + estimate
-    return Condition(law, assumption, requirement, required, available, unit,
-                     None if required is None or available is None else available >= required,
-                     note)
+def judged_in_time(law: str, assumption: str, requirement: str, time_s, required_t,
+                   available_t, unit: str, note: str) -> Condition:
+    """A condition that must hold at every instant, judged at each sample: what the run
+    requires then against what the law brings then (both (n,) series; NaN: not known at
+    that sample). The row shows the instant of least margin and the share of the run's
+    samples where it holds; it holds only if that share is 1."""
+    required_t = np.broadcast_to(np.asarray(required_t, float), np.shape(time_s))
+    available_t = np.broadcast_to(np.asarray(available_t, float), np.shape(time_s))
+    known = np.isfinite(required_t) & np.isfinite(available_t)
+    if not known.any():
+        return Condition(law, assumption, requirement, None, None, unit, None, note)
+    margin = np.where(known, available_t - required_t, np.inf)
+    worst = int(np.argmin(margin))
+    share = float(np.mean(margin[known] >= 0.0))
+    return Condition(law, assumption, requirement, float(required_t[worst]),
+                     float(available_t[worst]), unit, share == 1.0,
+                     f'least margin at t = {float(time_s[worst]):.2f} s; ' + note, share)
 
 
-def _true_inertia(plant: dict) -> np.ndarray:
-    from rlv_plant.injections import true_inertia
-    return true_inertia(np.array(plant['nominal_inertia_kgm2']).reshape(3, 3),
-                        plant['inertia_error_scale'],
-                        np.array(plant['inertia_error_matrix_kgm2']).reshape(3, 3),
-                        plant['inertia_perturbation'])
+def switching_gain(gain, estimate_t) -> np.ndarray:
+    """What a switching term brings at each sample: the fixed gain (its smallest axis)
+    plus the adaptive estimate then."""
+    return min(gain) + np.asarray(estimate_t, float)
 
 
-def law_conditions(run) -> list[Condition]:
-    """Every condition of the run's law (ABFTSMC or CABFTSMC) for the scenario it flew."""
-    record = run.record
-    nodes = record.settings.nodes
-    plant, gains = nodes['plant'], nodes['controller']
-    law = gains['controller']
-    series, extras = record.series, record.extras
-    t = series.time_s
-    J0 = np.array(gains['nominal_inertia_kgm2']).reshape(3, 3)
-    J = _true_inertia(plant)
-    disturbance = extras.get('disturbance')
-    rows: list[Condition] = []
+def attitude_kinematics(attitude_rad, vector) -> np.ndarray:
+    """R(alpha, beta) v per sample, (n, 3): the control-oriented model's
+    [alpha', beta', sigma'] = R omega (rlv_plant.six_dof.rotational_rates' matrix)."""
+    alpha, beta = attitude_rad[:, 0], attitude_rad[:, 1]
+    v = np.asarray(vector, float)
+    return np.stack([
+        -np.cos(alpha) * np.tan(beta) * v[:, 0] + v[:, 1] - np.sin(alpha) * np.tan(beta) * v[:, 2],
+        np.sin(alpha) * v[:, 0] - np.cos(alpha) * v[:, 2],
+        (np.cos(alpha) * v[:, 0] + np.sin(alpha) * v[:, 2]) / np.cos(beta)], axis=1)
 
-    # Assumption 1: the disturbance and its rate are bounded by known constants.
-    if plant['disturbance_model'] == 'reference_sinusoid':
-        d_sup, d_rate_sup = reference_disturbance_bound(plant['disturbance_amplitude_Nm'])
-        note = 'd̄ = 3A bounds A (1 + sin(πt/125 + φ) + sin(πt/250 + φ)) for every t'
-    else:
-        d_sup = _peak(np.abs(disturbance)) if disturbance is not None else None
-        d_rate_sup = (_peak(np.abs(derivative(t, disturbance))) if disturbance is not None
-                      else None)
-        note = f'{plant["disturbance_model"]}: the recorded maximum'
-    rows.append(Condition(law, 'Assumption 1', '|d_i| ≤ d̄, |ḋ_i| bounded, both known',
-                          d_sup, None, 'N m', d_sup is not None and math.isfinite(d_sup),
-                          note + (f'; |ḋ_i| ≤ {d_rate_sup:.3g} N m/s' if d_rate_sup else '')))
 
-    # Assumptions 5 / 8: the lumped uncertainty the inner switching gain must dominate.
-    delta = (lumped_uncertainty(J0, J, series.applied_torque_Nm, disturbance,
-                                series.body_rate_radps)
-             if disturbance is not None and series.body_rate_radps is not None else None)
-    estimates = extras.get('adaptive_estimates')
-    limit = gains.get('torque_limit_Nm')
-    scale = plant['inertia_error_scale']
-    if law == 'cabftsmc':
-        required = _peak(np.abs(delta)) if delta is not None else None
-        bound = float(lumped_bound(J0, scale, d_sup, limit).max()) if d_sup else None
-        rho3 = _peak(estimates[:, 1]) if estimates is not None else None
-        rows.append(dominated(
-            law, 'Assumption 8', 'k3 + ρ̂3 ≥ ρ3 ≥ |Δ_i| (the lumped uncertainty of ė2)',
-            required, gains['k3'], rho3, 'rad/s²',
-            f'Δ from the true inertia (J = J0 (1 {scale:+g})), the applied torque and d along '
-            f'the run; worst case with |u_i| ≤ {limit:.3g} N m: {_g(bound)} rad/s²; '
-            f'k3 = {min(gains["k3"]):g}, ρ̂3 peak {_g(rho3)}'))
-        theta = extras.get('saturation_degree')
-        theta_min = (float(np.nanmin(theta)) if theta is not None and np.isfinite(theta).any()
-                     else None)
-        beta = _peak(estimates[:, 2]) if estimates is not None else None
-        rows.append(Condition(
-            law, 'Assumption 7', 'β̂ reaches 1/ϑ_min (ϑ_min ≤ ϑ_i = min(1, u_max/|u_i|))',
-            None if theta_min is None else 1.0 / theta_min, beta, '-',
-            None if theta_min is None or beta is None else beta * theta_min >= 1.0,
-            f'ϑ_min {_g(theta_min)} from the recorded saturation degree; β̂ peak {_g(beta)}'))
-    else:
-        required = (_peak(np.abs(derivative(t, delta))) if delta is not None else None)
-        rho2 = _peak(estimates[:, 1]) if estimates is not None else None
-        rows.append(dominated(
-            law, 'Assumption 5', 'k2 + ρ̂2 ≥ ρ2 ≥ |Δ̇_i| (u_n integrates the switching term)',
-            required, gains['k2'], rho2, 'rad/s³',
-            f'Δ̇ along the run (no limit: the law\'s own torque); k2 = {min(gains["k2"]):g}, '
-            f'ρ̂2 peak {_g(rho2)}'))
-
-    # Assumption 3: the outer switching gain must dominate what reaches s1 from the rate
-    # loop, R (omega - omega_c), and its rate (omega_n integrates the switching term).
-    rate_command = extras.get('rate_command')
-    if rate_command is not None and series.body_rate_radps is not None:
-        alpha, beta_angle = series.attitude_rad[:, 0], series.attitude_rad[:, 1]
-        mismatch = series.body_rate_radps - rate_command
-        outer = np.stack([
-            -np.cos(alpha) * np.tan(beta_angle) * mismatch[:, 0] + mismatch[:, 1]
-            - np.sin(alpha) * np.tan(beta_angle) * mismatch[:, 2],
-            np.sin(alpha) * mismatch[:, 0] - np.cos(alpha) * mismatch[:, 2],
-            (np.cos(alpha) * mismatch[:, 0] + np.sin(alpha) * mismatch[:, 2])
-            / np.cos(beta_angle)], axis=1)
-        rate = np.abs(derivative(t, outer))
-        required = _peak(rate)
-        steady = _peak(rate[t >= TRANSIENT_S])
-        rho1 = _peak(estimates[:, 0]) if estimates is not None else None
-        rows.append(dominated(
-            law, 'Assumption 3', 'k1 + ρ̂1 ≥ ρ1 ≥ |d/dt R (ω − ω_c)| (the seed assumes ω = ω_c)',
-            required, gains['k1'], rho1, 'rad/s²',
-            f'after {TRANSIENT_S:g} s: {_g(steady)} rad/s²; k1 = {min(gains["k1"]):g}, '
-            f'ρ̂1 peak {_g(rho1)}'))
-
-    # Section 3.2 (1)-(2): omega_c' bounded; the filter error then lies in a known set.
-    error_gain = filter_error_gain(gains['rate_filter_natural_frequency_radps'],
-                                   gains['rate_filter_damping'])
-    s2 = extras.get('s2')
-    if rate_command is not None and law == 'cabftsmc' and s2 is not None:
-        later = t >= FILTER_START_S
-        rate_of_command = _peak(np.abs(derivative(t, rate_command))[later])
-        bound = None if rate_of_command is None else error_gain * rate_of_command
-        x1 = series.body_rate_radps - s2        # CABFTSMC's s2 diagnostic is e2 = omega - x1
-        measured = _peak(np.abs(rate_command - x1)[later])
-        rows.append(Condition(
-            law, 'Section 3.2, (1)-(2)', '|ω_c − x1| ≤ ‖g‖₁ sup |ω̇_c| (the filter\'s error set)',
-            bound, measured, 'rad/s',
-            None if bound is None or measured is None else measured <= bound,
-            f'sup |ω̇_c| = {_g(rate_of_command)} rad/s² for t ≥ {FILTER_START_S:g} s, '
-            f'‖g‖₁ = {error_gain:.4g} s (ω_f {gains["rate_filter_natural_frequency_radps"]:g} '
-            f'rad/s, ζ {gains["rate_filter_damping"]:g}); "available" is the recorded error'))
-
-    # Remark 10: Levant's constant L bounds |e1''|.
-    e1 = series.attitude_rad - series.command_rad
-    accel = np.abs(derivative(t, derivative(t, e1)))
-    required = _peak(accel)
-    lipschitz = gains['attitude_differentiator_lipschitz']
-    rows.append(Condition(
-        law, 'Remark 10', "L ≥ sup |ë1| (the e1 differentiator's premise)", required,
-        lipschitz, 'rad/s²', None if required is None else lipschitz >= required,
-        f'after {TRANSIENT_S:g} s: {_g(_peak(accel[t >= TRANSIENT_S]))} rad/s²'))
-
-    # Sections 3.1-3.2: the fast terminal exponents.
-    exponents = [(gains['q1'], gains['p1']), (gains['q2'], gains['p2'])]
-    rows.append(Condition(
-        law, 'Sections 3.1, 3.2', 'q/p: positive odd integers, q < p',
-        None, None, '-', all(odd_ratio(q, p) for q, p in exponents),
-        ', '.join(f'{q}/{p}' for q, p in exponents)))
-    return rows
+def model_simplification(attitude_rate_radps, attitude_rad, body_rate_radps) -> np.ndarray:
+    """Delta_Omega per sample, (n, 3) rad/s: the true attitude rate less the
+    control-oriented model's R omega (the seed's \"uncertainties induced by model
+    simplification\": the velocity frame's turn by lift, gravity and the Earth)."""
+    return np.asarray(attitude_rate_radps, float) - attitude_kinematics(attitude_rad,
+                                                                        body_rate_radps)
 
 
 def conditions_table(rows: list[Condition]) -> list[str]:
@@ -251,11 +162,13 @@ def conditions_table(rows: list[Condition]) -> list[str]:
 
     def escaped(text: str) -> str:
         return text.replace('|', '\\|')
-    lines = ['| assumption | what must hold | required by the scenario | the law brings | '
-             'unit | holds | how |', '|---|---|---:|---:|---|---|---|']
+    lines = ['| assumption | what must hold | required (least-margin instant) | the law '
+             'brings (same instant) | unit | holds | share of the run | how |',
+             '|---|---|---:|---:|---|---|---:|---|']
     for row in rows:
         verdict = {True: 'yes', False: '**no**', None: '—'}[row.holds]
+        share = '—' if row.share is None else f'{100.0 * row.share:.1f} %'
         lines.append(f'| {row.assumption} | {escaped(row.requirement)} | '
                      f'{number(row.required)} | {number(row.available)} | {row.unit} | '
-                     f'{verdict} | {escaped(row.note)} |')
+                     f'{verdict} | {share} | {escaped(row.note)} |')
     return lines

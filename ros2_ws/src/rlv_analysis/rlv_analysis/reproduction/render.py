@@ -20,6 +20,7 @@ from rlv_analysis import metrics as metrics_mod
 from rlv_analysis import report as report_mod
 from rlv_analysis.metrics import AXES
 from rlv_analysis.report_figures import RATE_SYMBOLS
+from rlv_analysis.reproduction import condition_rows
 from rlv_analysis.reproduction import conditions as conditions_mod
 from rlv_analysis.reproduction.claims import (
     DIVERGED_ERROR_DEG,
@@ -398,8 +399,8 @@ CONDITION_RUNS = (('case2', 'Case 2, CABFTSMC, bench preset'),
 
 
 def evaluate_conditions(runs: dict[str, RunResult]) -> dict[str, list]:
-    """The stability conditions of each law's case runs (``conditions.law_conditions``)."""
-    return {key: conditions_mod.law_conditions(runs[key]) for key, _ in CONDITION_RUNS
+    """The stability conditions of each law's case runs (``condition_rows.law_conditions``)."""
+    return {key: condition_rows.law_conditions(runs[key]) for key, _ in CONDITION_RUNS
             if key in runs}
 
 
@@ -407,18 +408,20 @@ def conditions_section(report: Report) -> list[str]:
     if not report.conditions:
         return []
     lines = ['## The paper\'s stability conditions against this scenario', '',
-             'Each assumption the seed\'s theorems rest on, with the bound the flown scenario '
-             'requires (its disturbance, the 20 % inertia error, the torque limit, computed '
-             'along the recorded run by `rlv_analysis.reproduction.conditions`) beside what the '
-             'law brings: the shipped gain plus the peak of its adaptive estimate, or the '
-             'shipped constant. The lumped uncertainty Δ is exact, from the true model: '
+             'Each assumption the seed\'s theorems rest on, judged in time along the '
+             'recorded run (`rlv_analysis.reproduction.condition_rows`): at every sample what '
+             'the flown scenario requires then (its disturbance, the 20 % inertia error, the '
+             'torque limit, the plant\'s own equations) against what the law brings then (the '
+             'shipped gain plus the adaptive estimate at that instant, or the shipped '
+             'constant). "share of the run" is the fraction of samples where it holds (a '
+             'theorem needs 100 %); the two numbers are those of the instant of least margin. '
+             'The lumped uncertainty Δ is exact, from the true model: '
              'Δ = J⁻¹(u + d − ω × Jω) − J0⁻¹(u − ω × J0ω), the part of ω̇ the controller\'s '
-             'model J0 does not predict. "required" is the maximum over the whole run (a '
-             'theorem needs its assumption at every instant); "how" gives the value after '
-             'the transient where it differs much. Where a condition does not hold, the '
-             'tracking shown above comes from the linear and terminal terms of the '
-             'manifolds (and, for CABFTSMC, from the limit on ω_c\'s corrective part), not '
-             'from the switching gains the proofs rely on.', '']
+             'model J0 does not predict; ΔΩ = Ω̇ − R ω is the attitude rate the '
+             'control-oriented model leaves out, from the plant\'s equations at the recorded '
+             'states. Where a condition does not hold, the tracking shown above comes from the '
+             'linear and terminal terms of the manifolds (and, for CABFTSMC, from the limit '
+             'on ω_c\'s corrective part), not from the switching gains the proofs rely on.', '']
     for key, title in CONDITION_RUNS:
         if key in report.conditions:
             lines += [f'### {title} (run `{key}`)', '']
