@@ -162,7 +162,7 @@ def truth_abftsmc(p, samples):
                                        p['rate_differentiator_boundary'], np.zeros(3),
                                        p['differentiator_linear_continuation'])
         x1, x2 = outer.sample(attitude, command)
-        e2 = rate - x1
+        e2 = rate - (x1 if p['rate_error_from_filter'] else outer.omega_c)
         terminal = p['lambda21'] * e2 + p['lambda22'] * sig(e2, p['q2'] / p['p2'])
         s2 = e2_differentiator.period(e2) + terminal
         torque = np.cross(rate, J0 @ rate) + J0 @ (x2 - terminal) + u_n
@@ -180,9 +180,10 @@ def truth_cabftsmc(p, samples):
         if outer is None:
             outer = AttitudeLoop(p, attitude, rate, command)
         x1, x2 = outer.sample(attitude, command)
-        e2 = rate - x1
+        e2 = rate - (x1 if p['rate_error_from_filter'] else outer.omega_c)
+        layer = np.abs(e2) if p['boundary_layer_per_axis'] else np.linalg.norm(e2)
         stabilising = (p['lambda21'] * e2 + p['lambda22'] * sig(e2, p['q2'] / p['p2'])
-                       + (p['k3'] + rho3) * e2 / (np.abs(e2) + p['epsilon']))
+                       + (p['k3'] + rho3) * e2 / (layer + p['epsilon']))
         torque = np.cross(rate, J0 @ rate) + J0 @ x2 - beta * J0 @ stabilising
         theta = np.minimum(1.0, p['torque_limit_Nm'] / np.abs(torque))
         saturated = theta < 1.0
@@ -240,6 +241,14 @@ def close(actual, expected, what, floor=1e-10):
                                err_msg=what)
 
 
+def levant_floor(p) -> float:
+    """ABFTSMC's s2 adds the e2 differentiator's output. With the seed's |e|^(1/2) kept
+    inside the layer (no linear continuation) its slope is unbounded at e = 0, so the
+    last-bit differences of an input computed in another order (omega_c: the law's scalar
+    R^-1 against numpy's inverse here) come out ~1e-10 rad/s^2: 1e-9 there."""
+    return 1e-10 if p['differentiator_linear_continuation'] else 1e-9
+
+
 def check_against_truth(name, case, preset='bench'):
     """Step a fresh law (of ``preset``) through the case's samples, comparing every output
     with the truth; return the law's parameters and the truth of the last sample."""
@@ -270,7 +279,8 @@ def check_steps(name, case, law, p):
         close(output.torque_Nm, torque, f'{where}: torque', floor=TORQUE_FLOOR_NM)
         diagnostics = output.diagnostics
         for key in ('s1', 's2', 'rate_error'):
-            close(diagnostics[key], expected[key], f'{where}: {key}')
+            close(diagnostics[key], expected[key], f'{where}: {key}',
+                  floor=levant_floor(p) if key == 's2' and name == 'abftsmc' else 1e-10)
         close(diagnostics['rate_command'], loop.omega_c, f'{where}: rate_command')
         close(diagnostics['filtered_rate_command'], x1, f'{where}: filtered_rate_command')
         close(diagnostics['command_rate'], loop.command_rate, f'{where}: command_rate')
@@ -316,7 +326,9 @@ def test_the_paper_preset_matches_the_seed_equations(name, case):
     |e|^(1/2) inside its layer, beta_hat rising whenever |e2| > delta4 and never leaking."""
     p, expected = check_against_truth(name, case, preset='paper')
     assert p['switching_boundary_s1'] == 0.0 and not p['differentiator_linear_continuation']
+    assert not p['rate_error_from_filter']          # e2 = omega - omega_c (seed eq. 11)
     if name == 'cabftsmc':
         assert not p['inv_theta_gated'] and p['inv_theta_leakage_per_s'] == 0.0
+        assert not p['boundary_layer_per_axis']     # Remark 9's vector layer
         # beta_hat never comes back down without the leakage
         assert expected['estimates'][2] >= p['inv_theta_initial']

@@ -166,6 +166,11 @@ def filter_row(record, law, gains) -> list[Condition]:
     rate_command, s2 = extras.get('rate_command'), extras.get('s2')
     if rate_command is None or s2 is None or law != 'cabftsmc':
         return []
+    requirement = '|ω_c − x1| ≤ ‖g‖₁ sup_τ≤t |ω̇_c(τ)| (the filter\'s error set)'
+    if not gains.get('rate_error_from_filter', True):
+        return [Condition(law, 'Section 3.2, (1)-(2)', requirement, None, None, 'rad/s', None,
+                          'not computable from the recording: with the seed\'s e2 = ω − ω_c '
+                          'the s2 diagnostic no longer gives x1')]
     error_gain = filter_error_gain(gains['rate_filter_natural_frequency_radps'],
                                    gains['rate_filter_damping'])
     later = t >= FILTER_START_S
@@ -174,8 +179,7 @@ def filter_row(record, law, gains) -> list[Condition]:
     x1 = series.body_rate_radps - s2        # CABFTSMC's s2 diagnostic is e2 = omega - x1
     error = np.abs(rate_command - x1).max(axis=1)
     return [judged_in_time(
-        law, 'Section 3.2, (1)-(2)', '|ω_c − x1| ≤ ‖g‖₁ sup_τ≤t |ω̇_c(τ)| (the filter\'s error '
-        'set)', t[later], error[later],
+        law, 'Section 3.2, (1)-(2)', requirement, t[later], error[later],
         error_gain * np.maximum.accumulate(command_rate)[later], 'rad/s',
         f'‖g‖₁ = {error_gain:.4g} s (ω_f {gains["rate_filter_natural_frequency_radps"]:g} '
         f'rad/s, ζ {gains["rate_filter_damping"]:g}), from t = {FILTER_START_S:g} s; '

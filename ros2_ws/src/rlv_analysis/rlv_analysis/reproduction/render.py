@@ -297,8 +297,10 @@ def scenario_section(runs: dict[str, RunResult]) -> list[str]:
         '(`rlv_controller/laws/`; the paper\'s gains are unavailable), unchanged except in '
         'the Case 1c gain check; the `paper_*` runs fly the same gains with the `paper` '
         'preset, every addition of the bench switched to the seed\'s law (sign switching in '
-        'the integrals, the seed\'s differentiator, β̂ rising whenever ‖e2‖ > δ4 and never '
-        'leaking; the table of docs/design.md §6)', '',
+        'the integrals, the seed\'s differentiator, e2 = ω − ω_c (eq. 11), Remark 9\'s '
+        'vector boundary layer e2/(‖e2‖ + ε), β̂ rising whenever ‖e2‖ > δ4 and never '
+        'leaking; the tables of docs/design.md §6, with the reconstruction choices that '
+        'remain)', '',
         'Metric definitions (rlv_analysis.metrics, docs/design.md §7 (Metrics)): settling time '
         f'= last exit from a ±{metrics_mod.SETTLING_BAND_DEG:g}° band before the first command '
         'maneuver; steady error = RMS / max after settling; chattering index = total variation '

@@ -109,6 +109,9 @@ OUTER_ADDITIONS = (
     Addition('rate_command_limit_enabled', False, 'limit on the corrective part of omega_c'),
     Addition('conditional_integration', False, 'omega_n, u_n and the adaptive laws frozen on an '
              'axis while the command exceeds torque_limit_Nm'),
+    Addition('rate_error_from_filter', False, 'the rate error e2 = omega - x1, the filter\'s '
+             'output (the seed\'s eq. 11: e2 = omega - omega_c, the filter gives only '
+             'omega_c\', Remark 4)'),
 )
 
 # Shared by ABFTSMC and CABFTSMC: command processing and the attitude loop.
@@ -148,6 +151,8 @@ OUTER_PARAMETERS: dict[str, ParameterSpec] = table(
                   'adaptive laws while the command exceeds torque_limit_Nm'),
     ParameterSpec('torque_limit_Nm', TORQUE_LIMIT_NM, "controller's knowledge of the actuator "
                   "limit u_max (N m)", minimum=1.0, maximum=1e9),
+    ParameterSpec('rate_error_from_filter', True, 'OUR choice: the rate error e2 = omega - x1 '
+                  "(the filtered omega_c); off: e2 = omega - omega_c (the seed's eq. 11)"),
 )
 
 INNER_FTSMC_PARAMETERS: dict[str, ParameterSpec] = table(
@@ -189,6 +194,7 @@ def outer_values(params: dict[str, Any], period_s: float) -> dict[int, float]:
         K.P_CONDITIONAL: params['conditional_integration'],
         K.P_TORQUE_LIMIT: params['torque_limit_Nm'],
         K.P_LEVANT_CONTINUATION: params['differentiator_linear_continuation'],
+        K.P_E2_FROM_FILTER: params['rate_error_from_filter'],
     }
 
 

@@ -13,10 +13,11 @@ Theta, so the stabilising part is scaled by an adaptive estimate beta_hat of
 1 / theta_min. The seed's CABFTSMC acts on the rate error itself (it
 differentiates e2, eq. 45), with the boundary-layer switching term of Remark 9:
 
-    e2 = omega - x1
+    e2 = omega - x1       (the paper preset: omega - omega_c, seed eq. 11)
     u  = omega x J0 omega + J0 x2
          - beta_hat J0 (lambda21 e2 + lambda22 sig(e2)^(q2/p2)
-                        + (k3 + rho3_hat) e2 / (|e2| + epsilon))    (elementwise layer)
+                        + (k3 + rho3_hat) e2 / (|e2| + epsilon))    (elementwise layer;
+                                          the paper preset: ||e2||, Remark 9's vector form)
     rho3_hat' = gamma3 |e2|  if |e2| > delta3 else 0                (seed eq. 47, 56)
     theta_i = min(1, torque_limit_Nm / |u_i|)
     beta_hat' = gamma4 |e2|          while some theta_i < 1 and |e2| > delta4
@@ -88,6 +89,8 @@ class CABFTSMC(FtsmcLaw):
         Addition('inv_theta_leakage_per_s', 0.0, 'beta_hat leaks back to 1 while nothing '
                  'saturates (the seed\'s beta_hat only rises)'),
         Addition('inv_theta_bound_enabled', False, 'upper bound inv_theta_max on beta_hat'),
+        Addition('boundary_layer_per_axis', False, 'the switching term e2_i/(|e2_i| + eps) per '
+                 'axis (Remark 9: the vector form e2/(||e2|| + eps))'),
     )
     PARAMETERS = table(
         *(replace(spec, default=True) if spec.name in ON_IN_CABFTSMC else spec
@@ -105,6 +108,8 @@ class CABFTSMC(FtsmcLaw):
                       broadcast=True),
         ParameterSpec('epsilon', 0.005, 'boundary-layer width on |e2| (rad/s)', minimum=1e-6,
                       maximum=10.0),
+        ParameterSpec('boundary_layer_per_axis', True, 'OUR choice: the switching term '
+                      "e2_i/(|e2_i| + epsilon) per axis; off: Remark 9's e2/(||e2|| + epsilon)"),
         ParameterSpec('gamma3', 0.5, 'adaptation rate of rho3_hat (1/s)', minimum=0.0,
                       maximum=1e4),
         ParameterSpec('rho3_initial', 0.0, 'initial rho3_hat (rad/s^2)', minimum=0.0,
@@ -146,7 +151,8 @@ class CABFTSMC(FtsmcLaw):
                 K.P_GAMMA2: p['gamma3'], K.P_DELTA2: p['delta3'], K.P_GAMMA4: p['gamma4'],
                 K.P_DELTA4: p['delta4'], K.P_BETA_BOUND_ON: p['inv_theta_bound_enabled'],
                 K.P_BETA_MAX: p['inv_theta_max'], K.P_LEAKAGE: p['inv_theta_leakage_per_s'],
-                K.P_BETA_GATED: p['inv_theta_gated']}
+                K.P_BETA_GATED: p['inv_theta_gated'],
+                K.P_LAYER_PER_AXIS: p['boundary_layer_per_axis']}
 
     def initial_state(self, state) -> None:
         super().initial_state(state)

@@ -69,7 +69,12 @@ P_LEVANT_CONTINUATION = 53   # 1.0: the Levant differentiators' linear continuat
 P_BETA_GATED = 54            # 1.0: beta_hat rises only while some theta_i < 1 (ours)
 # BOSMC: its own gains after J0 and the period
 P_C1, P_ETA1, P_C2, P_ETA2 = 10, 13, 16, 19
-PARAMETER_SIZE = 55
+# 1.0: the rate error is e2 = omega - x1 (the filter's output; ours); 0.0: e2 = omega -
+# omega_c (seed eq. 11: the filter only gives omega_c', Remark 4).
+P_E2_FROM_FILTER = 55
+P_LAYER_PER_AXIS = 56        # 1.0: CABFTSMC's layer e2_i/(|e2_i| + eps) (ours); 0.0: the
+                             # vector form e2/(||e2|| + eps) of Remark 9
+PARAMETER_SIZE = 57
 
 FILTER_SIZE = 27         # 3 axes x 3 rows x 3 columns
 COMMAND_FILTER, RATE_FILTER = 0, FILTER_SIZE
@@ -258,6 +263,13 @@ def gyroscopic(p, x, axis):
     return w0 * h1 - w1 * h0
 
 
+def rate_reference(p, means, out, axis):
+    """What the rate error e2 is taken from: the filter's x1 or omega_c itself."""
+    if p[P_E2_FROM_FILTER] != 0.0:
+        return means[axis]
+    return out[OUT_RATE_COMMAND + axis]
+
+
 def abftsmc_step(state, p, phi, x, out):
     """One ABFTSMC period (abftsmc.py): torque and diagnostics into ``out``."""
     if state[ST_STARTED] == 0.0:
@@ -269,7 +281,7 @@ def abftsmc_step(state, p, phi, x, out):
     period = p[P_PERIOD]
     demand = [0.0] * 3        # x2 - terminal
     for axis in range(3):
-        e2 = x[X_RATE + axis] - means[axis]
+        e2 = x[X_RATE + axis] - rate_reference(p, means, out, axis)
         z0, z1 = levant_axis(state[ST_E2_Z0 + axis], state[ST_E2_Z1 + axis], e2,
                              p[P_E2_LIPSCHITZ], p[P_E2_WIDTH], p[P_LEVANT_LAMBDA0],
                              p[P_LEVANT_LAMBDA1], int(p[P_LEVANT_SUBSTEPS]), p[P_LEVANT_H],
@@ -314,10 +326,14 @@ def cabftsmc_step(state, p, phi, x, out):
     period = p[P_PERIOD]
     stabilising = [0.0] * 3
     for axis in range(3):
-        e2 = x[X_RATE + axis] - means[axis]
+        e2 = x[X_RATE + axis] - rate_reference(p, means, out, axis)
         out[OUT_S2 + axis] = e2
         out[OUT_RATE_ERROR + axis] = e2
-        switching = (p[P_K2 + axis] + state[ST_RHO2]) * e2 / (abs(e2) + p[P_PHI2])
+    e2_norm = norm3(out, OUT_S2)
+    for axis in range(3):
+        e2 = out[OUT_S2 + axis]
+        layer = abs(e2) if p[P_LAYER_PER_AXIS] != 0.0 else e2_norm
+        switching = (p[P_K2 + axis] + state[ST_RHO2]) * e2 / (layer + p[P_PHI2])
         stabilising[axis] = (p[P_LAMBDA21 + axis] * e2 + p[P_LAMBDA22 + axis] * sig(e2, p[P_A2])
                              + switching)
     beta = state[ST_BETA]
@@ -336,7 +352,6 @@ def cabftsmc_step(state, p, phi, x, out):
         saturated[axis] = theta < 1.0
     any_saturated = saturated[0] or saturated[1] or saturated[2]
     conditional = p[P_CONDITIONAL] != 0.0
-    e2_norm = norm3(out, OUT_S2)
     state[ST_RHO2] = dead_zone_step(state[ST_RHO2], e2_norm, p[P_DELTA2], p[P_GAMMA2], period,
                                     conditional and any_saturated)
     if any_saturated or p[P_BETA_GATED] == 0.0:
