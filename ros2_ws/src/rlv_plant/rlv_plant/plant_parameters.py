@@ -34,7 +34,12 @@ from rlv_plant.aerodynamics import (
 )
 from rlv_plant.atmosphere import MAX_ALTITUDE_M as ATMOSPHERE_TOP_M
 from rlv_plant.atmosphere import atmosphere
-from rlv_plant.injections import DISTURBANCE_MODELS, make_disturbance, true_inertia
+from rlv_plant.injections import (
+    DISTURBANCE_MODELS,
+    Disturbance,
+    make_disturbance,
+    true_inertia,
+)
 from rlv_plant.kernel import KERNELS
 from rlv_plant.plant_model import InvalidStateError, PlantConfig, PlantModel
 from rlv_plant.six_dof import VehicleProperties
@@ -146,20 +151,24 @@ PARAMETERS = (
 PARAMETERS = PARAMETERS + non_ideal.PARAMETERS
 
 
+def disturbance_of(values: dict) -> Disturbance:
+    """The disturbance torque model the plant's ``disturbance_*`` values describe."""
+    return make_disturbance(values['disturbance_model'], values['disturbance_amplitude_Nm'],
+                            values['disturbance_constant_Nm'],
+                            values['disturbance_step_time_s'],
+                            values['disturbance_random_std_Nm'],
+                            values['disturbance_random_bandwidth_hz'],
+                            values['disturbance_random_seed'],
+                            math.radians(values['disturbance_phase_deg']))
+
+
 def build_plant_model(values: dict, on_out_of_range=None) -> PlantModel:
     """Translate validated parameters into the pure plant model."""
     nominal = np.array(values['nominal_inertia_kgm2']).reshape(3, 3)
     inertia = true_inertia(nominal, values['inertia_error_scale'],
                            np.array(values['inertia_error_matrix_kgm2']).reshape(3, 3),
                            values['inertia_perturbation'])
-    disturbance = make_disturbance(values['disturbance_model'],
-                                   values['disturbance_amplitude_Nm'],
-                                   values['disturbance_constant_Nm'],
-                                   values['disturbance_step_time_s'],
-                                   values['disturbance_random_std_Nm'],
-                                   values['disturbance_random_bandwidth_hz'],
-                                   values['disturbance_random_seed'],
-                                   math.radians(values['disturbance_phase_deg']))
+    disturbance = disturbance_of(values)
     atmosphere_model, aerodynamics = environment_models(values, on_out_of_range)
     config = PlantConfig(
         inertia_kgm2=inertia,
