@@ -269,6 +269,18 @@ def measure(flights, laws, seeds: int) -> dict:
             'oscillation': [oscillation(flights, subject, seeds) for subject in rows]}
 
 
+def json_text(saved: dict) -> str:
+    """The saved results as JSON, a line per key and per element of a list (a run, a row)."""
+    lines = []
+    for key, value in saved.items():
+        if isinstance(value, list):
+            body = ',\n'.join('  ' + json.dumps(item, default=str) for item in value)
+            lines.append(f' {json.dumps(key)}: [\n{body}\n ]')
+        else:
+            lines.append(f' {json.dumps(key)}: {json.dumps(value, default=str)}')
+    return '{\n' + ',\n'.join(lines) + '\n}\n'
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='scripts/robustness.sh', description=__doc__
                                      .split('\n')[0])
@@ -312,9 +324,10 @@ def main(argv=None) -> int:
                  'scenarios': scenario_descriptions(laws),
                  'disturbances': disturbance_ranges(args.duration),
                  'noise_base': NOISE_BASE, 'search_bounds': SEARCH_BOUNDS,
+                 'resolution': RESOLUTION,
                  **results, 'runs': flights.flown}
         with open(json_path, 'w', encoding='utf-8') as handle:
-            json.dump(saved, handle, indent=1, default=str)
+            handle.write(json_text(saved))
     with open(args.out, 'w', encoding='utf-8') as handle:
         handle.write(robustness_report.render(saved))
     print(f'robustness: wrote {args.out} ({len(saved["runs"])} runs)', flush=True)

@@ -42,6 +42,11 @@ def number(value: float) -> str:
     return text
 
 
+def percent(resolution: float) -> str:
+    """A search's resolution (a ratio, 1.1) as the step it resolves ('10 %')."""
+    return f'{number(100.0 * (resolution - 1.0))} %'
+
+
 def edge_text(value, unit: str = '') -> str:
     if value is None:
         return NOT_IDEAL
@@ -55,7 +60,7 @@ def median_and_range(values: list) -> tuple:
     ordered = sorted(values, key=lambda v: float('-inf') if isinstance(v, str) else v)
     if all(not isinstance(v, str) for v in ordered):
         return statistics.median(ordered), ordered[0], ordered[-1]
-    return statistics.median_low(ordered), ordered[0], ordered[-1]
+    return ordered[(len(ordered) - 1) // 2], ordered[0], ordered[-1]    # the low median
 
 
 def spread_text(values, unit: str = '') -> str:
@@ -79,9 +84,9 @@ def limit_of(ideal: dict) -> float | None:
 
 def ideal_text(ideal: dict) -> str:
     if not ideal['completed']:
-        return f"stopped: {ideal['failure']}"
+        return f"does not track (stopped: {ideal['failure']})"
     error = ideal.get('max_error_after_8s_deg')
-    shown = '—' if error is None else f'{error:.2g} deg'
+    shown = '—' if error is None else f'{number(float(f"{error:.2g}"))} deg'
     return f"{'tracks' if ideal['tracks'] else 'does not track'}, {shown}"
 
 
@@ -136,6 +141,10 @@ def axes_range(values: list[float]) -> str:
             else f'{number(least)} to {number(largest)} N m')
 
 
+def largest_magnitude(described: dict) -> float:
+    return max(abs(v) for v in (*described['min_Nm'], *described['max_Nm']))
+
+
 def disturbance_text(name: str, described: dict, reference: dict | None) -> str:
     """What one disturbance does over the run, from its sampled values."""
     parameters = described['parameters']
@@ -145,8 +154,8 @@ def disturbance_text(name: str, described: dict, reference: dict | None) -> str:
         return (f"The reference disturbance (amplitude {parameters['disturbance_amplitude_Nm']:g}"
                 f" N m) {motion} from {axes_range(start)} to {axes_range(end)} over the run, "
                 f"the same on every axis: a slow drift that any integral action follows.")
-    scale = (f', {max(described["max_Nm"]) / max(reference["max_Nm"]):.2g}× the '
-             f'reference\'s largest value' if reference and max(reference['max_Nm']) else '')
+    scale = (f', {largest_magnitude(described) / largest_magnitude(reference):.2g}× the '
+             f'reference\'s largest value' if reference and largest_magnitude(reference) else '')
     if name == 'band_limited_random':
         return (f"The band-limited random disturbance (zero mean, standard deviation "
                 f"{parameters['disturbance_random_std_Nm']:g} N m per axis, the reference's "
@@ -172,6 +181,7 @@ def render(saved: dict) -> str:
     attitude, rate = (noise_base['attitude_noise_std_deg'],
                       noise_base['body_rate_noise_std_degps'])
     minutes = saved['wall_s'] / 60.0
+    step = percent(saved['resolution'])
     scenarios = '; '.join(f'`{name}`: {text}' for name, text in saved['scenarios'].items())
     lines = [
         '# Robustness margins: non-ideal sensors and actuators, both presets', '',
@@ -187,8 +197,8 @@ def render(saved: dict) -> str:
         f"on {attitude:g} deg of attitude and {rate:g} deg/s of body-rate noise, drawn with "
         f"`sensor_seed` 0 to {seeds - 1}: the noise edge and the oscillation are given as the "
         f"median (least–largest) over the {seeds} seeds.", '',
-        f'Delay to the step; bandwidth, noise and effectiveness to 10 % (the value shown '
-        f'tracks; 10 % beyond it does not, or the search bound was reached: '
+        f'Delay to the step; bandwidth, noise and effectiveness to {step} (the value shown '
+        f'tracks; {step} beyond it does not, or the search bound was reached: '
         f"{bounds['delay_steps']} steps, {bounds['bandwidth_hz']:g} Hz, "
         f"{bounds['noise_factor']:g}×, {bounds['effectiveness']:g}).", '']
     for name in saved['disturbances']:
@@ -230,22 +240,66 @@ def margin_sentence(row: dict, period_ms: float | None) -> str:
             f"{edge_text(row['effectiveness'])} of its torque.")
 
 
-def limit_sentence(rows: list[dict]) -> str | None:
-    """A law that tracks without the limit and not with it: the paper's Case 1c point."""
-    sentences = []
+def limit_sentence(rows: list[dict]) -> tuple[str | None, set]:
+    """A law that tracks without the limit and not with it, in every preset: the paper's
+    Case 1c point; and the (law, scenario) pairs it speaks for."""
+    sentences, covered = [], set()
     for law in dict.fromkeys(row['subject']['law'] for row in rows):
-        mine = [row for row in rows if row['subject']['law'] == law]
-        free = {row['subject']['scenario'] for row in mine
-                if row['ideal']['tracks'] and limit_of(row['ideal']) is None}
-        clipped = {row['subject']['scenario'] for row in mine
-                   if not row['ideal']['tracks'] and limit_of(row['ideal']) is not None}
+        by_scenario: dict[str, list[dict]] = {}
+        for row in rows:
+            if row['subject']['law'] == law:
+                by_scenario.setdefault(row['subject']['scenario'], []).append(row)
+        free = sorted(name for name, mine in by_scenario.items()
+                      if all(row['ideal']['tracks'] and limit_of(row['ideal']) is None
+                             for row in mine))
+        clipped = sorted(name for name, mine in by_scenario.items()
+                         if all(not row['ideal']['tracks'] and limit_of(row['ideal'])
+                                is not None for row in mine))
         if free and clipped:
             sentences.append(
-                f"{law.upper()} tracks {', '.join(f'`{s}`' for s in sorted(free))} (no limit) "
-                f"but not {', '.join(f'`{s}`' for s in sorted(clipped))} even ideal: the "
-                f"torque limit clips a law that does not know it (the paper's Case 1c point), "
-                f"so its margins are those without the limit.")
-    return ' '.join(sentences) or None
+                f"{law.upper()} tracks {', '.join(f'`{s}`' for s in free)} (no limit) in "
+                f"every preset but not {', '.join(f'`{s}`' for s in clipped)} even ideal: "
+                f"the torque limit clips a law that does not know it (the paper's Case 1c "
+                f"point), so its margins are those without the limit.")
+            covered |= {(law, name) for name in clipped}
+    return ' '.join(sentences) or None, covered
+
+
+def beyond(then, now, resolution: float) -> bool:
+    """Two edges further apart than the search resolves (a text edge: when they differ)."""
+    if isinstance(then, str) or isinstance(now, str):
+        return then != now
+    return max(then, now) > resolution * min(then, now)
+
+
+def shift_sentence(name: str, rows: list[dict], reference: list[dict],
+                   resolution: float) -> str:
+    """How a disturbance moves the noise edge (median) and the lowest effectiveness from the
+    reference disturbance's, row by row, where it moves them beyond the resolution."""
+    before = {(row['subject']['label'], row['subject']['scenario']): row for row in reference}
+    moved = []
+    for row in rows:
+        other = before.get((row['subject']['label'], row['subject']['scenario']))
+        if not other or row['effectiveness'] is None or other['effectiveness'] is None:
+            continue
+        changes = []
+        for key, words, unit in (('noise_factor', 'noise', '×'),
+                                 ('effectiveness', 'effectiveness', '')):
+            then, now = other[key], row[key]
+            if key == 'noise_factor':
+                then, now = median_and_range(then)[0], median_and_range(now)[0]
+            if beyond(then, now, resolution):
+                changes.append(f'{words} {edge_text(then, unit)} → {edge_text(now, unit)}')
+        if changes:
+            moved.append(f"{row['subject']['label']} on `{row['subject']['scenario']}` "
+                         + ', '.join(changes))
+    title = DISTURBANCE_TITLES.get(name, name)
+    within = f'by more than the search resolves ({percent(resolution)})'
+    if not moved:
+        return (f"Under {title} no noise edge (median) or lowest effectiveness moves from "
+                f"the reference disturbance's {within}.")
+    return (f"Against the reference disturbance's, {title} moves {within} the noise edge "
+            f"(median) or the lowest effectiveness of: " + '; '.join(moved) + '.')
 
 
 def swing_words(values: list[float], limit: float) -> str:
@@ -330,10 +384,12 @@ def meaning(saved: dict) -> list[str]:
     reference = [row for row in margins if row['disturbance'] == REFERENCE]
     first = ['The paper shows its laws with an ideal measurement and an instant actuator; '
              'the tables put numbers on what that hides.']
+    ruled, covered = limit_sentence(reference)
     for row in reference:
+        if (row['subject']['law'], row['subject']['scenario']) in covered:
+            continue
         period = row['ideal'].get('control_period_s')
         first.append(margin_sentence(row, period * 1000.0 if period else None))
-    ruled = limit_sentence(reference)
     if ruled:
         first.append(ruled)
     paragraphs = [' '.join(first)]
@@ -357,9 +413,12 @@ def meaning(saved: dict) -> list[str]:
             "measurement; the noise reaches the torque through the Levant differentiators and "
             "the switching terms, which act on the measured signals. " + ' '.join(swings))
 
-    verdicts = [disturbance_sentence(name, [row for row in margins
-                                            if row['disturbance'] == name])
-                for name in saved['disturbances']]
+    verdicts = []
+    for name in saved['disturbances']:
+        rows = [row for row in margins if row['disturbance'] == name]
+        verdicts.append(disturbance_sentence(name, rows))
+        if name != REFERENCE:
+            verdicts.append(shift_sentence(name, rows, reference, saved['resolution']))
     ramp = saved['disturbances'].get(REFERENCE)
     if len(verdicts) > 1 and ramp:
         motion = 'only ramps' if ramp['only_rises'] else 'goes'
