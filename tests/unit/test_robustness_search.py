@@ -103,7 +103,7 @@ def test_every_law_with_additions_flies_both_presets_and_abftsmc_flies_case1():
     assert {('cabftsmc', 'paper', 'case2'), ('cabftsmc', 'bench', 'case2'),
             ('abftsmc', 'paper', 'case1'), ('abftsmc', 'bench', 'case1')} <= pairs
     bosmc = [row for row in rows if row.law == 'bosmc']
-    assert len(bosmc) == 1 and 'no additions' in bosmc[0].label
+    assert len(bosmc) == 1 and 'no additions' in bosmc[0].label and not bosmc[0].additions
     assert len({row.label + row.scenario for row in rows}) == len(rows)
 
 

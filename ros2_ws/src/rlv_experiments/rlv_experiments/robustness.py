@@ -68,6 +68,7 @@ class Subject:
     preset: str
     scenario: str
     label: str
+    additions: bool = True          # False: no additions, one law in every preset
 
 
 def subjects(laws) -> list[Subject]:
@@ -79,7 +80,8 @@ def subjects(laws) -> list[Subject]:
         for scenario in LAW_SCENARIOS[law]:
             for preset in PRESETS if with_additions else (DEFAULT_PRESET,):
                 kind = f'{preset} preset' if with_additions else 'no additions: one law'
-                rows.append(Subject(law, preset, scenario, f'{law.upper()} ({kind})'))
+                rows.append(Subject(law, preset, scenario, f'{law.upper()} ({kind})',
+                                    with_additions))
     return rows
 
 

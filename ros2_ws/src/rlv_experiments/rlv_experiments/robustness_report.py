@@ -29,7 +29,7 @@ ENGINE_WORDS = {'graph': 'each through the whole graph: plant, guidance, control
                 'direct': 'each in the direct engine, whose state digests are the graph\'s '
                           '(docs/design.md §11)'}
 MARGIN_COLUMNS = ('largest measurement delay', 'lowest actuator bandwidth',
-                  'largest noise, median (min–max) over the seeds',
+                  'largest noise, median (least–largest) over the seeds',
                   'lowest actuator effectiveness')
 
 
@@ -145,31 +145,35 @@ def largest_magnitude(described: dict) -> float:
     return max(abs(v) for v in (*described['min_Nm'], *described['max_Nm']))
 
 
-def disturbance_text(name: str, described: dict, reference: dict | None) -> str:
+def disturbance_text(name: str, described: dict, reference: dict | None,
+                     first_maneuver_s: float | None = None) -> str:
     """What one disturbance does over the run, from its sampled values."""
     parameters = described['parameters']
     start, end = described['start_Nm'], described['end_Nm']
     if name == REFERENCE:
         motion = 'only ramps' if described['only_rises'] else 'goes'
-        return (f"The reference disturbance (amplitude {parameters['disturbance_amplitude_Nm']:g}"
-                f" N m) {motion} from {axes_range(start)} to {axes_range(end)} over the run, "
+        return (f"The reference disturbance (amplitude "
+                f"{number(parameters['disturbance_amplitude_Nm'])} N m) {motion} from "
+                f"{axes_range(start)} to {axes_range(end)} over the run, "
                 f"the same on every axis: a slow drift that any integral action follows.")
     scale = (f', {largest_magnitude(described) / largest_magnitude(reference):.2g}× the '
              f'reference\'s largest value' if reference and largest_magnitude(reference) else '')
     if name == 'band_limited_random':
         return (f"The band-limited random disturbance (zero mean, standard deviation "
-                f"{parameters['disturbance_random_std_Nm']:g} N m per axis, the reference's "
+                f"{number(parameters['disturbance_random_std_Nm'])} N m per axis, the reference's "
                 f"amplitude; first-order corner {parameters['disturbance_random_bandwidth_hz']:g}"
                 f" Hz; seed {parameters['disturbance_random_seed']}, independent axes) ranges "
                 f"from {number(min(described['min_Nm']))} to "
                 f"{number(max(described['max_Nm']))} N m over the run{scale}, "
                 f"changing within seconds where the reference drifts.")
     if name == 'step':
-        return (f"The step disturbance is zero until {parameters['disturbance_step_time_s']:g} "
-                f"s, then {axes_range(parameters['disturbance_constant_Nm'])} on every axis "
-                f"at once{scale}, reached instantly; it comes after the "
-                f"{TRACKING_START_S:g} s from which the verdict counts, so its transient is "
-                f"judged.")
+        onset = parameters['disturbance_step_time_s']
+        before = (f' and before the first maneuver ({first_maneuver_s:g} s)'
+                  if first_maneuver_s and onset < first_maneuver_s else '')
+        return (f"The step disturbance is zero until {onset:g} s, then "
+                f"{axes_range(parameters['disturbance_constant_Nm'])} on every axis at "
+                f"once{scale}, reached instantly; it comes after the {TRACKING_START_S:g} s "
+                f"from which the verdict counts{before}, so its transient is judged.")
     return f"{name}: from {axes_range(start)} to {axes_range(end)}."
 
 
@@ -182,6 +186,12 @@ def render(saved: dict) -> str:
                       noise_base['body_rate_noise_std_degps'])
     minutes = saved['wall_s'] / 60.0
     step = percent(saved['resolution'])
+    without = sorted({row['subject']['law'].upper() for row in margins
+                      if not row['subject']['additions']})
+    single = (f"; a law with none ({', '.join(without)}) is one law in both, flown once"
+              if without else '')
+    first_maneuver = next((row['ideal'].get('first_maneuver_s') for row in margins
+                           if row['ideal'].get('first_maneuver_s')), None)
     scenarios = '; '.join(f'`{name}`: {text}' for name, text in saved['scenarios'].items())
     lines = [
         '# Robustness margins: non-ideal sensors and actuators, both presets', '',
@@ -193,8 +203,8 @@ def render(saved: dict) -> str:
         f"{TRACKING_START_S:g} s on every channel.", '',
         "Each law with additions of the bench flies in both presets (docs/design.md §6): "
         "`paper`, every addition set to the value that gives the seed's law, and `bench`, the "
-        "law as shipped; a law with none (BOSMC) is one law in both. Sensor noise is a factor "
-        f"on {attitude:g} deg of attitude and {rate:g} deg/s of body-rate noise, drawn with "
+        f"law as shipped{single}. Sensor noise is a factor on {attitude:g} deg of attitude "
+        f"and {rate:g} deg/s of body-rate noise, drawn with "
         f"`sensor_seed` 0 to {seeds - 1}: the noise edge and the oscillation are given as the "
         f"median (least–largest) over the {seeds} seeds.", '',
         f'Delay to the step; bandwidth, noise and effectiveness to {step} (the value shown '
@@ -205,7 +215,8 @@ def render(saved: dict) -> str:
         rows = [row for row in margins if row['disturbance'] == name]
         lines += [f'## Margins under {DISTURBANCE_TITLES.get(name, name)}', '',
                   disturbance_text(name, saved['disturbances'][name],
-                                   saved['disturbances'].get(REFERENCE)), '',
+                                   saved['disturbances'].get(REFERENCE), first_maneuver),
+                  '',
                   *margin_table(rows), '']
     levels = sorted({level for row in oscillation if row['by_level']
                      for level in row['by_level']}, key=float)
