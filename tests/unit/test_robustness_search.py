@@ -78,7 +78,7 @@ def test_the_search_brackets_each_edge_and_the_noise_edge_of_every_seed():
 def test_the_noise_spread_is_the_median_and_the_extremes_of_the_seeds():
     assert robustness_report.spread_text([7.0, 5.0, 9.0, 6.0, 8.0], '×') == '7× (5–9)'
     assert robustness_report.spread_text([4.0] * 5, '×') == '4× (every seed)'
-    assert robustness_report.spread_text(['< 0.125', 2.0, 3.0], '×') == '2× (< 0.125–3)'
+    assert robustness_report.spread_text(['< 0.5', 2.0, 3.0], '×') == '2× (< 0.5–3)'
 
 
 def test_each_disturbance_is_merged_into_every_flight_of_its_row():

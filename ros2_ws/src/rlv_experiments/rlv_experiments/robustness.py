@@ -43,6 +43,7 @@ LAW_SCENARIOS = {'cabftsmc': ('case2',), 'abftsmc': ('case1', 'case2'), 'bosmc':
 DISTURBANCE_SCENARIO = 'case2'          # whose plant the disturbances' ranges are drawn for
 NOISE_BASE = {'attitude_noise_std_deg': 0.05, 'body_rate_noise_std_degps': 0.2}
 NOISE_LEVELS = (0.0, 0.5, 1.0, 2.0, 4.0)
+NOISE_START = 0.5           # the noise search's first factor: its doublings are NOISE_LEVELS
 SENSOR_SEEDS = 5
 RESOLUTION = 1.1            # the continuous edges, to 10 %
 SEARCH_BOUNDS = {'delay_steps': 40, 'bandwidth_hz': 0.05, 'noise_factor': 256.0,
@@ -205,7 +206,7 @@ def margins(flights, subject: Subject, disturbance: str, seeds: int) -> dict:
         'delay_steps': largest_delay(tracks),
         'bandwidth_hz': edge(tracks, lambda f: {'actuator_bandwidth_hz': f}, 200.0,
                              towards_larger=False, bound=SEARCH_BOUNDS['bandwidth_hz']),
-        'noise_factor': [edge(tracks, lambda f, seed=seed: noise(f, seed), 0.125,
+        'noise_factor': [edge(tracks, lambda f, seed=seed: noise(f, seed), NOISE_START,
                               towards_larger=True, bound=SEARCH_BOUNDS['noise_factor'])
                          for seed in range(seeds)],
         'effectiveness': edge(tracks, lambda e: {'actuator_effectiveness': e}, 0.9,
