@@ -18,6 +18,7 @@ import math
 import os
 import sys
 
+from rlv_recording.bag_reader import CorruptRecording
 from rlv_recording.run_layout import RunDataError
 
 from rlv_analysis import metrics as metrics_mod
@@ -203,7 +204,9 @@ def main(argv=None) -> int:
         summary = write_report(args.run_dir, figures=not args.no_figures, recover=args.recover,
                                figure_workers=args.figure_workers)
     except (RunDataError, OSError) as error:
-        print(f'report: error: {error}', file=sys.stderr)
+        hint = ('; --recover reports from its intact chunks'
+                if isinstance(error, CorruptRecording) and not args.recover else '')
+        print(f'report: error: {error}{hint}', file=sys.stderr)
         return EXIT_FAILED
     run_dir = run_directory(args.run_dir)
     tracking = summary['metrics']['tracking']

@@ -13,33 +13,59 @@ import struct
 from collections import defaultdict
 
 import numpy as np
-from rlv_recording.bag_reader import iter_raw_messages, recorded_counts
-from rlv_recording.run_layout import RunDataError
+from rlv_recording.bag_reader import CorruptRecording, iter_messages, recorded_counts
+from rlv_recording.run_layout import RunDataError, find_mcap
 
 from rlv_analysis.metrics import RunSeries
 from rlv_common import cdr, contract
+
+# What decoding bytes that are not the expected CDR can raise, whichever codec reads them
+# (a message class's own setters assert their field types).
+UNDECODABLE = (cdr.CdrError, struct.error, ValueError, OverflowError, KeyError, IndexError,
+               TypeError, AssertionError)
 
 
 def read_topics(path: str, topics, recover: bool = False) -> dict[str, list]:
     """Decoded messages per topic name, in file order."""
     by_name = {topic.name: topic for topic in topics}
     messages: dict[str, list] = defaultdict(list)
-    for name, message in iter_raw_messages(path, by_name, recover):
-        messages[name].append(decode_message(by_name[name], message.data, path))
+    for channel, message in _contract_messages(path, by_name, recover):
+        messages[channel.topic].append(decode_message(by_name[channel.topic], message, path))
     return messages
 
 
-def decode_message(topic: contract.Topic, data: bytes, path: str):
-    """A recorded message of ``topic`` as its message object; RunDataError naming the
-    topic where the bytes are not its CDR."""
+def _contract_messages(path: str, by_name: dict, recover: bool):
+    """``iter_messages`` of the named contract topics, each channel held to the contract:
+    a topic recorded with another type or encoding is refused, not decoded as garbage."""
+    checked = set()
+    for channel, message in iter_messages(path, by_name, recover):
+        if channel.id not in checked:
+            topic = by_name[channel.topic]
+            if (channel.schema_name, channel.message_encoding) != (topic.type_name, 'cdr'):
+                raise RunDataError(
+                    f'{find_mcap(path)}: {topic.name} is recorded as '
+                    f'{channel.schema_name or "no schema"} ({channel.message_encoding}); '
+                    f'the contract says {topic.type_name} (cdr)')
+            checked.add(channel.id)
+        yield channel, message
+
+
+def decode_message(topic: contract.Topic, message, path: str):
+    """A recorded message (``bag_reader.RawMessage``) of ``topic`` as its message object;
+    CorruptRecording naming the topic and the record's byte where the bytes are not its
+    CDR."""
     if topic.message_codec is None:
         raise RunDataError(f'{path}: {topic.name} has no message decoder (read it as a '
                            f'stamped series)')
     try:
-        return topic.message_codec.decode(data)
-    except cdr.CdrError as error:
-        raise RunDataError(f'{path}: a {topic.name} message is not {topic.type_name} '
-                           f'({error})') from None
+        return topic.message_codec.decode(message.data)
+    except UNDECODABLE as error:
+        raise _undecodable(path, topic, message, error) from None
+
+
+def _undecodable(path: str, topic: contract.Topic, message, error) -> CorruptRecording:
+    return CorruptRecording(find_mcap(path), message.offset,
+                            f'a {topic.name} message is not {topic.type_name} ({error})')
 
 
 def published_and_recorded(path: str, recover: bool = False, statuses=None
@@ -67,9 +93,13 @@ def published_counts(statuses) -> dict[str, int]:
     """Messages published per topic, by the plant's final status (see
     ``published_and_recorded``)."""
     values = {item.key: item.value for item in statuses[-1].values}
-    published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
-                 if key.startswith('published:')}
-    published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
+    try:
+        published = {key.split(':', 1)[1]: int(value) for key, value in values.items()
+                     if key.startswith('published:')}
+        published[contract.TORQUE_COMMAND.name] = int(values['torque_commands_received'])
+    except (KeyError, ValueError) as error:
+        raise RunDataError(f'the plant\'s final status has no count of published messages '
+                           f'({type(error).__name__}: {error})') from None
     return published
 
 
@@ -88,9 +118,10 @@ def read_stamped(path: str, topics, recover: bool = False, others=()
     decoded = {topic.name: topic for topic in others}
     series: dict[str, dict[int, tuple]] = {name: {} for name in stamped}
     messages: dict[str, list] = {name: [] for name in decoded}
-    for name, message in iter_raw_messages(path, [*stamped, *decoded], recover):
+    for channel, message in _contract_messages(path, {**stamped, **decoded}, recover):
+        name = channel.topic
         if name in decoded:
-            messages[name].append(decode_message(decoded[name], message.data, path))
+            messages[name].append(decode_message(decoded[name], message, path))
             continue
         topic, data = stamped[name], message.data
         try:
@@ -99,9 +130,8 @@ def read_stamped(path: str, topics, recover: bool = False, others=()
             else:
                 stamp_ns, x, y, z = cdr.unpack_stamped_any(
                     data, torque=topic.msg_type.__name__ == 'WrenchStamped')
-        except (cdr.CdrError, struct.error) as error:
-            raise RunDataError(f'{path}: a {name} message is not {topic.type_name} '
-                               f'({error})') from None
+        except UNDECODABLE as error:
+            raise _undecodable(path, topic, message, error) from None
         series[name][stamp_ns] = (x, y, z)
     return series, messages
 

@@ -66,10 +66,12 @@ class BagWriter:
         self.ros_distro = ros_distro
         self.failure: str | None = None     # set when the disk refused a write
         self._stream = open(self.path, 'wb')
-        # No attachment index: rosbag2's libmcap omits empty summary groups.
+        # No attachment index: rosbag2's libmcap omits empty summary groups. Every CRC the
+        # format has (chunk records, summary, data section): the reader checks each.
         self._writer = Writer(self._stream, chunk_size=chunk_size,
                               compression=COMPRESSIONS[compression],
-                              index_types=IndexType.ALL & ~IndexType.ATTACHMENT)
+                              index_types=IndexType.ALL & ~IndexType.ATTACHMENT,
+                              enable_crcs=True, enable_data_crcs=True)
         self._writer.start(profile='ros2', library=LIBRARY)
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, TopicRecord] = {}

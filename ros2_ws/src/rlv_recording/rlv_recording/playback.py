@@ -3,12 +3,11 @@ republishes into a graph and what the live replay serves to Foxglove."""
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-
 from rlv_common import cdr, contract
+from rlv_recording.bag_reader import CorruptRecording, iter_messages
 from rlv_recording.run_layout import RunDataError, find_mcap
 
 # Lockstep plumbing of the recorded graph: never replayed into a graph unless asked for.
@@ -43,29 +42,35 @@ def header_stamp_ns(type_name: str, fields: list[str], data: bytes, log_time_ns:
 
 
 def load_recording(path: str, topics: set[str] | None,
-                   skipped: set[str] = frozenset(NOT_REPLAYED_BY_DEFAULT)) -> Recording:
-    """The selected ``topics`` (None: all but ``skipped``) of a run directory or MCAP."""
+                   skipped: set[str] = frozenset(NOT_REPLAYED_BY_DEFAULT),
+                   recover: bool = False) -> Recording:
+    """The selected ``topics`` (None: all but ``skipped``) of a run directory or MCAP, read
+    through ``bag_reader`` (every CRC checked; ``recover``: the intact chunks)."""
     from rlv_common.messages import message_class
     mcap_path = find_mcap(path)
     messages, types, schemas, fields = [], {}, {}, {}
-    try:
-        with open(mcap_path, 'rb') as stream:
-            reader = make_reader(stream)
-            for schema, channel, message in reader.iter_messages(log_time_order=True):
-                if channel.topic not in topics if topics is not None else (
-                        channel.topic in skipped):
-                    continue
-                if schema.name not in fields:
-                    fields[schema.name] = list(
-                        message_class(schema.name).get_fields_and_field_types())
-                    schemas[schema.name] = schema.data.decode('utf-8')
-                types[channel.topic] = schema.name
-                messages.append(RecordedMessage(
-                    channel.topic, message.data, message.log_time,
-                    header_stamp_ns(schema.name, fields[schema.name], message.data,
-                                    message.log_time)))
-    except (McapError, OSError, ValueError, EOFError, AttributeError, ImportError) as error:
-        raise RunDataError(f'{mcap_path}: cannot read MCAP ({error})') from None
+    for channel, message in iter_messages(path, topics, recover):
+        if topics is None and channel.topic in skipped:
+            continue
+        type_name = channel.schema_name
+        if type_name not in fields:
+            try:
+                fields[type_name] = list(message_class(type_name).get_fields_and_field_types())
+                schemas[type_name] = channel.schema_data.decode('utf-8')
+            except (AttributeError, ImportError, ValueError, TypeError) as error:
+                raise RunDataError(f'{mcap_path}: {channel.topic} is recorded as '
+                                   f'{type_name or "no schema"}, which cannot be replayed '
+                                   f'({error})') from None
+        types[channel.topic] = type_name
+        try:
+            stamp_ns = header_stamp_ns(type_name, fields[type_name], message.data,
+                                       message.log_time)
+        except struct.error:
+            raise CorruptRecording(mcap_path, message.offset, f'a {channel.topic} message is '
+                                   f'too short for its stamp') from None
+        messages.append(RecordedMessage(channel.topic, message.data, message.log_time,
+                                        stamp_ns))
+    messages.sort(key=lambda recorded: recorded.log_time_ns)     # stable: file order in a tie
     if topics is not None:
         absent = sorted(topics - set(types))
         if absent:

@@ -230,6 +230,9 @@ def parse_args(argv):
     parser.add_argument('--graph-roles', default=','.join(contract.ALL_ROLES),
                         help='roles present in the live graph (comma-separated)')
     parser.add_argument('--timeout', type=float, default=30.0, help='wall-clock timeout, s')
+    parser.add_argument('--recover', action='store_true',
+                        help='replay a damaged or unfinalized recording from its intact '
+                             'chunks (what is lost is said on stderr)')
     parser.add_argument('--tolerance', type=float, default=0.0,
                         help='--drive-controller: allowed torque difference, N m')
     args = parser.parse_args(argv)
@@ -270,7 +273,8 @@ def main(argv=None) -> int:
                              if name not in NOT_REPLAYED_BY_DEFAULT}) | {contract.CLOCK.name}
     try:
         recording = load_recording(args.recording, topics,
-                                   skipped=set() if args.live else NOT_REPLAYED_BY_DEFAULT)
+                                   skipped=set() if args.live else NOT_REPLAYED_BY_DEFAULT,
+                                   recover=args.recover)
     except RunDataError as error:
         print(f'replay: error: {error}', file=sys.stderr)
         return EXIT_USAGE
