@@ -44,16 +44,23 @@ RECORD_KINDS = ('header', 'chunk', 'chunk_records', 'message_index', 'metadata',
                 'magic')
 
 
+class IntactRun(tuple):
+    """(run directory, its bag's bytes, the bag's regions); a short repr for hypothesis."""
+
+    def __repr__(self):
+        return f'IntactRun({self[0]!r})'
+
+
 @pytest.fixture(scope='session')
 def intact_run(tmp_path_factory):
-    """A 2 s direct-engine run with 64 KiB chunks (several to damage) and its bag bytes."""
+    """A 1 s direct-engine run with 32 KiB chunks (several to damage) and its bag bytes."""
     root = tmp_path_factory.mktemp('fuzz_fixture')
-    scenario = write_scenario(root, 'fuzz', duration_s=2.0)
+    scenario = write_scenario(root, 'fuzz', duration_s=1.0)
     run_dir = str(root / 'run')
-    fly_direct(scenario, run_dir, recorder_params=('chunk_size_bytes:=65536',))
+    fly_direct(scenario, run_dir, recorder_params=('chunk_size_bytes:=32768',))
     with open(bag_file(run_dir), 'rb') as handle:
         data = handle.read()
-    return run_dir, data, mcap_regions(data)
+    return IntactRun((run_dir, data, mcap_regions(data)))
 
 
 def command(main, argv) -> tuple[int, str]:
@@ -80,8 +87,10 @@ def golden(run_dir: str, baseline: str) -> tuple[int, str]:
                                       os.path.join(run_dir, 'compare')])
 
 
-def assert_one_line_error(code, stderr: str, prog: str) -> str:
-    lines = stderr.strip().splitlines()
+def assert_one_line_error(code, stderr: str, prog: str, recovering: bool = False) -> str:
+    """One line of error; with --recover the line saying what was lost may precede it."""
+    lines = [line for line in stderr.strip().splitlines()
+             if not (recovering and 'recovered:' in line)]
     assert code in EXIT_CODES and len(lines) == 1 and lines[0].startswith(f'{prog}: error: '), \
         (code, stderr)
     return lines[0]
@@ -155,7 +164,7 @@ def test_a_truncated_bag_is_refused_in_one_line_and_recovered_with_its_loss_said
             assert recovered or boundary or cut > data_section_end(intact_run[2]), \
                 (cut, stderr)
         else:
-            assert_one_line_error(code, stderr, 'report')
+            assert_one_line_error(code, stderr, 'report', recovering=True)
         case.check_untouched(reported=code == 0)
 
 
@@ -194,7 +203,7 @@ def test_a_bag_with_flipped_bits_is_named_corrupt_and_recover_says_what_it_lost(
             assert said or span.in_summary and span.kind in ('footer', 'magic'), \
                 (span, stderr)
         else:
-            assert_one_line_error(code, stderr, 'report')
+            assert_one_line_error(code, stderr, 'report', recovering=True)
         case.check_untouched(reported=code == 0)
 
 
@@ -234,11 +243,11 @@ def test_foreign_channels_are_left_alone_and_the_run_reads_as_before(intact_run,
     with Case(intact_run) as case:
         rewrite_bag(bag_file(intact_run[0]), bag_file(case.run_dir), foreign=channels)
         case.snapshot()
-        code, stderr = report(case.run_dir)
-        assert code == 0, stderr
+        # Both commands read the bag through load_run; the golden comparison also proves
+        # every signal as the intact run's, sample by sample.
         code, stderr = golden(case.run_dir, case.baseline)
-        assert code == 0, stderr       # within tolerance of the intact run, sample by sample
-        case.check_untouched(reported=True)
+        assert code == 0, stderr
+        case.check_untouched(reported=False)
 
 
 # ----------------------------------------------------------------- the run directory's files
@@ -279,9 +288,9 @@ def _file_bytes(run_dir: str, relative: str) -> bytes:
         return handle.read()
 
 
-def run_file_case(intact_run, relative: str, damaged: bytes) -> None:
-    """One damaged run file: report and compare end in success or one line; the bag
-    itself is intact, so a success must read the run as it was."""
+def run_file_case(intact_run, relative: str, damaged: bytes, compare: bool) -> None:
+    """One damaged run file: the report (and with ``compare`` the golden comparison, which
+    reads the file for more than the report does) ends in success or one line."""
     with Case(intact_run) as case:
         case.write(relative, damaged)
         case.snapshot()
@@ -289,9 +298,10 @@ def run_file_case(intact_run, relative: str, damaged: bytes) -> None:
         if code != 0:
             assert_one_line_error(code, stderr, 'report')
         reported = code == 0
-        code, stderr = golden(case.run_dir, case.baseline)
-        if code != 0:
-            assert_one_line_error(code, stderr, 'compare')
+        if compare:
+            code, stderr = golden(case.run_dir, case.baseline)
+            if code != 0:
+                assert_one_line_error(code, stderr, 'compare')
         case.check_untouched(reported=reported)
 
 
@@ -299,7 +309,9 @@ def run_file_case(intact_run, relative: str, damaged: bytes) -> None:
 @given(data=st.data())
 def test_a_damaged_metadata_yaml_is_read_past_or_refused_in_one_line(intact_run, data):
     original = _file_bytes(intact_run[0], 'bag/metadata.yaml')
-    run_file_case(intact_run, 'bag/metadata.yaml', data.draw(mutations(original)))
+    # Only find_mcap reads it (a listed file that exists, else the directory's .mcap).
+    run_file_case(intact_run, 'bag/metadata.yaml', data.draw(mutations(original)),
+                  compare=False)
 
 
 @fuzz_settings('settings_json')
@@ -307,7 +319,7 @@ def test_a_damaged_metadata_yaml_is_read_past_or_refused_in_one_line(intact_run,
 def test_a_damaged_settings_json_is_refused_in_one_line(intact_run, data):
     original = _file_bytes(intact_run[0], 'settings.json')
     damaged = data.draw(mutations(original) | json_documents(json.loads(original)))
-    run_file_case(intact_run, 'settings.json', damaged)
+    run_file_case(intact_run, 'settings.json', damaged, compare=True)
 
 
 @fuzz_settings('summary_json')
@@ -315,4 +327,5 @@ def test_a_damaged_settings_json_is_refused_in_one_line(intact_run, data):
 def test_a_damaged_summary_json_is_rewritten_or_refused_in_one_line(intact_run, data):
     original = _file_bytes(intact_run[0], 'summary.json')
     damaged = data.draw(mutations(original) | json_documents(json.loads(original)))
-    run_file_case(intact_run, 'summary.json', damaged)
+    # The golden comparison does not look at summary.json.
+    run_file_case(intact_run, 'summary.json', damaged, compare=False)

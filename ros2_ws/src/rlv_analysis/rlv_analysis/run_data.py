@@ -18,6 +18,7 @@ from rlv_recording.run_layout import RunDataError, find_mcap
 
 from rlv_analysis.metrics import RunSeries
 from rlv_common import cdr, contract
+from rlv_common.one_line import shown
 
 # What decoding bytes that are not the expected CDR can raise, whichever codec reads them
 # (a message class's own setters assert their field types).
@@ -44,7 +45,8 @@ def _contract_messages(path: str, by_name: dict, recover: bool):
             if (channel.schema_name, channel.message_encoding) != (topic.type_name, 'cdr'):
                 raise RunDataError(
                     f'{find_mcap(path)}: {topic.name} is recorded as '
-                    f'{channel.schema_name or "no schema"} ({channel.message_encoding}); '
+                    f'{shown(channel.schema_name) or "no schema"} '
+                    f'({shown(channel.message_encoding)}); '
                     f'the contract says {topic.type_name} (cdr)')
             checked.add(channel.id)
         yield channel, message

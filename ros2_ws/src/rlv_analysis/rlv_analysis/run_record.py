@@ -70,7 +70,7 @@ def load_run(path: str, recover: bool = False) -> RunRecord:
     run_dir = run_directory(path)
     mcap = find_mcap(run_dir)
     # One pass over the file for every topic the report shows.
-    stamped, messages = read_stamped(run_dir, SERIES_TOPICS + tuple(EXTRA_TOPICS.values()),
+    stamped, messages = read_stamped(mcap, SERIES_TOPICS + tuple(EXTRA_TOPICS.values()),
                                      recover, [contract.PLANT_STATUS])
     series = series_from(stamped, run_dir)
     statuses = messages[contract.PLANT_STATUS.name]

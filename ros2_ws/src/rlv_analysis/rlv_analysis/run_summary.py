@@ -83,7 +83,7 @@ def read(run_dir: str) -> dict:
     try:
         with open(os.path.join(run_dir, SUMMARY_FILE), encoding='utf-8') as handle:
             data = json.load(handle)
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return {}
     return data if isinstance(data, dict) else {}
 

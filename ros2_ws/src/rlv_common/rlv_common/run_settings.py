@@ -10,11 +10,15 @@ the analysis read it back (``read``) and never re-derive a value from
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import os
+import typing
 from dataclasses import dataclass, field
 
 from rlv_common.files import write_atomic
+from rlv_common.one_line import shown
 from rlv_common.protocol import INTERFACE_VERSION
 from rlv_common.torque_limit import TorqueLimits
 
@@ -82,14 +86,45 @@ class RunSettings:
 
     @classmethod
     def from_document(cls, document: dict) -> 'RunSettings':
+        """The settings of a settings.json document; ValueError / KeyError / TypeError where
+        it is not one (a value of another type fails here, not deep in a report)."""
         values = {key: value for key, value in document.items() if key != 'format_version'}
+        unknown = set(values) - {item.name for item in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError('unknown keys ' + ', '.join(shown(str(key)) for key in
+                                                         sorted(unknown, key=str)))
         values['torque_limits'] = TorqueLimits.from_document(values['torque_limits'])
+        _check_types(values)
         return cls(**values)
 
     def write(self, run_dir: str) -> str:
         path = os.path.join(run_dir, SETTINGS_FILE)
         write_atomic(path, json.dumps(self.to_document(), indent=2) + '\n')
         return path
+
+
+def _check_types(values: dict) -> None:
+    """Each value of the document of its field's type: floats finite (ints are floats,
+    booleans are not), the control rate positive (the period divides by it), nodes a map of
+    parameter maps."""
+    hints = typing.get_type_hints(RunSettings)
+    for item in dataclasses.fields(RunSettings):
+        if item.name not in values or item.name == 'torque_limits':
+            continue
+        value, kind = values[item.name], typing.get_origin(hints[item.name]) or hints[item.name]
+        if kind is float:
+            fits = (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    and math.isfinite(value))
+        else:
+            fits = isinstance(value, kind)
+        if not fits:
+            raise ValueError(f'{item.name} must be {kind.__name__}, got {value!r:.40}')
+    if 'control_rate_hz' in values and not values['control_rate_hz'] > 0:
+        raise ValueError(f'control_rate_hz must be positive, got {values["control_rate_hz"]!r}')
+    for node, parameters in values.get('nodes', {}).items():
+        if not isinstance(parameters, dict):
+            raise ValueError(f'nodes.{node} must be a map of parameters, got '
+                             f'{parameters!r:.40}')
 
 
 def read(run_dir: str) -> RunSettings:
@@ -102,5 +137,6 @@ def read(run_dir: str) -> RunSettings:
         raise SettingsError(f'{path} not found: not a run directory of this bench (its '
                             f'runner writes the resolved settings before the nodes start)'
                             ) from None
-    except (OSError, ValueError, KeyError, TypeError) as error:
-        raise SettingsError(f'{path}: cannot read the run settings ({error})') from None
+    except (OSError, ValueError, KeyError, TypeError, RecursionError) as error:
+        raise SettingsError(f'{path}: cannot read the run settings ({shown(str(error))})'
+                            ) from None

@@ -12,6 +12,7 @@ from __future__ import annotations
 import zlib
 from typing import Callable, Iterator
 
+from rlv_common.one_line import shown
 from rlv_recording.mcap_scan import (
     CHUNK_FIXED,
     DATA_SECTION_OPS,
@@ -71,9 +72,9 @@ class DataSectionWalk:
         names = set()
         for channel_id in channel_ids:
             if channel_id in self.channels:
-                names.add(self.channels[channel_id].topic)
+                names.add(shown(self.channels[channel_id].topic))
             elif self.summary is not None and channel_id in self.summary.channels:
-                names.add(self.summary.channels[channel_id][0])
+                names.add(shown(self.summary.channels[channel_id][0]))
         return tuple(sorted(names))
 
     def _settle_pending(self) -> None:
@@ -131,14 +132,15 @@ class DataSectionWalk:
         if self.summary is not None and not self.recover:
             listed = self.summary.channels.get(channel_id)
             if listed is not None and listed != channel:
-                self._fail(offset, f'channel {channel_id} is {topic!r} here and '
-                                   f'{listed[0]!r} in the summary')
+                self._fail(offset, f'channel {channel_id} is {shown(topic)} here and '
+                                   f'{shown(listed[0])} in the summary')
         schema = self.schemas.get(schema_id)
         if schema is None and self.summary is not None:
             schema = self.summary.schemas.get(schema_id)
         if schema is None and schema_id != 0:
             if not self.recover:
-                self._fail(offset, f'channel {channel_id} ({topic}) names schema {schema_id}, '
+                self._fail(offset, f'channel {channel_id} ({shown(topic)}) names schema '
+                                   f'{schema_id}, '
                                    f'which no schema record defines')
             schema = ('', '', b'')
         name, schema_encoding, data = schema or ('', '', b'')

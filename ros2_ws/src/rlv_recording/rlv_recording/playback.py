@@ -7,6 +7,7 @@ import struct
 from dataclasses import dataclass
 
 from rlv_common import cdr, contract
+from rlv_common.one_line import shown
 from rlv_recording.bag_reader import CorruptRecording, iter_messages
 from rlv_recording.run_layout import RunDataError, find_mcap
 
@@ -58,16 +59,17 @@ def load_recording(path: str, topics: set[str] | None,
                 fields[type_name] = list(message_class(type_name).get_fields_and_field_types())
                 schemas[type_name] = channel.schema_data.decode('utf-8')
             except (AttributeError, ImportError, ValueError, TypeError) as error:
-                raise RunDataError(f'{mcap_path}: {channel.topic} is recorded as '
-                                   f'{type_name or "no schema"}, which cannot be replayed '
+                raise RunDataError(f'{mcap_path}: {shown(channel.topic)} is recorded as '
+                                   f'{shown(type_name) or "no schema"}, which cannot be replayed '
                                    f'({error})') from None
         types[channel.topic] = type_name
         try:
             stamp_ns = header_stamp_ns(type_name, fields[type_name], message.data,
                                        message.log_time)
         except struct.error:
-            raise CorruptRecording(mcap_path, message.offset, f'a {channel.topic} message is '
-                                   f'too short for its stamp') from None
+            raise CorruptRecording(mcap_path, message.offset,
+                                   f'a {shown(channel.topic)} message is too short for its '
+                                   f'stamp') from None
         messages.append(RecordedMessage(channel.topic, message.data, message.log_time,
                                         stamp_ns))
     messages.sort(key=lambda recorded: recorded.log_time_ns)     # stable: file order in a tie

@@ -61,6 +61,7 @@ def _first_listed_file(bag_dir: str) -> str | None:
         with open(os.path.join(bag_dir, 'metadata.yaml'), encoding='utf-8') as handle:
             info = load_yaml(handle)['rosbag2_bagfile_information']
         path = os.path.join(bag_dir, info['relative_file_paths'][0])
-    except (OSError, yaml.YAMLError, TypeError, KeyError, IndexError):
+    except (OSError, ValueError, yaml.YAMLError, TypeError, KeyError, IndexError,
+            RecursionError):       # ValueError: not UTF-8, a NUL in the path
         return None
     return path if os.path.isfile(path) else None
