@@ -60,7 +60,7 @@ class DataSectionWalk:
         self.channels: dict[int, ChannelInfo] = {}
         self.pending: _Pending | None = None
         self.last_chunk = None              # the chunk its message indexes are checked against
-        self.crc_valid = True               # false once the walk skipped bytes
+        self.crc_valid = True               # false once the walk skipped or lost bytes
         self.undefined: dict[int, int] = {}   # recover: messages of a channel never defined
 
     # ------------------------------------------------------------------ failures
@@ -96,6 +96,7 @@ class DataSectionWalk:
                     f', its messages from t = {loss.start_ns / NS_PER_S:.3f} to '
                     f'{loss.end_ns / NS_PER_S:.3f} s')
             self._fail(loss.offset, loss.problem + span, loss.topics)
+        self.crc_valid = False      # the data-section CRC can only repeat what was said
         self.on_loss(loss)
 
     def _broken_framing(self, stream, offset: int, problem: str) -> int | None:
