@@ -97,16 +97,18 @@ def tree_digest(root: str) -> dict[str, str]:
 
 
 def rewrite_bag(source: str, destination: str, schema_names=None, encodings=None,
-                foreign=()) -> None:
+                foreign=(), crcs: bool = True) -> None:
     """The MCAP ``source`` written anew with the python mcap library (not the bench's
     writer): ``schema_names`` / ``encodings`` (topic -> value) relabel a topic's schema or
     message encoding; ``foreign`` adds channels ``(topic, schema name, encoding, payloads)``
-    whose messages go in after the first message of the file."""
+    whose messages go in after the first message of the file; ``crcs=False`` writes no CRC
+    at all (as rosbag2 does)."""
     from mcap.reader import make_reader
     from mcap.writer import CompressionType, Writer
     schema_names, encodings = schema_names or {}, encodings or {}
     with open(source, 'rb') as stream, open(destination, 'wb') as out:
-        writer = Writer(out, chunk_size=64 * 1024, compression=CompressionType.NONE)
+        writer = Writer(out, chunk_size=64 * 1024, compression=CompressionType.NONE,
+                        enable_crcs=crcs, enable_data_crcs=False)
         writer.start(profile='ros2', library='tests/bag_corruption.py')
         channels = {}
         first = True

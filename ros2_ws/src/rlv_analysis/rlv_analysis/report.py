@@ -131,6 +131,8 @@ def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]
              f'inertia error scale: {_value_text(plant.get("inertia_error_scale", "—"))}',
              f'- run result: {summary.get("result", "—")}; plant final status: '
              f'{summary.get("plant_final_status", "—")}', '']
+    if run.recovery is not None:
+        lines[-1:-1] = [f'- **read with --recover, incomplete**: `{run.recovery}`']
     lines += ['## Tracking', '',
               f"- |e| < {tracking['bound_deg']:g} deg on every channel after "
               f"{tracking['from_s']:g} s: **{yes_no(tracking['ok_everywhere'])}**",
@@ -171,7 +173,9 @@ def write_report(run_dir: str, figures: bool = True, recover: bool = False,
     written = (write_figures(run, os.path.join(directory, FIGURE_DIR), figure_workers)
                if figures else [])
     summary = run_summary.refreshed(directory, run.settings, run.series, run.statuses,
-                                    run.summary)
+                                    run.summary, recover)
+    if run.recovery is not None:
+        summary['recovery'] = run.recovery      # what --recover could not read
     summary['report'] = {'markdown': 'report.md',
                          'figures': [f'{FIGURE_DIR}/{name}' for name, _ in written]}
     run_summary.write(directory, summary)

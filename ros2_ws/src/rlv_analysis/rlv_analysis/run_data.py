@@ -35,11 +35,11 @@ def read_topics(path: str, topics, recover: bool = False) -> dict[str, list]:
     return messages
 
 
-def _contract_messages(path: str, by_name: dict, recover: bool):
+def _contract_messages(path: str, by_name: dict, recover: bool, on_loss=None):
     """``iter_messages`` of the named contract topics, each channel held to the contract:
     a topic recorded with another type or encoding is refused, not decoded as garbage."""
     checked = set()
-    for channel, message in iter_messages(path, by_name, recover):
+    for channel, message in iter_messages(path, by_name, recover, on_loss):
         if channel.id not in checked:
             topic = by_name[channel.topic]
             if (channel.schema_name, channel.message_encoding) != (topic.type_name, 'cdr'):
@@ -110,17 +110,19 @@ def published_counts(statuses) -> dict[str, int]:
 CDR_LITTLE_ENDIAN = b'\x00\x01'
 
 
-def read_stamped(path: str, topics, recover: bool = False, others=()
+def read_stamped(path: str, topics, recover: bool = False, others=(), on_loss=None
                  ) -> tuple[dict[str, dict[int, tuple]], dict[str, list]]:
     """One pass over the file: per stamped contract topic, stamp (ns) -> (x, y, z) (the
     vector, or a wrench's torque), decoded by the topic's codec without building message
     objects (the reading cost of a report was mostly rclpy's); plus the decoded messages
-    of ``others`` (e.g. the plant status), in file order."""
+    of ``others`` (e.g. the plant status), in file order. ``on_loss``: as
+    ``bag_reader.iter_messages``'s."""
     stamped = {topic.name: topic for topic in topics}
     decoded = {topic.name: topic for topic in others}
     series: dict[str, dict[int, tuple]] = {name: {} for name in stamped}
     messages: dict[str, list] = {name: [] for name in decoded}
-    for channel, message in _contract_messages(path, {**stamped, **decoded}, recover):
+    for channel, message in _contract_messages(path, {**stamped, **decoded}, recover,
+                                               on_loss):
         name = channel.topic
         if name in decoded:
             messages[name].append(decode_message(decoded[name], message, path))

@@ -12,6 +12,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from rlv_recording.bag_reader import loss_line, say_losses
 from rlv_recording.run_layout import BAG_DIR_NAME, RunDataError, bag_directory, find_mcap
 
 from rlv_analysis import run_summary
@@ -41,6 +42,7 @@ class RunRecord:
     summary: dict                     # summary.json as found (empty if none)
     extras: dict[str, np.ndarray | None]   # aligned on series.time_s, NaN where missing
     metrics: dict
+    recovery: str | None = None       # with recover: the line saying what could not be read
 
 
 def run_directory(path: str) -> str:
@@ -69,9 +71,14 @@ def load_run(path: str, recover: bool = False) -> RunRecord:
     """
     run_dir = run_directory(path)
     mcap = find_mcap(run_dir)
+    recovery = []
+
+    def heard(mcap_path: str, losses: list) -> None:
+        say_losses(mcap_path, losses)
+        recovery.append(loss_line(mcap_path, losses))
     # One pass over the file for every topic the report shows.
     stamped, messages = read_stamped(mcap, SERIES_TOPICS + tuple(EXTRA_TOPICS.values()),
-                                     recover, [contract.PLANT_STATUS])
+                                     recover, [contract.PLANT_STATUS], on_loss=heard)
     series = series_from(stamped, run_dir)
     statuses = messages[contract.PLANT_STATUS.name]
     summary = run_summary.read(run_dir)
@@ -90,4 +97,5 @@ def load_run(path: str, recover: bool = False) -> RunRecord:
                                     if measured else None)
     run_metrics = run_summary.metrics_of(series, settings)
     return RunRecord(run_dir=run_dir, mcap=mcap, series=series, statuses=statuses,
-                     settings=settings, summary=summary, extras=extras, metrics=run_metrics)
+                     settings=settings, summary=summary, extras=extras, metrics=run_metrics,
+                     recovery=recovery[0] if recovery else None)

@@ -47,14 +47,14 @@ def metrics_of(series, settings: RunSettings) -> dict:
 
 def summarise(run_dir: str, settings: RunSettings, series, statuses: list,
               timing: dict | None = None, engine: str = 'graph',
-              recorded: dict[str, int] | None = None) -> dict:
+              recorded: dict[str, int] | None = None, recover: bool = False) -> dict:
     """What summary.json holds: the settings, the plant's last word, metrics, digest,
     recorded against published messages; ``timing`` (wall, start-up, stepping) where the
     runner measured it. ``recorded``: messages per topic of a run held in memory (the
     direct engine without a bag); else they are counted in the run's MCAP."""
     final_message, values = status_values(statuses)
     if recorded is None:
-        counts = published_and_recorded(run_dir, statuses=statuses)
+        counts = published_and_recorded(run_dir, recover, statuses=statuses)
     else:
         counts = {topic: (published, recorded.get(topic, 0))
                   for topic, published in published_counts(statuses).items()}
@@ -89,11 +89,12 @@ def read(run_dir: str) -> dict:
 
 
 def refreshed(run_dir: str, settings: RunSettings, series, statuses: list,
-              summary: dict) -> dict:
+              summary: dict, recover: bool = False) -> dict:
     """``summary`` with the metrics computed anew; composed from the recording when the
-    runner left none (its verdict and timing stay those of the runner)."""
+    runner left none (its verdict and timing stay those of the runner; ``recover``: the
+    recording is read as the report read it)."""
     if not summary:
-        return summarise(run_dir, settings, series, statuses)
+        return summarise(run_dir, settings, series, statuses, recover=recover)
     return {**summary, 'metrics': metrics_of(series, settings)}
 
 

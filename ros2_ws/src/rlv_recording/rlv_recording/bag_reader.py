@@ -33,7 +33,7 @@ from rlv_recording.mcap_walk import DataSectionWalk
 from rlv_recording.run_layout import RunDataError, find_mcap
 
 __all__ = ['ChannelInfo', 'CorruptRecording', 'RawMessage', 'iter_messages',
-           'iter_raw_messages', 'loss_line', 'recorded_counts']
+           'iter_raw_messages', 'loss_line', 'recorded_counts', 'say_losses']
 
 LossReport = Callable[[str, list], None]
 _said: set[tuple[str, str]] = set()     # loss lines already printed by this process
