@@ -1,16 +1,12 @@
-"""An MCAP file read record by record with its integrity checked (no rclpy import).
+"""The records of an MCAP file parsed with their integrity checked (no rclpy import).
 
-The one reading of a bag's bytes (``bag_reader`` is its interface): a chunk's records
-against its ``uncompressed_crc``, the data section against the DataEnd CRC and the summary
-against the footer's, where the writer wrote them (0: none), and every length, count and
-string against the bytes that hold it; a chunk's time range and its message indexes are
-held against the messages it holds. Whatever does not hold is a ``CorruptRecording``: one
-line naming the file, the byte offset and, for a chunk, the topics it held. With
-``recover`` a damaged chunk is skipped and its loss noted (``Loss``), a cut file is read up
-to the cut, and the rest is read on: what was lost is said, never silently.
-
-A mismatch is found before any message of its chunk is handed out; a data-section CRC
-mismatch only at the DataEnd record, after the chunks (each with its own CRC) were read.
+What a record must hold to be read: a chunk's records against its ``uncompressed_crc``, the
+summary against the footer's CRC (0: not written, not checked), every length, count and
+string against the bytes that hold it, a chunk's time range and its message indexes against
+the messages it holds. Whatever does not hold is a ``CorruptRecording``: one line naming the
+file, the byte offset and, for a chunk, the topics it held. ``mcap_walk`` walks the data
+section with these (and checks its CRC); ``bag_reader`` is the interface, ``recover``
+included: what it could not read is a ``Loss``, said, never silent.
 """
 
 from __future__ import annotations
@@ -27,10 +23,12 @@ OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL = 0x01, 0x02, 0x03, 0x04
 OP_MESSAGE, OP_CHUNK = 0x05, 0x06
 OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_ATTACHMENT, OP_STATISTICS = 0x07, 0x08, 0x09, 0x0B
 OP_METADATA, OP_DATA_END = 0x0C, 0x0F
+OP_ATTACHMENT_INDEX, OP_METADATA_INDEX, OP_SUMMARY_OFFSET = 0x0A, 0x0D, 0x0E
 # Records the data section may hold (the spec's; opcodes from 0x80 are user records, skipped).
 DATA_SECTION_OPS = {OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_MESSAGE_INDEX,
                     OP_ATTACHMENT, OP_METADATA, OP_DATA_END}
-SUMMARY_OPS = {OP_SCHEMA, OP_CHANNEL, OP_CHUNK_INDEX, 0x0A, OP_STATISTICS, 0x0D, 0x0E}
+SUMMARY_OPS = {OP_SCHEMA, OP_CHANNEL, OP_CHUNK_INDEX, OP_ATTACHMENT_INDEX, OP_STATISTICS,
+               OP_METADATA_INDEX, OP_SUMMARY_OFFSET}
 USER_OPCODES = 0x80
 RECORD_PREFIX = struct.Struct('<BQ')            # opcode, body length
 FOOTER_BODY = struct.Struct('<QQI')             # summary start, summary offset start, CRC

@@ -99,7 +99,7 @@ class DataSectionWalk:
         self.crc_valid = False      # the data-section CRC can only repeat what was said
         self.on_loss(loss)
 
-    def _broken_framing(self, stream, offset: int, problem: str) -> int | None:
+    def _broken_framing(self, offset: int, problem: str) -> int | None:
         """Where the walk goes on after a record that cannot be framed (None: it stops)."""
         self._settle_pending()
         if not self.recover:
@@ -201,8 +201,10 @@ class DataSectionWalk:
         try:
             written = Fields(body, 0, len(body), offset).u32()
         except BadField as bad:
-            return self._fail(bad.offset, f'DataEnd: {bad.problem}') if not self.recover \
-                else self.on_loss(Loss(offset, f'DataEnd: {bad.problem}', 0))
+            if not self.recover:
+                self._fail(bad.offset, f'DataEnd: {bad.problem}')
+            self.on_loss(Loss(offset, f'DataEnd: {bad.problem}', 0))
+            return
         if written and self.crc_valid and written != crc_before:
             problem = (f'the data section fails its CRC (bytes 0..{offset}: 0x{crc_before:08x}, '
                        f'written 0x{written:08x})')
@@ -239,7 +241,7 @@ class DataSectionWalk:
                     problem = (f'a record (opcode 0x{opcode:02x}) of {length} bytes runs past '
                                f'the data section')
                 if problem is not None:
-                    resume = self._broken_framing(stream, offset, problem)
+                    resume = self._broken_framing(offset, problem)
                     if resume is None:
                         return
                     offset = resume
