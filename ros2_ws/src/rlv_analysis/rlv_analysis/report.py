@@ -18,6 +18,7 @@ import math
 import os
 import sys
 
+from rlv_recording.bag_reader import CorruptRecording
 from rlv_recording.run_layout import RunDataError
 
 from rlv_analysis import metrics as metrics_mod
@@ -130,6 +131,8 @@ def render_markdown(run: RunRecord, summary: dict, figures: list[tuple[str, str]
              f'inertia error scale: {_value_text(plant.get("inertia_error_scale", "—"))}',
              f'- run result: {summary.get("result", "—")}; plant final status: '
              f'{summary.get("plant_final_status", "—")}', '']
+    if run.recovery is not None:
+        lines[-1:-1] = [f'- **read with --recover, incomplete**: `{run.recovery}`']
     lines += ['## Tracking', '',
               f"- |e| < {tracking['bound_deg']:g} deg on every channel after "
               f"{tracking['from_s']:g} s: **{yes_no(tracking['ok_everywhere'])}**",
@@ -170,7 +173,9 @@ def write_report(run_dir: str, figures: bool = True, recover: bool = False,
     written = (write_figures(run, os.path.join(directory, FIGURE_DIR), figure_workers)
                if figures else [])
     summary = run_summary.refreshed(directory, run.settings, run.series, run.statuses,
-                                    run.summary)
+                                    run.summary, recover)
+    if run.recovery is not None:
+        summary['recovery'] = run.recovery      # what --recover could not read
     summary['report'] = {'markdown': 'report.md',
                          'figures': [f'{FIGURE_DIR}/{name}' for name, _ in written]}
     run_summary.write(directory, summary)
@@ -203,7 +208,9 @@ def main(argv=None) -> int:
         summary = write_report(args.run_dir, figures=not args.no_figures, recover=args.recover,
                                figure_workers=args.figure_workers)
     except (RunDataError, OSError) as error:
-        print(f'report: error: {error}', file=sys.stderr)
+        hint = ('; --recover reports from its intact chunks'
+                if isinstance(error, CorruptRecording) and not args.recover else '')
+        print(f'report: error: {error}{hint}', file=sys.stderr)
         return EXIT_FAILED
     run_dir = run_directory(args.run_dir)
     tracking = summary['metrics']['tracking']
