@@ -1,6 +1,6 @@
 # Source this file (bash or zsh) to use the RLV SIL workspace:  . scripts/env.sh
 # Sets the ROS 2 environment (the venv's PyPI wheels, or /opt/ros/jazzy where it
-# exists), the colcon install prefixes, and keeps DDS discovery on this host.
+# exists), the colcon install prefixes, and keeps DDS (sockets and discovery) on loopback.
 
 # ROS and colcon set-up scripts read unset variables: relax nounset while sourcing.
 case $- in *u*) _rlv_nounset=1; set +u ;; *) _rlv_nounset=0 ;; esac
@@ -10,8 +10,6 @@ RLV_ROOT="$(cd "$(dirname "$_rlv_env_file")/.." && pwd)"
 export RLV_ROOT
 unset _rlv_env_file
 
-# Discovery never leaves the loopback interface.
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export PYTHONUNBUFFERED=1
 
@@ -45,5 +43,14 @@ if [ -f "$RLV_ROOT/ros2_ws/install/setup.sh" ]; then
     # shellcheck disable=SC1091
     COLCON_CURRENT_PREFIX="$RLV_ROOT/ros2_ws/install" . "$RLV_ROOT/ros2_ws/install/setup.sh"
 fi
+# The wire stays on loopback: the bench's Fast DDS profile binds every socket to 127.0.0.1
+# (rlv_common.ros_environment; a profile of the user's own wins, docs/interface.md). Before
+# the workspace is built, rmw's own localhost discovery range.
+if _rlv_wire=$(python3 -m rlv_common.ros_environment 2>/dev/null); then
+    eval "$_rlv_wire"
+else
+    export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+fi
+unset _rlv_wire
 [ "$_rlv_nounset" = 1 ] && set -u
 unset _rlv_nounset

@@ -1,6 +1,8 @@
 """The suite's two tiers, marked by folder (docs/design.md §13): ``tests/unit`` imports no
 rclpy and starts no ROS process (tests/unit/conftest.py holds it to that); ``tests/graph``
-flies graphs. Every ROS test gets its own domain id; discovery stays on this host."""
+flies graphs. Every ROS test gets its own domain id; the wire stays on loopback (the
+bench's environment, rlv_common.ros_environment, applied to this process: every child
+started with ``os.environ`` inherits it)."""
 
 from __future__ import annotations
 
@@ -8,9 +10,10 @@ import os
 
 import pytest
 
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+from rlv_common import ros_environment
+from rlv_common.domain import acquire_domain_id
 
-from rlv_common.domain import acquire_domain_id  # noqa: E402
+ros_environment.apply()
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
 pytest_plugins = ('law_plugins',)     # the pd_law fixture of both tiers

@@ -143,7 +143,7 @@ def test_the_example_package_flies_and_the_replay_drives_it_open_loop(tmp_path, 
     result, out = fly(tmp_path, EXAMPLE, duration_s=2.0)
     assert result.returncode == 0, result.stdout + result.stderr
     assert json.loads((out / 'summary.json').read_text())['controller']['command'] == EXAMPLE
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     controller = subprocess.Popen(EXAMPLE.split() + ['--ros-args', '-p', 'use_sim_time:=true'],
                                   env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                   text=True)

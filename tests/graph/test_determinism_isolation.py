@@ -1,4 +1,5 @@
-"""Lockstep determinism (also under CPU load), parallel runs, Ctrl-C, local discovery."""
+"""Lockstep determinism (also under CPU load), parallel runs, Ctrl-C, the loopback-only
+environment of every node."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ import sys
 import pytest
 import yaml
 from helpers import REPO_ROOT, interruptible, wait_for, wait_for_sim_time
+
+from rlv_common import ros_environment
 
 SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
@@ -123,8 +126,10 @@ def test_every_node_process_keeps_discovery_local(tmp_path):
     assert set(environments) == {'plant', 'guidance', 'controller', 'recorder'}
     domains = {env['ROS_DOMAIN_ID'] for env in environments.values()}
     assert len(domains) == 1
+    wire = ros_environment.ros_environment({})      # the bench's loopback-only profile
+    assert wire[ros_environment.RANGE_VARIABLE] == 'SYSTEM_DEFAULT'
     for env in environments.values():
-        assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+        assert {name: env.get(name) for name in wire} == wire
 
 
 WRAPPERS = ['sil.sh', 'test.sh', 'run_node.sh', 'replay.sh', 'report.sh', 'compare.sh',

@@ -192,7 +192,7 @@ def test_killed_recorder_stops_the_plant_and_leaves_a_readable_file(tmp_path):
 @pytest.mark.timing
 def test_peers_give_up_when_the_plant_dies(tmp_path, domain_id):
     from rlv_common.resolve import executable_path
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     peer_args = ['-p', 'plant_timeout_s:=2.0', '-p', 'graph_roles:=[plant, guidance, controller]']
     peers = {
         'guidance': subprocess.Popen([executable_path('rlv_guidance', 'guidance_node'),
@@ -525,7 +525,7 @@ def test_a_teardown_that_hangs_ends_the_process_with_the_runs_code(tmp_path, dom
     import sys
 
     from rlv_common import status_file
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                RLV_STATUS_DIR=str(tmp_path))
     started = time.monotonic()
     result = subprocess.run([sys.executable, '-c', HANGING_TEARDOWN], env=env, timeout=60,

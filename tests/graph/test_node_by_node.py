@@ -31,7 +31,7 @@ def readme_commands() -> dict[str, list[str]]:
 
 
 def start(command, cwd, domain_id, status_dir):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                RLV_STATUS_DIR=str(status_dir))
     return subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, stdin=subprocess.DEVNULL)

@@ -84,7 +84,7 @@ class Run:
 
 def record(name, tmp_path_factory) -> Run:
     run_dir = str(tmp_path_factory.mktemp(name) / 'run')
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ)
     result = subprocess.run([SIL, '--scenario', name, '--duration', f'{DURATION_S:g}',
                              '--engine', 'direct', '--out', run_dir, '--no-report'],
                             capture_output=True, text=True,
@@ -184,7 +184,7 @@ def test_claim4_case2_respects_the_limit_tracks_and_is_slower(case1, case2):
 
 def test_reproduce_quick_writes_the_report_with_a_claims_table(tmp_path):
     out, work = tmp_path / 'report', tmp_path / 'work'
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ)
     result = subprocess.run([REPRODUCE, '--quick', '--skip-sweep', '--engine', 'direct',
                              '--out', str(out), '--work-dir', str(work)], capture_output=True,
                             text=True, timeout=600, env=env, stdin=subprocess.DEVNULL)

@@ -136,7 +136,7 @@ def test_rosbags_reads_the_run_directory_and_agrees(recorded_run):
 def start_recorder(out_dir, domain_id, *extra):
     """A recorder writing the bag directory ``out_dir/bag``."""
     from rlv_common.resolve import executable_path
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     return subprocess.Popen(
         [executable_path('rlv_recording', 'recorder'), '--ros-args', '-p',
          f'output_dir:={out_dir}/bag',

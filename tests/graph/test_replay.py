@@ -47,7 +47,7 @@ def test_recorded_guidance_drives_a_live_graph(first_run, tmp_path):
 
 def drive_controller(run_dir, domain_id, extra_params=()):
     from rlv_common.resolve import executable_path
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     controller = subprocess.Popen(
         [executable_path('rlv_controller', 'controller_node'), '--ros-args', '--params-file',
          str(run_dir / 'params' / 'controller.yaml'), '-p',
@@ -122,7 +122,7 @@ def collect_while(process, context, topics, max_wall_s=60.0, stop_after=None):
 
 
 def replay_process(domain_id, *args):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     return subprocess.Popen([REPLAY, *args], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
 

@@ -29,7 +29,7 @@ FIGURES = ('attitude.png', 'body_rates.png', 'torque.png', 'tracking_error.png',
 
 
 def run_script(script, *args, timeout=240, cwd=None):
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ)
     return subprocess.run([script, *args], capture_output=True, text=True, timeout=timeout,
                           env=env, cwd=cwd, stdin=subprocess.DEVNULL)
 

@@ -13,7 +13,7 @@ SIL = os.path.join(REPO_ROOT, 'scripts', 'sil.sh')
 
 
 def run_sil(*args, timeout=240, cwd=None):
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ)
     return subprocess.run([SIL, *args], capture_output=True, text=True, timeout=timeout,
                           env=env, cwd=cwd, stdin=subprocess.DEVNULL)
 

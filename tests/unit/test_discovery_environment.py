@@ -1,4 +1,6 @@
-"""Every entry point keeps DDS discovery on this host (scripts/env.sh, .ci/run)."""
+"""Every entry point keeps DDS on loopback (scripts/env.sh: the bench's profile from
+rlv_common.ros_environment, or rmw's localhost range before the workspace is built;
+.ci/run)."""
 
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ def test_every_entry_point_sources_the_local_discovery_environment(script):
         assert 'scripts/env.sh' in open(os.path.join(REPO_ROOT, 'scripts', sourcing)).read() \
             or '/env.sh"' in open(os.path.join(REPO_ROOT, 'scripts', sourcing)).read()
     env_text = open(os.path.join(REPO_ROOT, 'scripts', 'env.sh')).read()
+    assert 'python3 -m rlv_common.ros_environment' in env_text
     assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in env_text
     assert 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in open(
         os.path.join(REPO_ROOT, '.ci', 'run')).read()

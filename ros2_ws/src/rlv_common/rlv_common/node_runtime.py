@@ -24,7 +24,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from rlv_common import status_file
+from rlv_common import ros_environment, status_file
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from rlv_common.linux_workarounds import TeardownWatch, hard_exit, thread_cpu_seconds
 from rlv_common.params import EXECUTOR, ConfigurationError
@@ -95,6 +95,7 @@ def run_composed(nodes_to_run, args=None) -> int:
     # Own signal handling: SIGINT / SIGTERM end the spin loop while the context is
     # still valid, so close() can publish a last status and finalise files.
     faulthandler.register(getattr(signal, STACK_DUMP_SIGNAL), all_threads=True)
+    ros_environment.apply()     # loopback only, before rclpy reads it
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = {'signal': None}
 

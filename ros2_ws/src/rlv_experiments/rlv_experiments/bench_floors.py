@@ -20,7 +20,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rlv_recording.bag_writer import BagWriter
 
-from rlv_common import contract
+from rlv_common import contract, ros_environment
 from rlv_common.messages import vector3_stamped
 from rlv_common.node_runtime import make_executor
 from rlv_common.ros_qos import profile
@@ -36,6 +36,7 @@ PONG_TOPIC = '/rlv_bench/pong'
 # ------------------------------------------------------------------ (a) floor
 def echo_main() -> int:
     """Child process: answer every ping with a pong (same message)."""
+    ros_environment.apply()
     rclpy.init()
     node = rclpy.create_node('bench_echo')
     publisher = node.create_publisher(contract.ATTITUDE.msg_type, PONG_TOPIC,
@@ -56,8 +57,9 @@ def echo_main() -> int:
 
 
 def measure_floor(round_trips: int, domain_id: int) -> dict:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = ros_environment.apply(dict(os.environ, ROS_DOMAIN_ID=str(domain_id)))
     echo = subprocess.Popen([sys.executable, '-m', 'rlv_experiments.bench', '--echo'], env=env)
+    ros_environment.apply()
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
     node = rclpy.create_node('bench_ping', context=context)

@@ -32,7 +32,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from rlv_common import contract
+from rlv_common import contract, ros_environment
 from rlv_common.controller_seat import SEAT_SETTLE_S, seat_problems
 from rlv_common.exit_codes import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from rlv_common.messages import message_class, torque_array
@@ -278,6 +278,7 @@ def main(argv=None) -> int:
         return serve_live(recording, args.live_port, args.rate, args.loop)
     mode = 'drive_controller' if args.drive_controller else (
         'follow_clock' if args.follow_clock else 'original')
+    ros_environment.apply()
     rclpy.init()
     node = None
     exit_code = EXIT_OK

@@ -20,7 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from rlv_common import contract
+from rlv_common import contract, ros_environment
 from rlv_common.messages import torque_array, vector3_array
 from rlv_common.ros_qos import profile
 
@@ -112,6 +112,7 @@ def run_graph(domain_id: int, plant: dict | None = None, guidance: dict | None =
     from rlv_plant.plant_node import PlantNode
 
     roles = ['plant', 'guidance', 'controller'] + (['recorder'] if recorder is not None else [])
+    ros_environment.apply()
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
     nodes = []

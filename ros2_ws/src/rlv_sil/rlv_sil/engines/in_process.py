@@ -12,7 +12,7 @@ import time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-from rlv_common import status_file
+from rlv_common import ros_environment, status_file
 from rlv_common.domain import acquire_domain_id
 from rlv_common.params import ConfigurationError
 from rlv_common.run_settings import RunSettings
@@ -22,7 +22,8 @@ from rlv_sil.engines.recorded import summarise_recording
 from rlv_sil.outcome import FAILURE_INFRASTRUCTURE, FAILURE_RUN, RunOutcome, conclude
 from rlv_sil.scenario import write_parameter_files
 
-ENVIRONMENT_SET = (status_file.STATUS_DIR_ENV, 'ROS_AUTOMATIC_DISCOVERY_RANGE')
+ENVIRONMENT_SET = (status_file.STATUS_DIR_ENV, ros_environment.RANGE_VARIABLE,
+                   *ros_environment.PROFILE_VARIABLES)
 
 
 def refusal(settings: RunSettings, options: RunOptions) -> str | None:
@@ -47,7 +48,7 @@ def run(settings: RunSettings, run_dir: str, options: RunOptions) -> RunOutcome:
     domain, lock = acquire_domain_id(options.domain_id)
     saved = {name: os.environ.get(name) for name in ENVIRONMENT_SET}
     os.environ[status_file.STATUS_DIR_ENV] = os.path.abspath(status_dir)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    ros_environment.apply()
     if options.on_start is not None:
         options.on_start(domain)
     started = time.monotonic()

@@ -18,7 +18,7 @@ import signal
 import subprocess
 import time
 
-from rlv_common import status_file
+from rlv_common import ros_environment, status_file
 from rlv_common.domain import DomainUnavailable, acquire_domain_id
 from rlv_common.linux_workarounds import die_with_parent
 from rlv_common.params import ConfigurationError
@@ -343,8 +343,9 @@ def run(settings: RunSettings, run_dir: str, options: RunOptions) -> RunOutcome:
         domain, domain_lock = acquire_domain_id(options.domain_id)
     except DomainUnavailable as error:
         raise ConfigurationError(str(error)) from None
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1', **{status_file.STATUS_DIR_ENV: os.path.abspath(status_dir)})
+    env = ros_environment.apply(dict(
+        os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1',
+        **{status_file.STATUS_DIR_ENV: os.path.abspath(status_dir)}))
     if options.on_start is not None:
         options.on_start(domain)
     started_wall = time.monotonic()
