@@ -18,6 +18,7 @@ from rlv_analysis import run_summary
 from rlv_analysis.metrics import RunSeries
 from rlv_analysis.run_data import SERIES_TOPICS, read_stamped, series_from
 from rlv_common import contract, run_settings
+from rlv_common.owned_paths import PathRefused, check_owned_directory
 from rlv_common.run_settings import RunSettings
 
 # Signals the figures show besides the ones load_series aligns for the metrics.
@@ -44,15 +45,19 @@ class RunRecord:
 
 
 def run_directory(path: str) -> str:
-    """A run directory given itself, its bag directory or its .mcap file."""
+    """A run directory given itself, its bag directory or its .mcap file; RunDataError if it
+    holds a link out of itself (docs/reliability.md "Path safety")."""
     path = os.path.abspath(path)
     if os.path.isfile(path) and path.endswith('.mcap'):
         path = os.path.dirname(path)
     if not os.path.isdir(path):
         raise RunDataError(f'{path}: no such run directory')
     if os.path.basename(path) == BAG_DIR_NAME and not os.path.isdir(bag_directory(path)):
-        return os.path.dirname(path)        # RUN_DIR/bag given: the run is its parent
-    return path
+        path = os.path.dirname(path)        # RUN_DIR/bag given: the run is its parent
+    try:
+        return check_owned_directory(path)
+    except PathRefused as error:
+        raise RunDataError(str(error)) from None
 
 
 def _aligned(by_stamp: dict, stamps_ns: np.ndarray) -> np.ndarray | None:

@@ -27,6 +27,7 @@ from rlv_analysis.campaign_results import (
 )
 from rlv_common.exit_codes import EXIT_OK, EXIT_USAGE, EXIT_WORSE
 from rlv_common.files import replaced_atomically, write_atomic
+from rlv_common.owned_paths import PathRefused, check_owned_directory
 from rlv_common.params import ConfigurationError
 from rlv_experiments.campaign_spec import CampaignSpec
 
@@ -40,7 +41,12 @@ def _identity(spec: CampaignSpec) -> dict:
 
 
 def prepare(spec: CampaignSpec, out_dir: str, resume: bool) -> dict[int, dict]:
-    """Create or check the campaign directory; return the rows already there."""
+    """Create or check the campaign directory; return the rows already there. A directory
+    holding a link out of itself is refused (its runs and rows would be written there)."""
+    try:
+        check_owned_directory(out_dir, 'campaign directory')
+    except PathRefused as error:
+        raise ConfigurationError(str(error)) from None
     identity_path = os.path.join(out_dir, 'campaign.yaml')
     rows_dir = os.path.join(out_dir, 'rows')
     identity = _identity(spec)

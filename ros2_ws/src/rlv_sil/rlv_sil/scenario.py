@@ -27,7 +27,7 @@ from ament_index_python.packages import (
 )
 from rlv_recording.run_layout import bag_directory
 
-from rlv_common import protocol, torque_limit
+from rlv_common import owned_paths, protocol, torque_limit
 from rlv_common.params import (
     DOUBLE,
     EXECUTOR,
@@ -146,6 +146,11 @@ def validate(values: dict, where: str) -> Scenario:
     if checked['controller_command'] and checked['preset'] != rows['preset'].default:
         raise ConfigurationError(f"{where}: preset {checked['preset']!r}: an external "
                                  f'controller (controller_command) takes no preset of ours')
+    try:
+        if checked['name']:
+            owned_paths.component(checked['name'], 'name')     # runs/<name>-<timestamp>
+    except owned_paths.PathRefused as error:
+        raise ConfigurationError(f'{where}: {error}') from None
     for section, owned in RUNNER_OWNED.items():
         for key in owned:
             if key in checked[section]:

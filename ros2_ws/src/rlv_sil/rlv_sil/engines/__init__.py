@@ -20,6 +20,7 @@ import yaml
 from rlv_recording.run_layout import bag_directory
 
 from rlv_common.exit_codes import EXIT_USAGE
+from rlv_common.owned_paths import PathRefused, check_owned_directory
 from rlv_common.params import ConfigurationError
 from rlv_common.run_settings import RunSettings
 from rlv_sil import scenario as scenarios
@@ -64,6 +65,10 @@ def settings_for(scenario: scenarios.Scenario, run_dir: str, recorder_params=()
     if os.path.exists(bag_directory(run_dir)) or os.path.exists(
             os.path.join(run_dir, 'summary.json')):
         raise ConfigurationError(f'{run_dir} already holds a run; choose another output')
+    try:
+        check_owned_directory(run_dir)
+    except PathRefused as error:
+        raise ConfigurationError(str(error)) from None
     return scenarios.resolve_run(scenario, run_dir, scenarios.GRAPH_ROLES,
                                  recorder_overrides(recorder_params))
 
