@@ -355,7 +355,8 @@ def test_the_final_step_finishes_the_run():
                                    'future_stamp=0 torque_commands_received=3 '
                                    'guidance_commands_received=3 peers_lost=0 '
                                    'steps_without_controller=0 steps_before_loss_acted=0 '
-                                   'final_step=2 recorder_in_window=0 period_ns=10000000 '
+                                   'rejected_malformed=0 final_step=2 recorder_in_window=0 '
+                                   'period_ns=10000000 '
                                    'sim_time_s=0.020000 stepping_wall_s=2.000000 '
                                    'startup_wall_s=0.500000 published:/clock=3')
     answer(stepper)

@@ -99,6 +99,9 @@ def load_tolerances(path: str | None) -> dict:
     except yaml.YAMLError as error:
         raise ConfigurationError(f'--tolerances: {path} is not valid YAML '
                                  f'({error})'.replace('\n', ' ')) from None
+    except UnicodeDecodeError as error:
+        raise ConfigurationError(f'--tolerances: {path} is not UTF-8 text (byte '
+                                 f'{error.start})') from None
     return parse_tolerances(document)
 
 

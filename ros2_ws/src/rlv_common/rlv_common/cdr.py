@@ -21,6 +21,7 @@ import struct
 _ENCAPSULATION = b'\x00\x01\x00\x00'
 _TIME = struct.Struct('<iI')
 _HEADER_START = struct.Struct('<iII')        # sec, nanosec, frame_id length
+_VECTOR3 = struct.Struct('<3d')
 NS_PER_S = 1_000_000_000
 
 
@@ -54,9 +55,16 @@ def clock(stamp_ns: int) -> bytes:
     return _ENCAPSULATION + _TIME.pack(stamp_ns // NS_PER_S, stamp_ns % NS_PER_S)
 
 
+class CdrError(ValueError):
+    """Bytes that are not the CDR of the expected type (truncated, foreign layout)."""
+
+
 def unpack_stamp_ns(data: bytes) -> int:
     """The leading builtin_interfaces/Time of a Header-first message or a Clock."""
-    sec, nanosec = _TIME.unpack_from(data, 4)
+    try:
+        sec, nanosec = _TIME.unpack_from(data, 4)
+    except struct.error:
+        raise CdrError(f'{len(data)} bytes hold no stamp') from None
     return sec * NS_PER_S + nanosec
 
 
@@ -75,14 +83,20 @@ def _payload_offset(data: bytes) -> int:
 
 
 def unpack_vector3_stamped(data: bytes) -> tuple[int, float, float, float]:
-    """(stamp_ns, x, y, z) of a Vector3Stamped."""
-    x, y, z = struct.unpack_from('<3d', data, _payload_offset(data))
+    """(stamp_ns, x, y, z) of a Vector3Stamped; CdrError for bytes too short for one."""
+    try:
+        x, y, z = _VECTOR3.unpack_from(data, _payload_offset(data))
+    except struct.error:
+        raise CdrError(f'{len(data)} bytes are no Vector3Stamped') from None
     return unpack_stamp_ns(data), x, y, z
 
 
 def unpack_wrench_torque(data: bytes) -> tuple[int, float, float, float]:
-    """(stamp_ns, torque x, y, z) of a WrenchStamped."""
-    x, y, z = struct.unpack_from('<3d', data, _payload_offset(data) + 24)
+    """(stamp_ns, torque x, y, z) of a WrenchStamped; CdrError for bytes too short."""
+    try:
+        x, y, z = _VECTOR3.unpack_from(data, _payload_offset(data) + 24)
+    except struct.error:
+        raise CdrError(f'{len(data)} bytes are no WrenchStamped') from None
     return unpack_stamp_ns(data), x, y, z
 
 
@@ -111,10 +125,6 @@ class ClockCodec:
 # direct engine need no ROS runtime. Alignment counts from the byte after the
 # encapsulation header; a big-endian stream (encapsulation 00 00) is read too.
 _CDR_BIG_ENDIAN, _CDR_LITTLE_ENDIAN = b'\x00\x00', b'\x00\x01'
-
-
-class CdrError(ValueError):
-    """Bytes that are not the CDR of the expected type (truncated, foreign layout)."""
 
 
 def _alignment(fmt: str) -> int:

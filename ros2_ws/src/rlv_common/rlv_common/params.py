@@ -22,8 +22,17 @@ from typing import Any, Sequence
 # validation are importable by pure modules (the plant's parameter table, the laws).
 
 
+def one_line(text: str) -> str:
+    """``text`` as one printable line: a line break or control character a file put in a
+    key or value it echoes is shown escaped (``\\r``), never breaking the one-line error."""
+    return ''.join(char if char.isprintable() else repr(char)[1:-1] for char in text)
+
+
 class ConfigurationError(ValueError):
-    """A parameter, scenario or input file the node cannot run with."""
+    """A parameter, scenario or input file the node cannot run with; one line."""
+
+    def __init__(self, message: object = ''):
+        super().__init__(one_line(str(message)))
 
 
 BOOL, INTEGER, DOUBLE, STRING, STRING_ARRAY, DOUBLE_ARRAY, MAPPING = (

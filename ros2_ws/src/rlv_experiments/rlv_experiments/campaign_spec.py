@@ -345,6 +345,8 @@ def load_spec(path: str, runs: int | None = None) -> CampaignSpec:
         raise ConfigurationError(f'{path}: campaign spec not found') from None
     except yaml.YAMLError as error:
         raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
+    except UnicodeDecodeError as error:
+        raise ConfigurationError(f'{path}: not UTF-8 text (byte {error.start})') from None
     scenario_keys = set(scenarios.scenario_parameters())
     unknown = sorted(set(data or {}) - set(SPEC_KEYS) - scenario_keys) if isinstance(
         data, dict) else []

@@ -47,7 +47,8 @@ error messages count every physical line from 1. 2-D tables (CL, CD)::
     -10,<CY at beta=-10 deg>
 
 Breakpoints must be finite and strictly increasing, with at least two per
-axis; every cell numeric and finite; every row as long as the header. A
+axis (angles within +-180 deg, Mach within +-100); every cell numeric, finite and
+within +-1e3; every row as long as the header. A
 violation raises ``AerodynamicTableError`` (a ValueError) naming the file
 and line. Interpolation is bilinear in (alpha_deg, Mach) and linear in
 beta_deg, i.e. exact for functions bilinear in the breakpoints.
@@ -102,6 +103,13 @@ DEFAULT_BETA_DEG = tuple(float(b) for b in range(-10, 11))
 
 _TWO_D_HEADER = 'alpha_deg\\mach'
 _ONE_D_HEADER = ('beta_deg', 'CY')
+
+
+# What a table may hold: angles of a half turn, Mach of any reentry, coefficients far above
+# any vehicle's (the winged cone's stay below 2).
+MAX_ANGLE_DEG = 180.0
+MAX_MACH = 100.0
+MAX_ABS_COEFFICIENT = 1.0e3
 
 
 class AerodynamicTableError(ValueError):
@@ -187,6 +195,8 @@ def _content_lines(path: Path) -> list[tuple[int, str]]:
         raise AerodynamicTableError(f'{path}: aerodynamic table file not found') from None
     except OSError as error:
         raise AerodynamicTableError(f'{path}: cannot read aerodynamic table: {error}') from None
+    except UnicodeDecodeError as error:
+        raise AerodynamicTableError(f'{path}: not UTF-8 text (byte {error.start})') from None
     lines = []
     for number, raw in enumerate(text.splitlines(), start=1):
         stripped = raw.strip()
@@ -197,7 +207,9 @@ def _content_lines(path: Path) -> list[tuple[int, str]]:
     return lines
 
 
-def _parse_number(path: Path, line: int, cell: str, what: str) -> float:
+def _parse_number(path: Path, line: int, cell: str, what: str, limit: float) -> float:
+    """A finite number within +-``limit``: a larger one is no coefficient (or breakpoint) of
+    a table, and the differences interpolation takes of such numbers overflow to inf."""
     try:
         value = float(cell)
     except ValueError:
@@ -205,6 +217,8 @@ def _parse_number(path: Path, line: int, cell: str, what: str) -> float:
             from None
     if not math.isfinite(value):
         raise AerodynamicTableError(f'{path}:{line}: {what} is {cell.strip()}, must be finite')
+    if abs(value) > limit:
+        raise AerodynamicTableError(f'{path}:{line}: {what} {value:g} is beyond +-{limit:g}')
     return value
 
 
@@ -223,7 +237,8 @@ def _read_table_2d(path: Path, name: str) -> _Table2D:
     if cells[0] != _TWO_D_HEADER:
         raise AerodynamicTableError(
             f'{path}:{header_line}: header must start with {_TWO_D_HEADER!r}, got {cells[0]!r}')
-    machs = [_parse_number(path, header_line, cell, 'Mach breakpoint') for cell in cells[1:]]
+    machs = [_parse_number(path, header_line, cell, 'Mach breakpoint', MAX_MACH)
+             for cell in cells[1:]]
     if len(machs) < 2:
         raise AerodynamicTableError(f'{path}:{header_line}: need at least two Mach breakpoints')
     _check_increasing(path, header_line, machs, 'Mach')
@@ -233,13 +248,14 @@ def _read_table_2d(path: Path, name: str) -> _Table2D:
         if len(row) != len(cells):
             raise AerodynamicTableError(
                 f'{path}:{line}: ragged row: {len(row)} cells, header has {len(cells)}')
-        alpha = _parse_number(path, line, row[0], 'alpha_deg breakpoint')
+        alpha = _parse_number(path, line, row[0], 'alpha_deg breakpoint', MAX_ANGLE_DEG)
         if alphas and alpha <= alphas[-1]:
             raise AerodynamicTableError(
                 f'{path}:{line}: alpha_deg breakpoints must be strictly increasing '
                 f'({alphas[-1]:g} then {alpha:g})')
         alphas.append(alpha)
-        rows.append([_parse_number(path, line, cell, f'{name} value') for cell in row[1:]])
+        rows.append([_parse_number(path, line, cell, f'{name} value', MAX_ABS_COEFFICIENT)
+                     for cell in row[1:]])
     if len(alphas) < 2:
         raise AerodynamicTableError(f'{path}: need at least two alpha_deg rows, '
                                     f'found {len(alphas)}')
@@ -259,13 +275,13 @@ def _read_table_1d(path: Path, name: str) -> _Table1D:
         if len(row) != 2:
             raise AerodynamicTableError(f'{path}:{line}: ragged row: {len(row)} cells, '
                                         f'header has 2')
-        beta = _parse_number(path, line, row[0], 'beta_deg breakpoint')
+        beta = _parse_number(path, line, row[0], 'beta_deg breakpoint', MAX_ANGLE_DEG)
         if betas and beta <= betas[-1]:
             raise AerodynamicTableError(
                 f'{path}:{line}: beta_deg breakpoints must be strictly increasing '
                 f'({betas[-1]:g} then {beta:g})')
         betas.append(beta)
-        values.append(_parse_number(path, line, row[1], f'{name} value'))
+        values.append(_parse_number(path, line, row[1], f'{name} value', MAX_ABS_COEFFICIENT))
     if len(betas) < 2:
         raise AerodynamicTableError(f'{path}: need at least two beta_deg rows, found {len(betas)}')
     return _Table1D(name, betas, values)

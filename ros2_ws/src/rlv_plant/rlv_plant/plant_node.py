@@ -93,9 +93,14 @@ class PlantNode(Node):
             self.stepper.on_recorder_ready()
 
     def subscribe_raw(self, topic, callback):
-        """Subscribe to the CDR bytes of ``topic``; ``callback(data, wall_now_s)``."""
-        return self.create_subscription(topic.msg_type, topic.name,
-                                        lambda data: callback(data, time.monotonic()),
+        """Subscribe to the CDR bytes of ``topic``; ``callback(data, wall_now_s)``. Bytes
+        that are not the topic's CDR (a raw publisher outside the bench) are counted."""
+        def on_bytes(data):
+            try:
+                callback(data, time.monotonic())
+            except cdr.CdrError:
+                self.stepper.on_malformed_message()
+        return self.create_subscription(topic.msg_type, topic.name, on_bytes,
                                         profile(topic.subscription_qos), raw=True)
 
     def recorder_connected(self) -> bool:

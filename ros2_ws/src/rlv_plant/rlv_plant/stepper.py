@@ -42,7 +42,7 @@ COUNTERS = ('steps', 'deadline_misses', 'rejected_nonfinite', 'rejected_absurd',
             'rejected_wrong_frame', 'torque_drops',
             'stale_or_duplicate', 'future_stamp', 'torque_commands_received',
             'guidance_commands_received', 'peers_lost', 'steps_without_controller',
-            'steps_before_loss_acted')
+            'steps_before_loss_acted', 'rejected_malformed')
 CONTROL_ROLES = (GUIDANCE, CONTROLLER)     # without either, no torque answers a step
 
 
@@ -207,6 +207,11 @@ class LockstepStepper:
             self.output.start_timer(self.period_s / self.config.realtime_factor)
 
     # ----------------------------------------------------------------- peers
+    def on_malformed_message(self) -> None:
+        """Bytes on a topic the plant reads that are not its CDR: no stamp to answer a step
+        with, nothing to integrate; counted (the step still waits for its own torque)."""
+        self.counters['rejected_malformed'] += 1
+
     def on_guidance_command(self, stamp_ns: int) -> None:
         """Only to tell a silent guidance from a silent controller when the torque is late."""
         self.counters['guidance_commands_received'] += 1

@@ -193,6 +193,8 @@ def load_scenario(name_or_file: str) -> Scenario:
             data = yaml.load(handle, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))
     except yaml.YAMLError as error:
         raise ConfigurationError(f'{path}: not valid YAML ({error})'.replace('\n', ' ')) from None
+    except UnicodeDecodeError as error:
+        raise ConfigurationError(f'{path}: not UTF-8 text (byte {error.start})') from None
     if not isinstance(data, dict):
         raise ConfigurationError(f'{path}: a scenario must be a YAML mapping')
     data = {key: ({} if key in ('plant', 'controller_gains') and value is None else value)
