@@ -22,6 +22,8 @@ from test_plant_stepper import PERIOD_NS, START_S, started
 
 from rlv_analysis.run_data import decode_message
 from rlv_common import cdr, contract
+from rlv_common.reference_vehicle import NOMINAL_INERTIA_KGM2
+from rlv_controller.laws import LAWS, make_law
 
 STAMPED = [topic for topic in vars(contract).values()
            if isinstance(topic, contract.Topic) and topic.codec is not None]
@@ -138,3 +140,29 @@ def test_a_torque_too_short_for_its_type_is_counted_not_a_crash():
         with only_refused_with_one_line(cdr.CdrError):
             contract.TORQUE_COMMAND.codec.decode(encoded[:cut])
             raise AssertionError(f'{cut} bytes decoded')
+
+
+# ------------------------------------------------------------------ the controller's side
+PLAUSIBLE = 1e3     # rad, rad/s: far beyond any state the plant publishes (it ends the run)
+
+
+@fuzz_settings('messages')
+@given(name=st.sampled_from(sorted(LAWS)), steps=st.lists(
+    st.tuples(*(st.tuples(floats, floats, floats) for _ in range(3))), min_size=1, max_size=5))
+def test_a_law_given_any_state_or_command_answers_or_is_a_lost_controller(name, steps):
+    """What the controller node does with the fields of its three inputs: the law's step.
+    It answers with three numbers (NaN at worst: the plant rejects and counts it), or, for
+    a state no plant publishes (non-finite, beyond 1e3), may raise ValueError /
+    ArithmeticError: the node ends and the plant acts on a lost controller (docs/design.md
+    section 11, "a law that raises is a lost controller"). Any other exception is a bug."""
+    law = make_law(name, None, np.reshape(NOMINAL_INERTIA_KGM2, (3, 3)), 0.01)
+    for attitude, rate, command in steps:
+        values = np.array(attitude + rate + command)
+        plausible = bool(np.all(np.isfinite(values)) and np.all(np.abs(values) <= PLAUSIBLE))
+        try:
+            output = law.step(np.array(attitude), np.array(rate), np.array(command))
+        except (ValueError, ArithmeticError):
+            assert not plausible, (attitude, rate, command)
+            law.reset()
+            continue
+        assert np.asarray(output.torque_Nm, dtype=float).shape == (3,)
