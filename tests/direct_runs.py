@@ -30,6 +30,9 @@ DISPERSED_PLANT = {
     'actuator_effectiveness': [1.0, 0.7, 1.0], 'actuator_effectiveness_time_s': 1.0,
     'torque_drop_probability': 0.05, 'torque_drop_seed': 3,
     'actuator_stuck_time_s': [100.0, 100.0, 1.2],
+    'excitation_signal': 'multisine', 'excitation_amplitude_Nm': [5.0e3, 3.0e3, 4.0e3],
+    'excitation_start_s': 0.0, 'excitation_duration_s': 1.5, 'excitation_period_s': 0.5,
+    'excitation_min_hz': 2.0, 'excitation_max_hz': 40.0,
     'aero_lift_scale': 1.08, 'aero_drag_scale': 0.93, 'aero_side_force_scale': 1.05,
 }
 

@@ -126,6 +126,12 @@ APPLIED_TORQUE = Topic('/rlv/applied_torque', WrenchStamped, CONTROL_LOOP_QOS,
                        'torque after saturation (N m)', codec=_BODY_TORQUE)
 DISTURBANCE_TORQUE = Topic('/rlv/disturbance_torque', WrenchStamped, CONTROL_LOOP_QOS,
                            'injected external disturbance torque (N m)', codec=_BODY_TORQUE)
+# The loop-break excitation d_k added to the commanded torque at the plant input (u = c + d,
+# before the actuator chain), in its window only; nothing without an excitation (the
+# plant's excitation_* rows). For the recording and the analysis (rlv_analysis.margins).
+EXCITATION_TORQUE = Topic('/rlv/excitation_torque', WrenchStamped, CONTROL_LOOP_QOS,
+                          'loop-break excitation added at the plant input (N m)',
+                          codec=_BODY_TORQUE)
 GEODETIC = Topic('/rlv/geodetic', NavSatFix, CONTROL_LOOP_QOS,
                  'latitude, longitude (deg), altitude (m)',
                  message_codec=cdr.NavSatFixCodec(NavSatFix))
@@ -163,7 +169,8 @@ CONTROLLER_DIAGNOSTICS = {
 }
 
 PLANT_OUTPUTS = (CLOCK, ATTITUDE, BODY_RATE, APPLIED_TORQUE, DISTURBANCE_TORQUE,
-                 GEODETIC, FLIGHT_PATH, AIR_DATA, TRUTH_ATTITUDE, TRUTH_BODY_RATE)
+                 GEODETIC, FLIGHT_PATH, AIR_DATA, TRUTH_ATTITUDE, TRUTH_BODY_RATE,
+                 EXCITATION_TORQUE)
 
 # Everything the recorder writes by default.
 RECORDED_TOPICS = (PLANT_OUTPUTS + (GUIDANCE_COMMAND, TORQUE_COMMAND)
@@ -202,6 +209,7 @@ TOPOLOGY: dict[Topic, tuple[str, tuple[str, ...]]] = {
     AIR_DATA: (PLANT, (RECORDER,)),
     TRUTH_ATTITUDE: (PLANT, (RECORDER,)),
     TRUTH_BODY_RATE: (PLANT, (RECORDER,)),
+    EXCITATION_TORQUE: (PLANT, (RECORDER,)),
     GUIDANCE_COMMAND: (GUIDANCE, (CONTROLLER, RECORDER, PLANT)),
     TORQUE_COMMAND: (CONTROLLER, (PLANT, RECORDER)),
     RECORDER_ACK: (RECORDER, (PLANT, GUIDANCE, CONTROLLER)),   # peers: to end after it

@@ -4,7 +4,8 @@ One encoding for the plant node (which publishes them) and the direct engine (wh
 records them, ``rlv_sil.direct_engine``): docs/design.md §3 "Topic contract" and §4. The
 state stamped t_k is /clock, the measured attitude and body rate, the truth beside them
 when a sensor model is on and, every ``auxiliary_every_steps``, the trajectory (geodetic
-fix, flight path, air data); the torques of step k (applied, disturbance) follow it; the
+fix, flight path, air data); the torques of step k (applied, disturbance, the loop-break
+excitation in its window) follow it; the
 run's status carries the stepper's values. A vector goes out as three Python floats, the
 values a CDR message carries (``contract`` codecs).
 """
@@ -55,9 +56,16 @@ def geodetic_fix(model: PlantModel, time_ns: int) -> NavSatFix:
     return fix
 
 
-def step_torque_vectors(applied_Nm: np.ndarray, disturbance_Nm: np.ndarray) -> tuple:
-    return ((contract.APPLIED_TORQUE, floats(applied_Nm)),
-            (contract.DISTURBANCE_TORQUE, floats(disturbance_Nm)))
+def step_torque_vectors(model: PlantModel, applied_Nm: np.ndarray,
+                        disturbance_Nm: np.ndarray) -> tuple:
+    """((topic, values), ...) of the torques of the step just applied: the applied and the
+    disturbance torque, and the loop-break excitation in its window."""
+    vectors = ((contract.APPLIED_TORQUE, floats(applied_Nm)),
+               (contract.DISTURBANCE_TORQUE, floats(disturbance_Nm)))
+    excitation = model.non_ideal.excitation_Nm
+    if excitation is not None:
+        vectors += ((contract.EXCITATION_TORQUE, floats(excitation)),)
+    return vectors
 
 
 def encoded(vectors, time_ns: int) -> list[tuple[contract.Topic, bytes]]:
@@ -76,10 +84,10 @@ def state_messages(model: PlantModel, time_ns: int, measured, trajectory: bool) 
     return messages
 
 
-def step_torque_messages(time_ns: int, applied_Nm: np.ndarray,
+def step_torque_messages(model: PlantModel, time_ns: int, applied_Nm: np.ndarray,
                          disturbance_Nm: np.ndarray) -> list[tuple[contract.Topic, bytes]]:
     """(topic, CDR bytes) of the torques of the step stamped ``time_ns``."""
-    return encoded(step_torque_vectors(applied_Nm, disturbance_Nm), time_ns)
+    return encoded(step_torque_vectors(model, applied_Nm, disturbance_Nm), time_ns)
 
 
 def status_message(level: int, message: str, values: dict,

@@ -144,7 +144,8 @@ class PlantNode(Node):
         self.publish(plant_messages.state_messages(self.model, time_ns, measured, trajectory))
 
     def publish_step_torques(self, time_ns: int, applied, disturbance) -> None:
-        self.publish(plant_messages.step_torque_messages(time_ns, applied, disturbance))
+        self.publish(plant_messages.step_torque_messages(self.model, time_ns, applied,
+                                                         disturbance))
 
     def publish(self, messages) -> None:
         for topic, message in messages:

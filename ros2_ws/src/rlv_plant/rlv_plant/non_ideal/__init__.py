@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rlv_plant.non_ideal import actuator, messages, sensors
+from rlv_plant.non_ideal import actuator, excitation, messages, sensors
 from rlv_plant.non_ideal.stage import (
     APPLIED_TORQUE,
     COMMANDED_TORQUE,
@@ -30,7 +30,7 @@ from rlv_plant.non_ideal.stage import (
 STAGES: tuple[Stage, ...] = (
     sensors.SENSOR_ERRORS, sensors.MEASUREMENT_DELAY,
     messages.TORQUE_DROP,
-    actuator.DELAY, actuator.LAG,
+    excitation.EXCITATION, actuator.DELAY, actuator.LAG,
     actuator.SATURATION, actuator.SLEW_LIMIT, actuator.QUANTIZATION,
     actuator.EFFECTIVENESS_LOSS, actuator.STUCK_AXIS,
 )
@@ -48,6 +48,8 @@ class NonIdealities:
         self._measured_state = models[MEASURED_STATE]
         self._messages = models[MESSAGES]
         self._torque = models[COMMANDED_TORQUE] + models[APPLIED_TORQUE]
+        self._excitation = next((model for stage, model in active
+                                 if stage is excitation.EXCITATION), None)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -58,6 +60,18 @@ class NonIdealities:
         """Whether the controller is sent a measurement rather than the truth (the truth then
         goes out beside it, on /rlv/truth/*)."""
         return bool(self._measured_state)
+
+    @property
+    def excites(self) -> bool:
+        """Whether a loop-break excitation is added at the plant input (it then goes out on
+        /rlv/excitation_torque, in its window)."""
+        return self._excitation is not None
+
+    @property
+    def excitation_Nm(self) -> np.ndarray | None:
+        """The excitation added in the step just applied (None: none, or outside the
+        window)."""
+        return None if self._excitation is None else self._excitation.last_Nm
 
     def measurement(self, attitude_rad: np.ndarray, body_rate_radps: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:

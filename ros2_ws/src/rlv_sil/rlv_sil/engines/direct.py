@@ -122,7 +122,7 @@ class DirectRecording:
     SERIES = {topic.name for topic in (contract.ATTITUDE, contract.BODY_RATE,
                                        contract.GUIDANCE_COMMAND, contract.TORQUE_COMMAND,
                                        contract.APPLIED_TORQUE, contract.TRUTH_ATTITUDE,
-                                       contract.TRUTH_BODY_RATE,
+                                       contract.TRUTH_BODY_RATE, contract.EXCITATION_TORQUE,
                                        *contract.CONTROLLER_DIAGNOSTICS.values())}
 
     def __init__(self, bag=None):
@@ -315,7 +315,8 @@ class DirectLoop:
 
     def publish_step_torques(self, time_ns: int, applied: np.ndarray,
                              disturbance: np.ndarray) -> None:
-        for topic, values in plant_messages.step_torque_vectors(applied, disturbance):
+        for topic, values in plant_messages.step_torque_vectors(self.model, applied,
+                                                                     disturbance):
             self.vector(topic, time_ns, values)
 
     def vector(self, topic: contract.Topic, time_ns: int, values: tuple) -> None:
