@@ -1,5 +1,6 @@
 """A law written outside the workspace and registered by its import path (the ``pd_law``
-fixture of both tiers' law-registry tests, loaded by tests/conftest.py)."""
+fixture of both tiers' law-registry tests, and ``module_pd_law`` for a module's runs,
+loaded by tests/conftest.py)."""
 
 from __future__ import annotations
 
@@ -39,13 +40,27 @@ class PDLaw(ControlLaw):
 '''
 
 
-@pytest.fixture
-def pd_law(tmp_path, monkeypatch):
-    """tmp_pd_law.PDLaw on sys.path and registered as 'pd_test'; all undone afterwards."""
-    (tmp_path / 'tmp_pd_law.py').write_text(textwrap.dedent(PD_LAW))
-    monkeypatch.syspath_prepend(str(tmp_path))
+def registered_pd_law(directory, monkeypatch):
+    """tmp_pd_law.PDLaw written to ``directory``, on sys.path and registered as 'pd_test'
+    (``monkeypatch`` undoes it)."""
+    (directory / 'tmp_pd_law.py').write_text(textwrap.dedent(PD_LAW))
+    monkeypatch.syspath_prepend(str(directory))
     monkeypatch.setattr(laws, 'REGISTRY', dict(laws.REGISTRY))     # restored after the test
     monkeypatch.delitem(sys.modules, 'tmp_pd_law', raising=False)
     laws.register_law('pd_test', 'tmp_pd_law:PDLaw')                # the one registry line
-    yield 'pd_test'
+    return 'pd_test'
+
+
+@pytest.fixture
+def pd_law(tmp_path, monkeypatch):
+    """tmp_pd_law.PDLaw on sys.path and registered as 'pd_test'; all undone afterwards."""
+    yield registered_pd_law(tmp_path, monkeypatch)
+    sys.modules.pop('tmp_pd_law', None)
+
+
+@pytest.fixture(scope='module')
+def module_pd_law(tmp_path_factory):
+    """``pd_law`` for the runs of a whole module."""
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        yield registered_pd_law(tmp_path_factory.mktemp('pd_law'), monkeypatch)
     sys.modules.pop('tmp_pd_law', None)

@@ -18,6 +18,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- python-control (PyPI "control", pinned in requirements.txt): the margins -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>
