@@ -20,6 +20,7 @@ import math
 
 import control
 import numpy as np
+from direct_runs import write_scenario
 
 from rlv_sil import scenario as scenarios
 
@@ -56,6 +57,18 @@ def analytic_margins(loop, low_hz: float, high_hz: float) -> dict:
             'upper_gain_crossover_hz': min(upper)[1] / (2 * math.pi) if upper else None,
             'phase_margin_deg': float(phase), 'gain_crossover_hz': crossover / (2 * math.pi),
             'delay_margin_s': math.radians(phase) / crossover}
+
+
+def rigid_body_scenario_file(directory, name: str, **keys) -> str:
+    """A scenario file of the rigid body without a torque limit (``keys``: scenario keys,
+    e.g. controller and controller_gains), for scripts/margins.sh --scenario."""
+    return write_scenario(directory, name, plant={**RIGID_BODY, 'torque_limit_mode': 'none'},
+                          **keys)
+
+
+# scripts/margins.sh's options for WINDOW, one amplitude
+WINDOW_OPTIONS = ['--at', '2', '--period', '2', '--periods', '4', '--min-hz', '0.5',
+                  '--max-hz', '40', '--lines', '40']
 
 
 def pd_scenario(law: str, axis: int, amplitude_Nm: float = 5.0e3, delay_steps: int = 0,
