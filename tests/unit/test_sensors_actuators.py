@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from non_ideal_pipelines import PERIOD_S, pipeline, run_torques
 
-from rlv_plant.non_ideal.actuator import EffectivenessLoss
+from rlv_plant.non_ideal.actuator import MAX_EFFECTIVENESS, EffectivenessLoss
 from rlv_plant.non_ideal.sensors import (
     ChannelErrors,
     MeasurementDelay,
@@ -154,7 +154,10 @@ def test_quantization_effectiveness_loss_and_a_stuck_axis():
     assert np.all(applied[:5, 1] == -2000.0) and np.all(applied[5:, 1] == -1000.0)
     assert np.all(applied[:, 2] == 777.0), 'held from 0.03 s on'
     with pytest.raises(ValueError, match='effectiveness'):
-        EffectivenessLoss(1.5, 0.0)
+        EffectivenessLoss(MAX_EFFECTIVENESS * 1.01, 0.0)
+    stronger = run_torques(pipeline(actuator_effectiveness=[2.5, 1.0, MAX_EFFECTIVENESS],
+                                    torque_limit_mode='none'), commands[:2])
+    assert np.array_equal(stronger, commands[:2] * [2.5, 1.0, MAX_EFFECTIVENESS])
     # A factor of 1 changes no bit: the default loss "from t = 0" is no stage.
     assert 'effectiveness_loss' not in pipeline().names
     assert not EffectivenessLoss([1.0] * 3, [0.0] * 3).active

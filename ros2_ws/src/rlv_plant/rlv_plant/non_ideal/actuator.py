@@ -12,7 +12,8 @@ docs/design.md §5, "Non-idealities". Per axis, once per control step, in this o
 4. ``slew_limit`` (``torque_rate_limit_Nmps``): |y_k - y_{k-1}| <= rate T;
 5. ``actuator_quantization`` (``actuator_quantum_Nm``, 0: none);
 6. ``effectiveness_loss`` (the torque times ``actuator_effectiveness`` from
-   ``actuator_effectiveness_time_s`` on) and ``stuck_axis`` (from ``actuator_stuck_time_s``
+   ``actuator_effectiveness_time_s`` on; up to ``MAX_EFFECTIVENESS``, above 1 a stronger
+   actuator) and ``stuck_axis`` (from ``actuator_stuck_time_s``
    the axis holds the torque it delivered last).
 
 Delay and lag act on the commanded torque, before the actuator's limits: the lag stands
@@ -103,9 +104,16 @@ class Quantization:
                         np.round(torque_Nm / self.divisor_Nm) * self.divisor_Nm, torque_Nm)
 
 
+# The largest factor on the torque: above 1 an actuator stronger than the law's model, so
+# the upper gain margin measured at the plant input (docs/margins.md) has a simulated edge
+# to stand beside; 10 (+20 dB) is well past the 6 dB requirement.
+MAX_EFFECTIVENESS = 10.0
+
+
 class EffectivenessLoss:
     def __init__(self, effectiveness, time_s):
-        self.effectiveness = axes(effectiveness, 'actuator effectiveness', 0.0, 1.0)
+        self.effectiveness = axes(effectiveness, 'actuator effectiveness', 0.0,
+                                  MAX_EFFECTIVENESS)
         self.time_s = axes(time_s, 'effectiveness loss time')
 
     @property
@@ -181,8 +189,10 @@ QUANTIZATION = Stage('actuator_quantization', APPLIED_TORQUE, (
                       if np.any(values['actuator_quantum_Nm']) else None))
 
 EFFECTIVENESS_LOSS = Stage('effectiveness_loss', APPLIED_TORQUE, (
-    per_axis_row('actuator_effectiveness', 1.0, 'loss of effectiveness: the factor on the '
-                 'torque from actuator_effectiveness_time_s on (1: none)', 1.0),
+    per_axis_row('actuator_effectiveness', 1.0, 'loss (< 1) or excess (> 1, at most '
+                 f'{MAX_EFFECTIVENESS:g}: the upper gain margin\'s edge) of effectiveness: the '
+                 'factor on the torque from actuator_effectiveness_time_s on (1: none)',
+                 MAX_EFFECTIVENESS),
     per_axis_row('actuator_effectiveness_time_s', 0.0, 'when the loss of effectiveness '
                  'begins, s', 1.0e5),
 ), _effectiveness_loss)
