@@ -195,3 +195,40 @@ def _chattering(settings: dict, metrics: dict, series: RunSeries | None) -> floa
 @criterion('control_energy_N2m2s')
 def _control_energy(settings: dict, metrics: dict, series: RunSeries | None) -> float:
     return metrics['control_energy_N2m2s']
+
+
+# Stability margins measured through the loop (docs/margins.md). The runs that measure them
+# are not the campaign run: the worker flies the sampled scenario again with the loop-break
+# excitation on one axis per run (``rlv_experiments.campaign_tasks``, the window from
+# ``at_s``: ``periods`` periods of ``period_s``, lines from ``min_hz`` to 40 Hz) and hands
+# their loop-at-a-time margins in as ``metrics[STABILITY_MARGINS]`` (axis -> margins).
+# The value is the worst shortfall against the requirement as a fraction of it, over the
+# axes and the lower gain margin (a reduction of gain_db), the upper one and the phase
+# margin (a gain margin with no crossing in the band holds; no gain crossover: inf);
+# <= limit (0) passes.
+STABILITY_MARGINS = 'stability_margins'
+
+
+def margin_shortfall(axis_margins: dict, gain_db: float, phase_deg: float) -> float:
+    """The worst (requirement - margin) / requirement of one loop's margins."""
+    ratios = []
+    lower, upper = axis_margins['lower_gain_margin_db'], axis_margins['upper_gain_margin_db']
+    for gain in ([-lower] if lower is not None else []) + ([upper] if upper is not None
+                                                            else []):
+        ratios.append((gain_db - gain) / gain_db if gain_db > 0 else -gain)
+    phase = axis_margins['phase_margin_deg']
+    if phase is None:
+        return math.inf
+    ratios.append((phase_deg - phase) / phase_deg if phase_deg > 0 else -phase)
+    return max(ratios)
+
+
+@criterion(STABILITY_MARGINS, {'gain_db': 6.0, 'phase_deg': 45.0, 'at_s': None,
+                               'amplitude_Nm': 3.16e4, 'period_s': 5.0, 'periods': 4,
+                               'min_hz': 0.2, 'limit': 0.0})
+def _stability_margins(settings: dict, metrics: dict, series: RunSeries | None) -> float:
+    measured = metrics.get(STABILITY_MARGINS)
+    if not measured:
+        return float('nan')
+    return max(margin_shortfall(axis, settings['gain_db'], settings['phase_deg'])
+               for axis in measured.values())

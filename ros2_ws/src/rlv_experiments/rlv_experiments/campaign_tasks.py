@@ -28,6 +28,9 @@ from rlv_sil.engines.direct import load_kernels
 from rlv_sil.outcome import FAILURE_INFRASTRUCTURE
 from rlv_sil.scenario import load_scenario
 
+# The measured margins a row keeps, per axis, where the criterion stability_margins is judged.
+MARGIN_COLUMNS = ('lower_gain_margin_db', 'upper_gain_margin_db', 'phase_margin_deg',
+                  'delay_margin_s', 'disk_margin')
 STOP_CHECK_S = 0.5                      # a worker's wait on the stop Event, per ask
 
 
@@ -119,7 +122,8 @@ def _run_task(task: dict) -> dict:
         record = engine == engines.GRAPH or task['keep_recordings'] == 'all'
         outcome = engines.fly_scenario(scenario, run_dir, report=False,
                                        on_progress=stop.check, engine=engine, record=record)
-        if not record and outcome.summary is not None and not _passed(task, outcome):
+        if not record and outcome.summary is not None and not _passed(
+                task, outcome, _metrics(task, scenario, run_dir, outcome, engine)):
             _reset_run_dir(run_dir)
             outcome = engines.fly_scenario(scenario, run_dir, report=False,
                                            on_progress=stop.check, engine=engine, record=True)
@@ -142,7 +146,8 @@ def _run_task(task: dict) -> dict:
         fields['failure'] = str(error)
         return fields
     try:
-        fields.update(_result_fields(task, run_dir, outcome))
+        fields.update(_result_fields(task, run_dir, outcome, _metrics(task, scenario, run_dir,
+                                                                      outcome, engine)))
     except Exception as error:  # noqa: BLE001 - a recording that cannot be read
         fields['failure'] = f'cannot evaluate the recording: {error}'.splitlines()[0]
     return fields
@@ -198,19 +203,48 @@ def _equal_values(sampled, flown) -> bool:
     return sampled_array.shape == flown_array.shape and bool(np.all(sampled_array == flown_array))
 
 
-def _passed(task: dict, outcome) -> bool:
-    verdicts = run_criteria.evaluate(task['criteria'], outcome.summary['metrics'],
-                                     outcome.series)
+def _metrics(task: dict, scenario, run_dir: str, outcome, engine: str) -> dict:
+    """The run's metrics the criteria judge: its summary's, and, for the criterion
+    stability_margins, the margins of the sampled scenario measured by excitation runs of
+    their own (docs/margins.md; kept under run_dir/margins with every recording only)."""
+    metrics = outcome.summary['metrics']
+    settings = task['criteria'].get(run_criteria.STABILITY_MARGINS)
+    if settings is None or outcome.failure is not None:
+        return metrics
+    if 'stability_margins' not in task:        # measured once, whatever judges it
+        from rlv_experiments.margins import Window, scenario_margins
+        window = Window(at_s=settings['at_s'], period_s=settings['period_s'],
+                        periods=int(settings['periods']), min_hz=settings['min_hz'])
+        work_dir = os.path.join(run_dir, 'margins')
+        try:
+            task['stability_margins'] = scenario_margins(scenario, window,
+                                                         settings['amplitude_Nm'], work_dir,
+                                                         engine)
+        except (RuntimeError, ValueError) as error:
+            # An excitation run that fails or a loop without margins: nothing to judge.
+            task['stability_margins'] = {}
+            task['stability_margins_failure'] = str(error).splitlines()[0]
+        if task['keep_recordings'] != 'all':
+            shutil.rmtree(work_dir, ignore_errors=True)
+    return {**metrics, run_criteria.STABILITY_MARGINS: task['stability_margins']}
+
+
+def _passed(task: dict, outcome, metrics: dict) -> bool:
+    verdicts = run_criteria.evaluate(task['criteria'], metrics, outcome.series)
     return outcome.failure is None and all(verdicts.values())
 
 
-def _result_fields(task: dict, run_dir: str, outcome) -> dict:
+def _result_fields(task: dict, run_dir: str, outcome, metrics: dict) -> dict:
     summary = outcome.summary
-    verdicts = run_criteria.evaluate(task['criteria'], summary['metrics'], outcome.series)
-    margins = run_criteria.margins(task['criteria'], summary['metrics'], outcome.series)
-    values = run_criteria.values_of(task['criteria'], summary['metrics'], outcome.series)
+    verdicts = run_criteria.evaluate(task['criteria'], metrics, outcome.series)
+    margins = run_criteria.margins(task['criteria'], metrics, outcome.series)
+    values = run_criteria.values_of(task['criteria'], metrics, outcome.series)
     counts = summary['messages']
     status = 'ok' if outcome.failure is None else 'aborted'
+    measured = {f'stability_margins.{axis}.{key}': value
+                for axis, axis_margins in metrics.get(run_criteria.STABILITY_MARGINS,
+                                                      {}).items()
+                for key, value in axis_margins.items() if key in MARGIN_COLUMNS}
     passed = status == 'ok' and all(verdicts.values())
     if task['keep_recordings'] == 'failed' and passed and os.path.isdir(bag_directory(run_dir)):
         shutil.rmtree(bag_directory(run_dir))     # the whole bag: metadata.yaml too
@@ -220,7 +254,7 @@ def _result_fields(task: dict, run_dir: str, outcome) -> dict:
             **{f'value.{name}': value for name, value in values.items()},
             **{f'limit.{name}': settings['limit']
                for name, settings in task['criteria'].items()},
-            **metric_columns(summary['metrics']),
+            **metric_columns(summary['metrics']), **measured,
             'state_digest': summary['state_digest_sha256'],
             'recorded': sum(count['recorded'] for count in counts.values()),
             'published': sum(count['published'] for count in counts.values()),

@@ -20,6 +20,7 @@ import json
 import os
 import shutil
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 import yaml
@@ -54,22 +55,67 @@ def parse_plant(words: list[str]) -> dict:
     return plant
 
 
-def excitation_rows(args, axis: int, amplitude_Nm: float) -> dict:
-    amplitude = [0.0] * 3
-    amplitude[axis] = amplitude_Nm
-    return {'excitation_signal': 'multisine', 'excitation_amplitude_Nm': amplitude,
-            'excitation_start_s': args.at, 'excitation_duration_s': args.periods * args.period,
-            'excitation_period_s': args.period, 'excitation_min_hz': args.min_hz,
-            'excitation_max_hz': args.max_hz, 'excitation_lines': args.lines}
+@dataclass(frozen=True)
+class Window:
+    """The excitation of a measurement: where, how long, which lines."""
+
+    at_s: float = DEFAULT_AT_S
+    period_s: float = MAX_PERIOD_S
+    periods: int = DEFAULT_PERIODS
+    min_hz: float = 0.2
+    max_hz: float = 40.0
+    lines: int = 60
+
+    def rows(self, axis: int, amplitude_Nm: float) -> dict:
+        """The plant's excitation rows of the run that excites ``axis``."""
+        amplitude = [0.0] * 3
+        amplitude[axis] = amplitude_Nm
+        return {'excitation_signal': 'multisine', 'excitation_amplitude_Nm': amplitude,
+                'excitation_start_s': self.at_s,
+                'excitation_duration_s': self.periods * self.period_s,
+                'excitation_period_s': self.period_s, 'excitation_min_hz': self.min_hz,
+                'excitation_max_hz': self.max_hz, 'excitation_lines': self.lines}
+
+    @property
+    def end_s(self) -> float:
+        return self.at_s + self.periods * self.period_s
 
 
-def scenario_of(args, axis: int, amplitude_Nm: float):
-    """The scenario of one excitation run (ConfigurationError: bad keys, exit 2)."""
-    plant = {**args.plant_overrides, **excitation_rows(args, axis, amplitude_Nm)}
-    return scenarios.apply_overrides(
-        scenarios.load_scenario(args.scenario), controller=args.controller,
-        controller_command=args.controller_command,
-        duration_s=args.at + args.periods * args.period, plant=plant)
+def excitation_scenario(base, window: Window, axis: int, amplitude_Nm: float,
+                        plant: dict | None = None, **overrides):
+    """``base`` with the excitation on ``axis``, ending with the window (ConfigurationError:
+    bad keys)."""
+    return scenarios.apply_overrides(base, duration_s=window.end_s, **overrides, plant={
+        **(plant or {}), **window.rows(axis, amplitude_Nm)})
+
+
+def fly_responses(base, window: Window, amplitude_Nm: float, work_dir: str, engine: str,
+                  axes=measured.AXES, plant: dict | None = None, log=None, **overrides):
+    """One run per axis of ``axes`` (each exciting that axis), its response from its MCAP:
+    [(axis index, name, response, run_dir)]; RuntimeError for a run that failed."""
+    flown = []
+    for name in axes:
+        axis = measured.AXES.index(name)
+        run_dir = os.path.join(work_dir, name)
+        scenario = excitation_scenario(base, window, axis, amplitude_Nm, plant, **overrides)
+        outcome = engines.fly_scenario(scenario, run_dir, engine=engine, report=False)
+        if outcome.failure is not None:
+            raise RuntimeError(f'margins: the {name} run at {amplitude_Nm:g} N m failed: '
+                               f'{outcome.failure}')
+        flown.append((axis, name, measured.recorded_response(run_dir), run_dir))
+        if log is not None:
+            log(f'margins: {amplitude_Nm:g} N m on {name}: flown ({run_dir})')
+    return flown
+
+
+def scenario_margins(base, window: Window, amplitude_Nm: float, work_dir: str,
+                     engine: str = engines.DIRECT) -> dict:
+    """Loop-at-a-time margins of every axis of ``base`` (a campaign's sampled scenario):
+    axis name -> ``Margins.as_dict()``."""
+    period_s = 1.0 / base.control_rate_hz
+    return {name: measured.axis_margins(response, axis, period_s).as_dict()
+            for axis, name, response, _ in fly_responses(base, window, amplitude_Nm,
+                                                         work_dir, engine)}
 
 
 def flight_condition(run_dir: str, at_s: float) -> dict:
@@ -96,36 +142,28 @@ def lines_of(response: measured.RunResponse, axis: int) -> dict:
 
 def measure(args, log) -> dict:
     """Fly every run; the report's content (margins.json)."""
+    window = window_of(args)
+    base = scenarios.load_scenario(args.scenario)
+    seat = {'controller': args.controller, 'controller_command': args.controller_command}
+    control_period_s = 1.0 / base.control_rate_hz
     results, condition = [], None
-    control_period_s = None
     for number, amplitude in enumerate(args.amplitude):
-        responses = []
-        for axis, name in enumerate(measured.AXES):
-            if name not in args.axes:
-                continue
-            run_dir = os.path.join(args.out, 'runs', f'a{number}_{name}')
-            scenario = scenario_of(args, axis, amplitude)
-            outcome = engines.fly_scenario(scenario, run_dir, engine=args.engine, report=False)
-            if outcome.failure is not None:
-                raise RuntimeError(f'margins: the {name} run at {amplitude:g} N m failed: '
-                                   f'{outcome.failure}')
-            responses.append(measured.recorded_response(run_dir))
-            control_period_s = 1.0 / scenario.control_rate_hz
-            if condition is None:
-                condition = flight_condition(run_dir, args.at)
-            log(f'margins: {amplitude:g} N m on {name}: flown ({run_dir})')
-        flown = [(measured.AXES.index(name), name, response)
-                 for name, response in zip(args.axes, responses)]
+        flown = fly_responses(base, window, amplitude, os.path.join(args.out, 'runs',
+                                                                   f'a{number}'),
+                              args.engine, args.axes, args.plant_overrides, log, **seat)
+        if condition is None:
+            condition = flight_condition(flown[0][3], args.at)
+        responses = [response for _, _, response, _ in flown]
         results.append({
             'amplitude_Nm': amplitude,
             'axes': {name: measured.axis_margins(response, axis, control_period_s).as_dict()
-                     for axis, name, response in flown},
+                     for axis, name, response, _ in flown},
             'multiloop': (measured.multiloop_disk_margin(measured.loop_matrix(responses))
                           if len(responses) == 3 else None),
-            'lines': {name: lines_of(response, axis) for axis, name, response in flown}})
+            'lines': {name: lines_of(response, axis) for axis, name, response, _ in flown}})
     requirement = {'gain_db': args.require_gain_db, 'phase_deg': args.require_phase_deg}
     return {
-        'controller': args.controller_command or args.controller or 'scenario controller',
+        'controller': args.controller_command or args.controller or base.controller,
         'scenario': args.scenario, 'engine': args.engine, 'at_s': args.at,
         'period_s': args.period, 'periods': args.periods,
         'window_s': args.periods * args.period, 'band_hz': [args.min_hz, args.max_hz],
@@ -136,6 +174,10 @@ def measure(args, log) -> dict:
         'amplitude_dependence': margins_report.amplitude_dependence(results),
         'verdict': margins_report.verdict(results, args.require_gain_db,
                                           args.require_phase_deg)}
+
+
+def window_of(args) -> Window:
+    return Window(args.at, args.period, args.periods, args.min_hz, args.max_hz, args.lines)
 
 
 def axes_word(word: str) -> list[str]:
@@ -193,11 +235,13 @@ def main(argv=None) -> int:
             raise UsageError('--amplitude: every value must be > 0 N m')
         if args.periods < MIN_PERIODS:
             raise UsageError(f'--periods must be >= {MIN_PERIODS}')
-        for axis in range(3):    # every run's scenario is valid before anything flies
-            if measured.AXES[axis] not in args.axes:
-                continue
-            settings = scenarios.resolve_run(scenario_of(args, axis, args.amplitude[0]), '',
-                                             scenarios.GRAPH_ROLES)
+        base = scenarios.load_scenario(args.scenario)
+        for name in args.axes:    # every run's scenario is valid before anything flies
+            scenario = excitation_scenario(
+                base, window_of(args), measured.AXES.index(name), args.amplitude[0],
+                args.plant_overrides, controller=args.controller,
+                controller_command=args.controller_command)
+            settings = scenarios.resolve_run(scenario, '', scenarios.GRAPH_ROLES)
             if args.engine == engines.DIRECT:
                 from rlv_sil.engines.direct import refusal
                 reason = refusal(settings)
