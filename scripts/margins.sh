@@ -5,7 +5,12 @@
 # axis; 1: not (one line naming the worst axis and margin); 2: bad usage.
 #   scripts/margins.sh --controller cabftsmc --out /tmp/margins-cab
 #   scripts/margins.sh --controller-command 'ros2 run my_pkg my_node' --amplitude 1e4
+#   scripts/margins.sh --document          # regenerate docs/margins.md (direct engine)
 . "$(dirname "${BASH_SOURCE[0]}")/preamble.sh"
 cd "$RLV_ROOT"
 export MPLBACKEND=Agg
+if [ "${1:-}" = --document ]; then
+    shift
+    rlv_exec rlv_experiments margins_document "$@"
+fi
 rlv_exec rlv_experiments margins "$@"

@@ -29,6 +29,7 @@ setup(
             'reproduce = rlv_experiments.reproduction:main',
             'robustness = rlv_experiments.robustness:main',
             'margins = rlv_experiments.margins:main',
+            'margins_document = rlv_experiments.margins_document:main',
         ],
     },
 )
