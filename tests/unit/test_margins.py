@@ -169,3 +169,20 @@ def test_a_run_without_excitation_or_with_too_few_periods_is_refused():
     cut = {name: dict(sorted(values.items())[:1000]) for name, values in series.items()}
     with pytest.raises(ValueError, match='2 period'):
         margins.run_response(cut, PERIOD_NS)
+
+
+def test_a_slow_log_chirp_gives_the_analytic_margins_too(module_pd_law):
+    sweep = {'excitation_signal': 'chirp', 'excitation_start_s': 2.0,
+             'excitation_duration_s': 20.0, 'excitation_min_hz': 0.5,
+             'excitation_max_hz': 40.0}
+    run = fly_response(pd_scenario(module_pd_law, 0, delay_steps=1, duration_s=22.0,
+                                   window=sweep))
+    assert run.excited_axes == (0,) and run.period_s == margins.SWEEP_SEGMENT_S
+    measured = margins.axis_margins(run, 0, PERIOD_S)
+    truth = analytic_margins(pd_loop(1), 0.5, 40.0)
+    assert measured.phase_margin_deg == pytest.approx(truth['phase_margin_deg'], abs=2.0)
+    assert measured.upper_gain_margin_db == pytest.approx(truth['upper_gain_margin_db'],
+                                                          abs=0.5)
+    assert measured.delay_margin_s == pytest.approx(truth['delay_margin_s'], rel=0.05)
+    alpha, _, _ = control.disk_margins(pd_loop(1), 2 * math.pi * run.frequency_hz)
+    assert measured.disk_margin == pytest.approx(alpha, rel=0.02)

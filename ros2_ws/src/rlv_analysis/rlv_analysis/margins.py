@@ -13,7 +13,9 @@ window only. At the plant input the loop is c = -L u, so, line by line of the mu
 
 The window's period is read from the excitation itself (its lines are harmonics of
 1/period: the greatest common divisor of the window's DFT lines), the first period is
-left out (the loop's transient to the excitation's start) and the rest are averaged.
+left out (the loop's transient to the excitation's start) and the rest are averaged. An
+excitation that is not periodic (the chirp) is estimated by Welch cross spectra instead
+(``sweep_response``).
 
 The margins of a loop at a time are python-control's ``stability_margins`` on the
 measured FRD (densified between the lines in log magnitude and phase), the delay margin
@@ -30,6 +32,8 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 from scipy.interpolate import CubicSpline
+from scipy.signal import coherence as coherence_of
+from scipy.signal import csd
 
 from rlv_analysis.run_data import read_stamped
 from rlv_common import contract
@@ -91,6 +95,8 @@ def run_response(stamped: dict[str, dict[int, tuple]], period_ns: int) -> RunRes
     d = np.array([excitation_by_stamp[stamp] for stamp in stamps])
     c = np.array([command_by_stamp[stamp] for stamp in stamps])
     periods, lines = harmonic_period(d)
+    if periods == 1:       # not periodic: a sweep
+        return sweep_response(d, c, period_ns, (first, steps))
     if periods < 3:
         raise ValueError(f'the excitation window holds {periods} period(s): 3 or more are '
                          f'needed (the first is left out, the rest averaged)')
@@ -111,6 +117,40 @@ def run_response(stamped: dict[str, dict[int, tuple]], period_ns: int) -> RunRes
     return RunResponse(lines / period_s, d_p.mean(axis=0), c_p.mean(axis=0),
                        u_p.mean(axis=0), coherence, excited, period_s, periods - 1,
                        (first * period_ns * 1e-9, (first + steps) * period_ns * 1e-9))
+
+
+SWEEP_SEGMENT_S = 2.0      # Welch segments of a sweep: the line spacing (0.5 Hz)
+SWEEP_BAND = 1e-3          # bins holding at least this share of the sweep's peak power
+
+
+def sweep_response(d: np.ndarray, c: np.ndarray, period_ns: int, window: tuple[int, int]
+                   ) -> RunResponse:
+    """The response to a sweep (the chirp): Welch cross spectra over Hann segments of
+    ``SWEEP_SEGMENT_S`` (half overlapping) referred to the excitation, so that -C/U, U/D and
+    -C/D keep their meaning: C/D = P_dc / P_dd and U/D = P_du / P_dd (the H1 estimates
+    from d, the known input); the coherence is c's with u, per axis, over the segments.
+    The lines are the bins where the sweep put its power."""
+    period_s = period_ns * 1e-9
+    samples = int(round(SWEEP_SEGMENT_S / period_s))
+    if d.shape[0] < 2 * samples:
+        raise ValueError(f'the sweep lasts {d.shape[0] * period_s:g} s: at least '
+                         f'{2 * SWEEP_SEGMENT_S:g} s are needed (Welch segments of '
+                         f'{SWEEP_SEGMENT_S:g} s)')
+    u = c + d
+    excited = tuple(int(axis) for axis in np.flatnonzero(np.any(d != 0.0, axis=0)))
+    reference = d[:, excited[0]]
+    options = {'fs': 1.0 / period_s, 'nperseg': samples, 'axis': 0}
+    frequency_hz, p_dd = csd(reference, reference, **options)
+    p_dc = np.stack([csd(reference, c[:, axis], **options)[1] for axis in range(3)])
+    p_du = np.stack([csd(reference, u[:, axis], **options)[1] for axis in range(3)])
+    p_dx = np.stack([csd(reference, d[:, axis], **options)[1] for axis in range(3)])
+    coherence = np.stack([coherence_of(u[:, axis], c[:, axis], **options)[1]
+                          for axis in range(3)])
+    band = (np.abs(p_dd) >= SWEEP_BAND * np.abs(p_dd).max()) & (frequency_hz > 0.0)
+    return RunResponse(frequency_hz[band], p_dx[:, band], p_dc[:, band], p_du[:, band],
+                       coherence[:, band], excited, SWEEP_SEGMENT_S,
+                       2 * d.shape[0] // samples - 1,
+                       (window[0] * period_s, (window[0] + window[1]) * period_s))
 
 
 def recorded_response(path: str) -> RunResponse:
