@@ -265,6 +265,10 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
         'lockstep_peers': [role for role in graph_roles if role != protocol.PLANT]}, 'plant')
     try:
         limits = torque_limit.of_plant(plant)
+        # What only the stages can judge (an excitation window past the run's end, a grid
+        # the period cannot hold): refused now, before any node starts.
+        from rlv_plant import non_ideal
+        non_ideal.build(plant, 1.0 / plant['control_rate_hz'])
     except ValueError as error:
         raise ConfigurationError(f'plant: {error}') from None
     law_bound = torque_limit.law_design_bound(limits, scenario.law_torque_limit_Nm)
