@@ -219,7 +219,7 @@ def disk_margin_of(balanced: np.ndarray) -> tuple[float, float, float, int]:
     return alpha, gain_db, math.degrees(2.0 * math.atan(alpha / 2.0)), worst
 
 
-DENSE_POINTS = 4000
+DENSE_POINTS = 500       # past 400 the margins move by < 1e-7 (and cost grows)
 
 
 def dense_grid(omega: np.ndarray) -> np.ndarray:
