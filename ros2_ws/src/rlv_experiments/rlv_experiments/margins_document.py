@@ -23,7 +23,9 @@ import tempfile
 from rlv_analysis.margins import AXES
 from rlv_analysis.margins_report import text
 from rlv_experiments import margins as command
+from rlv_experiments import robustness
 from rlv_experiments.robustness import commit_of_tree
+from rlv_plant.non_ideal.actuator import MAX_EFFECTIVENESS
 from rlv_sil import engines
 
 LAWS = ('cabftsmc', 'bosmc', 'abftsmc')
@@ -54,6 +56,17 @@ def flown(law: str, options: list[str], out: str, engine: str, plant=()) -> dict
     report = command.measure(args, lambda line: print(line, flush=True))
     report['command'] = ' '.join(['scripts/margins.sh', *words])
     return report
+
+
+def upper_effectiveness_edges(engine: str, work_dir: str) -> dict:
+    """The largest actuator effectiveness (> 1, from t = 0) with which each law still
+    tracks Case 2, found as docs/robustness.md finds the lowest (robustness.edge: doubling
+    from 1.25, then bisection to 10 %; at most MAX_EFFECTIVENESS): the simulated edge the
+    upper gain margin stands beside."""
+    flights = robustness.Flights(work_dir, 20.0, lambda line: print(line, flush=True), engine)
+    return {law: robustness.edge(flights, law, lambda e: {'actuator_effectiveness': e}, 1.25,
+                                 towards_larger=True, bound=MAX_EFFECTIVENESS)
+            for law in LAWS}
 
 
 def digest_of(run_dir: str) -> str:
@@ -145,28 +158,36 @@ def delay_section(delays: dict, period_s: float) -> tuple[list[str], list[str]]:
     return lines, verdicts
 
 
-def edges_section(laws: dict, robustness: dict, period_s: float) -> list[str]:
+def edges_section(laws: dict, robustness: dict, upper_edges: dict) -> list[str]:
     lines = ['## Beside the simulated edges of docs/robustness.md', '',
              'The delay margin (smallest over the axes) against the largest measurement delay '
              'that still tracks; the lower gain margin (smallest reduction over the axes) as '
              'a factor 10^(GM/20) against the lowest actuator effectiveness that still tracks '
              '(known to its 10 % search step). After the reversals, the three amplitudes.', '',
+             'The upper gain margin likewise against the largest effectiveness above 1 that '
+             f'still tracks (searched up to {MAX_EFFECTIVENESS:g}).', '',
              '| law | delay margin steps | simulated: tracks / not | lower GM as a factor | '
-             'simulated effectiveness edge |', '|---|---|---|---|---|']
+             'simulated effectiveness edge | upper GM as a factor | simulated upper edge |',
+             '|---|---|---|---|---|---|---|']
     for law, entries in laws.items():
         edge = robustness.get(law, {})
         report = entries[-1]['report']
         margins_steps = [worst(result, 'delay_margin_steps') for result in report['results']]
-        factors = []
+        factors, uppers = [], []
         for result in report['results']:
             lower = worst(result, 'lower_gain_margin_db', max)
             factors.append(None if lower is None else 10 ** (lower / 20.0))
+            upper = worst(result, 'upper_gain_margin_db')
+            uppers.append(None if upper is None else 10 ** (upper / 20.0))
+        upper_edge = upper_edges.get(law, 'not searched')
         delay_edge = edge.get('delay_steps')
         lines.append(
             f'| {law.upper()} | {" / ".join(text(v, 2, "-") for v in margins_steps)} | '
             f'{"does not track" if delay_edge is None else f"{delay_edge} / {delay_edge + 1}"}'
             f' | {" / ".join(text(v, 2, "none") for v in factors)} | '
-            f'{text(edge.get("effectiveness"), 3, "does not track")} |')
+            f'{text(edge.get("effectiveness"), 3, "does not track")} | '
+            f'{" / ".join(text(v, 2, "none in band") for v in uppers)} | '
+            f'{text(upper_edge, 3, "does not track")} |')
     return lines
 
 
@@ -207,7 +228,7 @@ def render(saved: dict) -> str:
                  'limit cycle, whose describing function meets -1 at the oscillation by '
                  'definition; the added delay moves the limit cycle, not a margin.'
                  if relay else ''), '']
-    lines += edges_section(laws, saved['robustness'], period_s)
+    lines += edges_section(laws, saved['robustness'], saved.get('upper_edges', {}))
     cab_delay = [v for v in (worst(result, 'delay_margin_steps') for result in cab)
                  if v is not None]
     edge = saved['robustness'].get('cabftsmc', {}).get('delay_steps')
@@ -257,23 +278,33 @@ def main(argv=None) -> int:
                         default=engines.DIRECT)
     parser.add_argument('--render-only', action='store_true',
                         help="rewrite OUT from its JSON, flying nothing")
+    parser.add_argument('--upper-edges-only', action='store_true',
+                        help="search the upper effectiveness edges into OUT's JSON, flying "
+                             "nothing else")
     args = parser.parse_args(words)
     json_path = os.path.splitext(args.out)[0] + '.json'
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    if args.render_only:
+    if args.render_only or args.upper_edges_only:
         with open(json_path, encoding='utf-8') as handle:
             saved = json.load(handle)
-    else:
+    if not args.render_only:
         work_dir = tempfile.mkdtemp(prefix='margins-document-')
         try:
-            saved = measure_all(args.engine, work_dir)
+            if args.upper_edges_only:
+                saved['upper_edges'] = upper_effectiveness_edges(args.engine, work_dir)
+                saved['command'] += f'; scripts/margins.sh --document {" ".join(words)}'
+            else:
+                saved = measure_all(args.engine, work_dir)
+                saved['upper_edges'] = upper_effectiveness_edges(args.engine, work_dir)
         finally:
             shutil.rmtree(work_dir, ignore_errors=True)
+    if not args.render_only and not args.upper_edges_only:
         with open(os.path.join('docs', 'robustness.json'), encoding='utf-8') as handle:
             saved['robustness'] = json.load(handle)['margins']
         saved.update(command=' '.join(['scripts/margins.sh --document', *words]),
                      commit=commit_of_tree(), engine=args.engine,
                      date=f'{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d}')
+    if not args.render_only:
         with open(json_path, 'w', encoding='utf-8') as handle:
             json.dump(saved, handle, indent=1, default=float)
     with open(args.out, 'w', encoding='utf-8') as handle:
