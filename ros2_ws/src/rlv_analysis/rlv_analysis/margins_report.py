@@ -81,6 +81,8 @@ def amplitude_dependence(results: list[dict]) -> list[str]:
 def text(value, digits: int = 1, none: str = 'none in band') -> str:
     if value is None:
         return none
+    if isinstance(value, str):          # a search's bound ('< 1.25')
+        return value
     if isinstance(value, float) and math.isinf(value):
         return 'inf'
     return f'{value:.{digits}f}'

@@ -81,7 +81,12 @@ def measure_all(engine: str, work_dir: str) -> dict:
         laws[law] = []
         for number, (name, what, options) in enumerate(CONDITIONS):
             out = os.path.join(work_dir, f'{law}_{number}')
-            report = flown(law, [*options, '--amplitude', *AMPLITUDES_NM], out, engine)
+            try:
+                report = flown(law, [*options, '--amplitude', *AMPLITUDES_NM], out, engine)
+            except RuntimeError as error:
+                # A law that loses the vehicle under the excitation has no margins to show.
+                laws[law].append({'condition': name, 'what': what, 'failure': str(error)})
+                continue
             laws[law].append({'condition': name, 'what': what, 'report': report})
             if freshness is None:
                 freshness = {'controller': law, 'options': options,
@@ -91,8 +96,10 @@ def measure_all(engine: str, work_dir: str) -> dict:
     delays = {}
     for law in DELAY_LAWS:
         options = [*CONDITIONS[1][2], '--amplitude', DELAY_AMPLITUDE]
-        base = next(entry['report'] for entry in laws[law]
-                    if entry['condition'] == CONDITIONS[1][0])
+        base = next((entry['report'] for entry in laws[law]
+                     if entry['condition'] == CONDITIONS[1][0] and 'report' in entry), None)
+        if base is None:
+            continue
         delays[law] = {'base': base['results'][AMPLITUDES_NM.index(DELAY_AMPLITUDE)]['axes'],
                        'added': {}}
         for key, steps in DELAY_CHECKS:
@@ -111,6 +118,10 @@ def worst(report_result: dict, key: str, pick=min):
 def law_section(law: str, entries: list[dict]) -> list[str]:
     lines = [f'### {law.upper()}', '']
     for entry in entries:
+        if 'failure' in entry:
+            lines += [f'**{entry["condition"]}** ({entry["what"]}): no margins: '
+                      f'{entry["failure"]}.', '']
+            continue
         report = entry['report']
         condition = report['condition']
         lines += [f'**{entry["condition"]}** ({entry["what"]}; at {report["at_s"]:g} s: Mach '
@@ -171,6 +182,9 @@ def edges_section(laws: dict, robustness: dict, upper_edges: dict) -> list[str]:
              '|---|---|---|---|---|---|---|']
     for law, entries in laws.items():
         edge = robustness.get(law, {})
+        if 'report' not in entries[-1]:
+            lines.append(f'| {law.upper()} | no margins (its run failed) | | | | | |')
+            continue
         report = entries[-1]['report']
         margins_steps = [worst(result, 'delay_margin_steps') for result in report['results']]
         factors, uppers = [], []
