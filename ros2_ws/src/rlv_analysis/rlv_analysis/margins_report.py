@@ -88,7 +88,7 @@ def text(value, digits: int = 1, none: str = 'none in band') -> str:
     return f'{value:.{digits}f}'
 
 
-def axis_table(result: dict, period_s: float) -> list[str]:
+def axis_table(result: dict) -> list[str]:
     rows = ['| axis | lower GM dB (Hz) | upper GM dB (Hz) | PM deg (crossover Hz) | delay margin '
             's (steps) | disk margin alpha | disk GM dB | disk PM deg | lines used / left out |',
             '|---|---|---|---|---|---|---|---|---|']
@@ -134,7 +134,7 @@ def render(report: dict) -> str:
                   f'dynamic pressure {condition["dynamic_pressure_Pa"]:.0f} Pa.', '']
     for result in report['results']:
         lines += [f'## Amplitude {result["amplitude_Nm"]:g} N m', '',
-                  *axis_table(result, report['control_period_s']), '']
+                  *axis_table(result), '']
     lines += ['## Amplitude dependence', '']
     moved = report['amplitude_dependence']
     lines += ([f'- {line}' for line in moved] if moved else
