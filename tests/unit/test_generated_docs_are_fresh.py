@@ -66,3 +66,25 @@ def test_a_committed_campaign_holds_the_digest_head_flies(tmp_path, name, spec_n
                     f'campaigns/{spec_name}.yaml --engine direct '
                     f'{"" if runs is None else f"--runs {runs} "}(docs/campaigns.md)',
                     pytrace=False)
+
+
+def test_the_margins_document_holds_the_digest_head_flies(tmp_path):
+    from rlv_experiments import margins as command
+    from rlv_experiments.margins_document import CONDITIONS
+
+    from rlv_analysis.margins import AXES
+    path = os.path.join(REPO_ROOT, 'docs', 'margins.json')
+    if not os.path.exists(path):
+        pytest.fail('docs/margins.md has no JSON: run scripts/margins.sh --document',
+                    pytrace=False)
+    with open(path, encoding='utf-8') as handle:
+        fresh = json.load(handle)['freshness']
+    args = command.parser().parse_args(['--controller', fresh['controller'],
+                                        *fresh['options']])
+    assert fresh['options'] in [options for _, _, options in CONDITIONS]
+    scenario = command.excitation_scenario(
+        scenarios.load_scenario(args.scenario), command.window_of(args),
+        AXES.index(fresh['axis']), fresh['amplitude_Nm'], controller=args.controller)
+    if flown_digest(scenario, tmp_path) != fresh['state_digest_sha256']:
+        pytest.fail('docs/margins.md is stale: run scripts/margins.sh --document',
+                    pytrace=False)

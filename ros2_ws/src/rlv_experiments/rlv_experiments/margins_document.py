@@ -169,6 +169,12 @@ def delay_section(delays: dict, period_s: float) -> tuple[list[str], list[str]]:
     return lines, verdicts
 
 
+def upper_edge_text(edge) -> str:
+    if edge == MAX_EFFECTIVENESS:
+        return f'>= {MAX_EFFECTIVENESS:g} (tracks at every factor tried)'
+    return text(edge, 3, 'does not track')
+
+
 def edges_section(laws: dict, robustness: dict, upper_edges: dict) -> list[str]:
     lines = ['## Beside the simulated edges of docs/robustness.md', '',
              'The delay margin (smallest over the axes) against the largest measurement delay '
@@ -201,7 +207,7 @@ def edges_section(laws: dict, robustness: dict, upper_edges: dict) -> list[str]:
             f' | {" / ".join(text(v, 2, "none") for v in factors)} | '
             f'{text(edge.get("effectiveness"), 3, "does not track")} | '
             f'{" / ".join(text(v, 2, "none in band") for v in uppers)} | '
-            f'{text(upper_edge, 3, "does not track")} |')
+            f'{upper_edge_text(upper_edge)} |')
     return lines
 
 
@@ -271,9 +277,21 @@ def render(saved: dict) -> str:
               'the lower gain margin is a small-signal property at a steady hold, so the two '
               'need not agree, and the table says by how much they do not.',
               '',
-              'ABFTSMC does not track Case 2 (docs/robustness.md: the torque limit clips a law '
-              'that does not know it), so its numbers describe a loop in saturation, not a '
-              'margin it flies with.',
+              'BOSMC\'s gain margins of about 0 dB beside a loss edge of '
+              f'{text(saved["robustness"].get("bosmc", {}).get("effectiveness"), 3)} and an '
+              f'excess edge of {upper_edge_text(saved.get("upper_edges", {}).get("bosmc"))} '
+              'are the relay again: its describing function already meets -1 (the limit '
+              'cycle), and a relay\'s output does not grow with the gain in front of it, so a '
+              'stronger or weaker actuator moves the limit cycle\'s amplitude and the law '
+              'tracks on; margins of a linear reading do not describe it.',
+              '',
+              *(['ABFTSMC does not track Case 2 (docs/robustness.md: the torque limit clips a '
+                 'law that does not know it), and under the excitation its runs lose the '
+                 'vehicle (the failure lines above): there is no loop to measure.']
+                if all('failure' in entry for entry in laws.get('abftsmc', [])) else
+                ['ABFTSMC does not track Case 2 (docs/robustness.md: the torque limit clips a '
+                 'law that does not know it), so its numbers describe a loop in saturation, '
+                 'not a margin it flies with.']),
               '',
               'For the paper\'s claims: the paper shows its laws with an ideal loop and argues '
               'finite-time stability, not margins. Measured at the actuator, the laws fly with '
