@@ -28,6 +28,8 @@ setup(
             'law_study = rlv_experiments.law_study:main',
             'reproduce = rlv_experiments.reproduction:main',
             'robustness = rlv_experiments.robustness:main',
+            'margins = rlv_experiments.margins:main',
+            'margins_document = rlv_experiments.margins_document:main',
         ],
     },
 )
