@@ -1,8 +1,9 @@
 """The sockets a process holds, read from /proc (the wire tests, docs/reliability.md "The
 wire: loopback only"): each of ``/proc/<pid>/net/{udp,udp6,tcp,tcp6}`` lists the sockets of
 the process's network namespace by inode, and ``/proc/<pid>/fd`` names the inodes the
-process holds. A TCP socket counts when it listens or is connected; a UDP socket when it is
-bound (every UDP socket of the table is)."""
+process holds. A UDP socket counts (every UDP socket of the table is bound: it receives what
+is sent to its address), a TCP socket when it listens; an outgoing TCP connection (pip
+fetching a wheel while bootstrap runs) has the interface's address but accepts nothing."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 
 TABLES = ('udp', 'udp6', 'tcp', 'tcp6')
 LOOPBACK = (ipaddress.ip_address('127.0.0.1'), ipaddress.ip_address('::1'))
-TCP_CLOSE = '07'     # a TCP socket created but not bound: no address of its own yet
+TCP_LISTEN = '0A'
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,7 @@ def bound_sockets(pid: int) -> list[Bound]:
         for line in lines:
             fields = line.split()
             local, state, inode = fields[1], fields[3], fields[9]
-            if inode not in inodes or (table.startswith('tcp') and state == TCP_CLOSE):
+            if inode not in inodes or (table.startswith('tcp') and state != TCP_LISTEN):
                 continue
             found.append(Bound(pid, table, *decode_address(local)))
     return found

@@ -105,11 +105,14 @@ def test_the_proc_reader_finds_what_a_process_binds_and_flags_all_but_loopback()
         opened.append(listener)
         unbound = socket.socket(socket.AF_INET, socket.SOCK_STREAM)      # no address yet
         opened.append(unbound)
+        outgoing = socket.create_connection(listener.getsockname())     # accepts nothing
+        opened.append(outgoing)
         found = {(b.table, b.address, b.port) for b in bound_sockets(os.getpid())}
         wanted = {('udp', '127.0.0.1', opened[0].getsockname()[1]),
                   ('udp', '0.0.0.0', opened[1].getsockname()[1]),
                   ('tcp', '127.0.0.1', listener.getsockname()[1])}
         assert wanted <= found
+        assert ('tcp', '127.0.0.1', outgoing.getsockname()[1]) not in found
         flagged = {(b.address, b.port) for b in off_loopback(bound_sockets(os.getpid()))}
         assert ('0.0.0.0', opened[1].getsockname()[1]) in flagged
         assert ('127.0.0.1', opened[0].getsockname()[1]) not in flagged
