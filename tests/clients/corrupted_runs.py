@@ -9,7 +9,8 @@ tallied (docs/reliability.md, "Bad input files").
         random file, damaged metadata.yaml / settings.json / summary.json)
 
 A case is, per command: ``clear`` (exit 1 or 2 with one line on stderr), ``analysed`` (exit 0,
-or compare's verdict "outside tolerance", from a damaged input: nothing said),
+or compare's verdict "outside tolerance", from a damaged bag: nothing said), ``success`` (the
+same from a damaged run file the command may read past),
 ``traceback``, or ``other`` (anything else: several lines, another exit code, a hang). Also
 counted: a changed input file, a file written outside the copy. Copies go to --work (a fresh
 temporary directory by default) and are removed unless --keep.
@@ -42,6 +43,7 @@ from bag_corruption import (  # noqa: E402
 
 REPO = os.path.dirname(TESTS)
 CASE_TIMEOUT_S = 120
+RUN_FILES = ('metadata.yaml', 'settings.json', 'summary.json')
 BIT_FLIP_REGIONS = ('header', 'chunk', 'chunk_records', 'message_index', 'metadata',
                     'data_end', 'schema', 'channel', 'chunk_index', 'statistics',
                     'metadata_index', 'summary_offset', 'footer')
@@ -53,28 +55,39 @@ def commands(copy: str, baseline: str) -> dict[str, list[str]]:
                         baseline, '--out', os.path.join(copy, 'compare')]}
 
 
-def classify(command: str, code: int | None, stderr: str) -> str:
-    lines = [line for line in stderr.splitlines() if line.strip()]
+# What scripts/preamble.sh's bootstrap may print before the command runs (another worktree
+# sharing the venv left its requirements' stamp): not the command's output.
+BOOTSTRAP_NOISE = ('bootstrap: ', "WARNING: Location 'file:")
+
+
+def command_stderr(stderr: str) -> str:
+    return '\n'.join(line for line in stderr.splitlines()
+                     if line.strip() and not line.startswith(BOOTSTRAP_NOISE))
+
+
+def classify(command: str, code: int | None, stderr: str, bag_damaged: bool) -> str:
+    lines = stderr.splitlines()
     if 'Traceback (most recent call last)' in stderr:
         return 'traceback'
     if code == 0 or (command == 'compare' and code == 1
                      and lines and lines[0].startswith('compare: outside tolerance')):
-        return 'analysed'
+        # A damaged settings.json, summary.json or metadata.yaml may be read past.
+        return 'analysed' if bag_damaged else 'success'
     if code in (1, 2) and len(lines) == 1:
         return 'clear'
     return 'other'
 
 
-def run_case(copy: str, baseline: str, env: dict) -> dict[str, dict]:
+def run_case(copy: str, baseline: str, env: dict, bag_damaged: bool) -> dict[str, dict]:
     results = {}
     for name, argv in commands(copy, baseline).items():
         try:
             done = subprocess.run(argv, capture_output=True, text=True, env=env,
                                   cwd=os.path.dirname(copy), timeout=CASE_TIMEOUT_S)
-            code, stderr = done.returncode, done.stderr
+            code, stderr = done.returncode, command_stderr(done.stderr)
         except subprocess.TimeoutExpired:
             code, stderr = None, f'hang: no end within {CASE_TIMEOUT_S} s'
-        results[name] = {'outcome': classify(name, code, stderr), 'exit': code,
+        results[name] = {'outcome': classify(name, code, stderr, bag_damaged), 'exit': code,
                          'stderr': stderr.strip().splitlines()[-3:]}
     return results
 
@@ -103,7 +116,7 @@ def damage_any(copy: str, rng: random.Random) -> str:
     with open(path, 'rb') as handle:
         data = handle.read()
     kind = rng.choice(('truncate', 'bitflip', 'bitflip', 'bitflip', 'empty', 'random',
-                       'metadata.yaml', 'settings.json', 'summary.json'))
+                       *RUN_FILES))
     if kind == 'truncate':
         cut = rng.randrange(0, len(data))
         damaged = data[:cut]
@@ -113,8 +126,8 @@ def damage_any(copy: str, rng: random.Random) -> str:
         spans = [r for r in mcap_regions(data) if r.kind == region_kind] or mcap_regions(data)
         span = rng.choice(spans)
         count = rng.randint(1, 16)
-        damaged = flip_bits(data, [rng.randrange(8 * span.start, 8 * span.end)
-                                   for _ in range(count)])
+        bits = range(8 * span.start, 8 * span.end)
+        damaged = flip_bits(data, rng.sample(bits, min(count, len(bits))))   # distinct bits
         label = f'{count} bits in {span.kind}'
     elif kind == 'empty':
         damaged, label = b'', 'empty bag'
@@ -167,7 +180,7 @@ def main(argv=None) -> int:
                  else damage_any(copy, rng))
         inputs = tree_digest(copy)
         around = set(os.listdir(work))
-        results = run_case(copy, baseline, env)
+        results = run_case(copy, baseline, env, bag_damaged=not label.startswith(RUN_FILES))
         after = tree_digest(copy)
         # summary.json is the report's output too: rewritten only by a report that succeeds.
         reported = results['report']['exit'] == 0
@@ -175,7 +188,7 @@ def main(argv=None) -> int:
                          and not (reported and name == 'summary.json'))
         outside = sorted(set(os.listdir(work)) - around)
         worst = max((r['outcome'] for r in results.values()),
-                    key=('clear', 'analysed', 'other', 'traceback').index)
+                    key=('success', 'clear', 'analysed', 'other', 'traceback').index)
         for name, result in results.items():
             tally[f'{name}:{result["outcome"]}'] += 1
         tally[f'copy:{worst}'] += 1
