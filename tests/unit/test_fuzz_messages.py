@@ -17,6 +17,7 @@ from fuzz_inputs import mutated, only_refused_with_one_line
 from fuzzing import fuzz_settings
 from hypothesis import given
 from hypothesis import strategies as st
+from rlv_recording.bag_reader import RawMessage
 from rlv_recording.run_layout import RunDataError
 from test_plant_stepper import PERIOD_NS, START_S, started
 
@@ -40,7 +41,9 @@ def decoded_or_refused(topic, data: bytes):
     with only_refused_with_one_line(cdr.CdrError, RunDataError):
         if topic.codec is not None:
             return topic.codec.decode(data)
-        return decode_message(topic, data, 'fuzz.mcap')
+        # As the bag reader hands it: the record's bytes and its byte in the file (this
+        # file stands in for the bag, so the error names a file that exists).
+        return decode_message(topic, RawMessage(0, 0, 0, 0, data, 0), __file__)
     return None
 
 
