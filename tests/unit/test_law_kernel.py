@@ -27,6 +27,10 @@ CASES = {
                      'rate_command_limit_enabled': True, 'conditional_integration': True,
                      'torque_limit_Nm': 1e5, 'rho2_initial': 0.3}],
     'bosmc': [{}, {'eta1': [0.0, 0.02, 0.05], 'c2': 4.0}],
+    'ndi_pi': [{}, {'rate_command_limit_enabled': False, 'conditional_integration': False,
+                    'torque_limit_Nm': 5e4}],
+    'indi': [{}, {'actuator_model_bandwidth_hz': 2.0, 'rate_command_limit_enabled': False,
+                  'torque_limit_Nm': 5e4}],
 }
 # The paper preset: every addition off (the seed's Levant differentiator, beta_hat rising
 # whenever |e2| > delta4 and never leaking), the CABFTSMC one with a limit it hits.

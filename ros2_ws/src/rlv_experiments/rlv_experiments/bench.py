@@ -33,6 +33,7 @@ import sys
 import tempfile
 
 from rlv_common.domain import acquire_domain_id
+from rlv_controller.laws import law_names
 from rlv_experiments.bench_floors import echo_main, in_process_costs, measure_floor
 from rlv_experiments.bench_graph import run_graph, sil_end_to_end, step_budget
 from rlv_experiments.bench_levers import (
@@ -210,12 +211,11 @@ def format_table(figures: dict) -> str:
                         'plant step, pure Python, 10 RK4 sub-steps (before)'),
                        ('plant_step_ms_100hz_python', 'plant step, pure Python, 1 sub-step'),
                        ('plant_step_ms_100hz', 'plant step, compiled, 1 sub-step'),
-                       ('cabftsmc_step_ms_100hz', 'cabftsmc step'),
-                       ('abftsmc_step_ms_100hz', 'abftsmc step'),
-                       ('bosmc_step_ms_100hz', 'bosmc step'),
+                       *((f'{name}_step_ms_100hz', f'{name} step') for name in law_names()),
                        ('guidance_command_ms', 'guidance command'),
                        ('recorder_write_ms_per_message', 'recorder bag write, one message')):
-        rows.append((f'in-process {label} (no ROS)', 'ms', f'{figures[key]:.3f}'))
+        if key in figures:       # a law registered after the figures were measured: none
+            rows.append((f'in-process {label} (no ROS)', 'ms', f'{figures[key]:.3f}'))
     rows.append(('numba import + cached kernel load, fresh process', 's',
                  f"{figures['kernel_load_s']:.2f}"))
     if 'sil_wall_s' in figures:

@@ -24,7 +24,7 @@ from rlv_common import contract
 from rlv_common.messages import vector3_stamped
 from rlv_common.node_runtime import make_executor
 from rlv_common.ros_qos import profile
-from rlv_controller.laws import make_law
+from rlv_controller.laws import law_names, make_law
 from rlv_experiments.bench_graph import percentile
 from rlv_guidance.command_profile import load_profile, resolve_profile_path
 from rlv_plant.plant_parameters import PARAMETERS, build_plant_model
@@ -133,7 +133,7 @@ def in_process_costs(repeats: int) -> dict:
     }
     result['guidance_command_ms'] = guidance_command_ms(repeats)
     result['recorder_write_ms_per_message'] = recorder_write_ms(repeats * 10)
-    for name in ('cabftsmc', 'abftsmc', 'bosmc'):
+    for name in law_names():
         law = make_law(name, {}, inertia, 0.01)
         started = time.perf_counter()
         for step in range(repeats):

@@ -37,6 +37,8 @@ REGISTRY: dict[str, type[ControlLaw] | str] = {
     'cabftsmc': 'rlv_controller.laws.cabftsmc:CABFTSMC',
     'abftsmc': 'rlv_controller.laws.abftsmc:ABFTSMC',
     'bosmc': 'rlv_controller.laws.bosmc:BOSMC',
+    'ndi_pi': 'rlv_controller.laws.ndi:NDIPI',       # industry baselines (docs/baselines.md)
+    'indi': 'rlv_controller.laws.ndi:INDI',
 }
 
 DEFAULT_LAW = 'cabftsmc'
@@ -142,5 +144,7 @@ def additions_table() -> list[str]:
             lines.append(f'| {name} | `{addition.parameter}` | {what} | '
                          f'{shown(bench)} | {shown(addition.paper_value)} |')
         if not law.ADDITIONS:
-            lines.append(f'| {name} | none | the paper\'s law in both presets | — | — |')
+            what = ("the paper's law in both presets" if law.OF_THE_PAPER else
+                    'not a law of the paper (an industry baseline): the presets change nothing')
+            lines.append(f'| {name} | none | {what} | — | — |')
     return lines

@@ -118,6 +118,8 @@ class ControlLaw(abc.ABC):
     # The bench's additions to the paper's law (docs/design.md, "Presets"): the ``paper``
     # preset sets each to its paper value; ``bench`` keeps the PARAMETERS defaults.
     ADDITIONS: ClassVar[tuple[Addition, ...]] = ()
+    # False for a law that is not the paper's (the industry baselines, docs/baselines.md).
+    OF_THE_PAPER: ClassVar[bool] = True
 
     @classmethod
     def preset_gains(cls, preset: str) -> dict[str, Any]:

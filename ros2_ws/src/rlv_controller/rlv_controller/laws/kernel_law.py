@@ -44,17 +44,21 @@ def compiled_available() -> bool:
 
 
 class KernelLaw(ControlLaw):
-    """Subclasses set ``KERNEL`` (a ``law_kernel`` step's name) and implement
+    """Subclasses set ``KERNEL`` (a step's name in ``KERNEL_MODULE``, ``law_kernel`` unless
+    a law lays out its own state and parameters, as ``law_kernel_ndi``) and implement
     ``kernel_parameters`` (offset -> value) and ``initial_state``."""
 
     KERNEL: ClassVar[str] = ''
+    KERNEL_MODULE: ClassVar = K
+    STATE_SIZE: ClassVar[int] = K.STATE_SIZE
+    PARAMETER_SIZE: ClassVar[int] = K.PARAMETER_SIZE
 
     def __init__(self, params, nominal_inertia_kgm2, control_period_s, kernel: str = 'python'):
         if kernel not in KERNELS:
             raise ValueError(f'law kernel {kernel!r}: expected one of {", ".join(KERNELS)}')
         self.kernel = kernel if kernel == 'python' or compiled_available() else 'python'
         super().__init__(params, nominal_inertia_kgm2, control_period_s)
-        values = [0.0] * K.PARAMETER_SIZE
+        values = [0.0] * self.PARAMETER_SIZE
         for offset, value in {**{K.P_J0 + index: value for index, value
                                  in enumerate(self.J0.ravel().tolist())},
                               K.P_PERIOD: self.dt, **self.kernel_parameters()}.items():
@@ -63,19 +67,24 @@ class KernelLaw(ControlLaw):
         transitions = (self.filter_transitions(p['command_filter_natural_frequency_radps'],
                                                p['command_filter_damping'])
                        + self.filter_transitions(p['rate_filter_natural_frequency_radps'],
-                                                 p['rate_filter_damping']))
+                                                 p['rate_filter_damping'])
+                       + self.extra_transitions())
         if self.kernel == 'compiled':
             self._step = compiled_kernels()[self.KERNEL]
             self._parameters, self._transitions = np.array(values), np.array(transitions)
             self._out = np.zeros(K.OUTPUT_SIZE)
         else:
-            self._step = getattr(K, self.KERNEL)
+            self._step = getattr(self.KERNEL_MODULE, self.KERNEL)
             self._parameters, self._transitions = values, transitions
             self._out = [0.0] * K.OUTPUT_SIZE
         self.reset()
 
     def filter_transitions(self, natural_frequency_radps, damping_ratio) -> list[float]:
         return SecondOrderFilter(natural_frequency_radps, damping_ratio, self.dt).kernel_rows()
+
+    def extra_transitions(self) -> list[float]:
+        """A law's further filters' transitions, after the command and rate filters'."""
+        return []
 
     def kernel_parameters(self) -> dict[int, float]:
         raise NotImplementedError
@@ -86,7 +95,7 @@ class KernelLaw(ControlLaw):
     def reset(self) -> None:
         if not hasattr(self, '_step'):
             return           # ControlLaw.__init__'s reset: the kernel is not bound yet
-        state = [0.0] * K.STATE_SIZE
+        state = [0.0] * self.STATE_SIZE
         self.initial_state(state)
         self._state = np.array(state) if self.kernel == 'compiled' else state
 
