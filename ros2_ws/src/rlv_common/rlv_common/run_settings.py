@@ -42,6 +42,7 @@ class RunSettings:
     nodes: dict[str, dict] = field(default_factory=dict)   # node name -> its parameters
     controller_command: str = ''    # an external controller under test (docs/interface.md)
     preset: str = 'bench'           # the law's gain set ('' for an external controller)
+    ablate: str = ''                # the law's elements taken out, 'a,b' (docs/baselines.md)
 
     @property
     def external_controller(self) -> bool:
@@ -55,7 +56,8 @@ class RunSettings:
     def label(self) -> str:
         """How figures and tables name the run."""
         preset = ', paper preset' if self.preset == 'paper' else ''
-        return f'{self.controller.upper()} ({self.scenario}{preset})'
+        ablated = f', without {self.ablate}' if self.ablate else ''
+        return f'{self.controller.upper()} ({self.scenario}{preset}{ablated})'
 
     def summary_fields(self) -> dict:
         """What summary.json says of the run's settings (one writer: the runner's)."""
@@ -67,7 +69,7 @@ class RunSettings:
                 'torque_limit': self.torque_limits.text,
                 'law_torque_limit_Nm': self.law_torque_limit_Nm,
                 'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant,
-                'preset': self.preset}
+                'preset': self.preset, **({'ablate': self.ablate} if self.ablate else {})}
 
     def to_document(self) -> dict:
         return {'format_version': FORMAT_VERSION, 'scenario': self.scenario,
@@ -78,7 +80,7 @@ class RunSettings:
                 'law_torque_limit_Nm': self.law_torque_limit_Nm,
                 'law_torque_limit_differs_from_plant': self.law_torque_limit_differs_from_plant,
                 'controller_command': self.controller_command, 'preset': self.preset,
-                'nodes': self.nodes}
+                **({'ablate': self.ablate} if self.ablate else {}), 'nodes': self.nodes}
 
     @classmethod
     def from_document(cls, document: dict) -> 'RunSettings':

@@ -81,6 +81,9 @@ def scenario_parameters() -> dict[str, ParameterSpec]:
         ParameterSpec('preset', DEFAULT_PRESET, "the law's gain set: bench (as shipped) or "
                       "paper (every addition of the bench off, docs/design.md section 6, "
                       '"Presets"); controller_gains apply over it', choices=presets()),
+        ParameterSpec('ablate', '', "the law's own elements taken out, comma-separated (its "
+                      "ABLATIONS, e.g. 'terminal,adaptive' for cabftsmc; docs/baselines.md); "
+                      'over the preset, under controller_gains'),
         ParameterSpec('controller_command', '', 'an external controller under test, started '
                       'in place of ours: a command line split as a shell would (no shell), '
                       'given --ros-args -p use_sim_time:=true; it speaks docs/interface.md'),
@@ -115,6 +118,7 @@ class Scenario:
     guidance: str
     controller: str
     preset: str                            # the law's gain set (rlv_controller.laws.PRESETS)
+    ablate: str                            # the law's ablations, 'a,b' ('' none)
     law_torque_limit_Nm: float | None      # None: the law designs for the plant's limit
     guidance_lead_steps: int | None        # None: the guidance node's command_lead_steps
     plant: dict
@@ -146,6 +150,17 @@ def validate(values: dict, where: str) -> Scenario:
     if checked['controller_command'] and checked['preset'] != rows['preset'].default:
         raise ConfigurationError(f"{where}: preset {checked['preset']!r}: an external "
                                  f'controller (controller_command) takes no preset of ours')
+    if checked['ablate']:
+        if checked['controller_command']:
+            raise ConfigurationError(f'{where}: ablate: an external controller '
+                                     f'(controller_command) takes no ablation of ours')
+        from rlv_controller.laws import law_class
+        from rlv_controller.laws.base import ablation_list
+        try:
+            law_class(checked['controller']).ablation_gains(checked['ablate'])
+        except ValueError as error:
+            raise ConfigurationError(f'{where}: ablate: {error}') from None
+        checked['ablate'] = ','.join(ablation_list(checked['ablate']))
     for section, owned in RUNNER_OWNED.items():
         for key in owned:
             if key in checked[section]:
@@ -199,7 +214,7 @@ def load_scenario(name_or_file: str) -> Scenario:
 def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration_s=None,
                     rate_hz=None, torque_limit=None, mode=None, law_torque_limit=None,
                     plant=None, controller_gains=None, controller_command=None, live=None,
-                    live_port=None, preset=None) -> Scenario:
+                    live_port=None, preset=None, ablate=None) -> Scenario:
     """Command-line options (and derived runs' overrides) win over the scenario file.
 
     ``plant`` / ``controller_gains`` are merged over the scenario's own;
@@ -217,7 +232,7 @@ def apply_overrides(scenario: Scenario, controller=None, guidance=None, duration
     for key, value in (('controller', controller), ('guidance', guidance),
                        ('duration_s', duration_s), ('control_rate_hz', rate_hz),
                        ('mode', mode), ('controller_command', controller_command),
-                       ('preset', preset),
+                       ('preset', preset), ('ablate', ablate),
                        ('live', live), ('live_port', live_port)):
         if value is not None:
             values[key] = value
@@ -269,7 +284,8 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
         raise ConfigurationError(f'plant: {error}') from None
     law_bound = torque_limit.law_design_bound(limits, scenario.law_torque_limit_Nm)
     law = law_class(scenario.controller)
-    controller_values = {**law.preset_gains(scenario.preset), **scenario.controller_gains,
+    controller_values = {**law.preset_gains(scenario.preset),
+                         **law.ablation_gains(scenario.ablate), **scenario.controller_gains,
                          'controller': scenario.controller,
                          'control_rate_hz': scenario.control_rate_hz}
     if 'torque_limit_Nm' in law.PARAMETERS:
@@ -299,7 +315,8 @@ def resolve_run(scenario: Scenario, run_dir: str, graph_roles=GRAPH_ROLES,
     return RunSettings(
         scenario=scenario.name, description=scenario.description,
         controller='external' if external else scenario.controller,
-        preset='' if external else scenario.preset, mode=scenario.mode,
+        preset='' if external else scenario.preset, ablate=scenario.ablate,
+        mode=scenario.mode,
         control_rate_hz=scenario.control_rate_hz, duration_s=scenario.duration_s,
         realtime_factor=scenario.realtime_factor, guidance=scenario.guidance,
         torque_limits=limits, law_torque_limit_Nm=law_bound.bound_Nm,

@@ -47,6 +47,9 @@ def parse_args(argv):
                         help="the law's gain set: bench (as shipped, the default) or paper "
                              "(every addition of the bench off; the scenario's controller_gains "
                              'still apply over it)')
+    parser.add_argument('--ablate', metavar='NAMES',
+                        help="the law's own elements taken out, comma-separated (e.g. "
+                             "'terminal,adaptive' for cabftsmc: docs/baselines.md)")
     parser.add_argument('--guidance', help='guidance profile: shipped name or CSV file')
     parser.add_argument('--duration', type=float, metavar='S', help='simulated duration in s')
     parser.add_argument('--rate', type=float, metavar='HZ', help='control rate in Hz')
@@ -208,7 +211,7 @@ def run(args) -> int:
         guidance=args.guidance, duration_s=args.duration, rate_hz=args.rate,
         torque_limit=args.torque_limit, mode=args.mode, law_torque_limit=args.law_torque_limit,
         controller_command=args.controller_command, live=args.live, live_port=args.live_port,
-        preset=args.preset)
+        preset=args.preset, ablate=args.ablate)
     try:
         profile = load_profile(resolve_profile_path(scenario.guidance))
     except ProfileError as error:

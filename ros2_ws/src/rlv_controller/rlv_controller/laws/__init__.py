@@ -12,6 +12,8 @@ scenarios, ``--controller``) asks this module:
     law_class(name)                the class (imported on first use)
     make_law(name, params, J0, dt[, kernel]) an instance with validated gains
     law_class(name).preset_gains(preset)  the gains of a preset (PRESETS: bench, paper)
+    law_class(name).ablation_gains('a,b') the gains that take out the law's ABLATIONS
+    ablation_variants()            (law, ablation) of every registered law's ablations
     register_law(name, target)     add a law at run time
 """
 
@@ -25,6 +27,7 @@ import numpy as np
 from rlv_controller.laws.base import (
     DEFAULT_PRESET,
     PRESETS,
+    Ablation,
     Addition,
     ControlLaw,
     ControlOutput,
@@ -43,8 +46,9 @@ REGISTRY: dict[str, type[ControlLaw] | str] = {
 
 DEFAULT_LAW = 'cabftsmc'
 
-__all__ = ['REGISTRY', 'DEFAULT_LAW', 'PRESETS', 'DEFAULT_PRESET', 'Addition', 'LAWS',
-           'law_names', 'law_class', 'make_law', 'register_law', 'additions_table',
+__all__ = ['REGISTRY', 'DEFAULT_LAW', 'PRESETS', 'DEFAULT_PRESET', 'Addition', 'Ablation',
+           'LAWS', 'law_names', 'law_class', 'make_law', 'register_law', 'additions_table',
+           'ablation_variants',
            'ControlLaw', 'ControlOutput', 'ParameterSpec', 'validate_params']
 
 
@@ -127,6 +131,12 @@ def make_law(name: str, params: dict | None, nominal_inertia_kgm2: np.ndarray,
     if issubclass(cls, KernelLaw):
         return cls(params, nominal_inertia_kgm2, control_period_s, kernel=kernel)
     return cls(params, nominal_inertia_kgm2, control_period_s)
+
+
+def ablation_variants() -> list[tuple[str, str]]:
+    """(law name, ablation name) for every ablation of every registered law."""
+    return [(name, ablation.name) for name in law_names()
+            for ablation in law_class(name).ABLATIONS]
 
 
 def additions_table() -> list[str]:

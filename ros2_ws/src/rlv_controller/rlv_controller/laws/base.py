@@ -69,11 +69,13 @@ def validate_params(law_class: type['ControlLaw'], params: dict | None) -> dict[
 
 
 def check_odd_ratio(params: dict, numerator: str, denominator: str) -> None:
-    """Fast terminal exponents q/p: positive odd integers with q < p."""
+    """Fast terminal exponents q/p: positive odd integers with q < p, or q = p = 1 (the
+    power term linear: the ``terminal`` ablation)."""
     q, p = params[numerator], params[denominator]
-    if q % 2 == 0 or p % 2 == 0 or not q < p:
+    if q % 2 == 0 or p % 2 == 0 or not (q < p or q == p == 1):
         raise ValueError(f'parameters {numerator!r} = {q} and {denominator!r} = {p} must be '
-                         f'positive odd integers with {numerator} < {denominator}')
+                         f'positive odd integers with {numerator} < {denominator} '
+                         f'(or both 1: linear)')
 
 
 def kinematics_matrix_inverse(alpha_rad: float, beta_rad: float) -> np.ndarray:
@@ -105,6 +107,23 @@ class Addition:
     what: str
 
 
+@dataclass(frozen=True)
+class Ablation:
+    """One element of a law taken out (docs/baselines.md): its name (``--ablate NAME``), the
+    gains that take it out (over the preset, under the scenario's controller_gains) and
+    what it removes."""
+    name: str
+    gains: dict
+    what: str
+
+
+def ablation_list(names) -> tuple[str, ...]:
+    """'terminal,adaptive' (or a sequence of names) as a tuple of names; '' is none."""
+    if isinstance(names, str):
+        names = names.split(',')
+    return tuple(name.strip() for name in names if name.strip())
+
+
 class ControlLaw(abc.ABC):
     """Attitude control law: (attitude, body rate, command) -> commanded torque.
 
@@ -120,6 +139,22 @@ class ControlLaw(abc.ABC):
     ADDITIONS: ClassVar[tuple[Addition, ...]] = ()
     # False for a law that is not the paper's (the industry baselines, docs/baselines.md).
     OF_THE_PAPER: ClassVar[bool] = True
+    # The law's own elements that can be taken out, one at a time or together.
+    ABLATIONS: ClassVar[tuple[Ablation, ...]] = ()
+
+    @classmethod
+    def ablation_gains(cls, names) -> dict[str, Any]:
+        """The gains that take out the ablations ``names`` ('a,b' or a sequence; ValueError
+        in one line for a name the law does not have)."""
+        known = {ablation.name: ablation for ablation in cls.ABLATIONS}
+        gains: dict[str, Any] = {}
+        for name in ablation_list(names):
+            if name not in known:
+                available = ', '.join(known) if known else 'none'
+                raise ValueError(f'unknown ablation {name!r} of law {cls.NAME!r}; '
+                                 f'available: {available}')
+            gains.update(known[name].gains)
+        return gains
 
     @classmethod
     def preset_gains(cls, preset: str) -> dict[str, Any]:

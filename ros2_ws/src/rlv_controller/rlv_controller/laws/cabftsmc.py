@@ -68,7 +68,7 @@ from dataclasses import replace
 
 from rlv_controller.laws import law_kernel as K
 from rlv_controller.laws.abftsmc import OUTER_ADDITIONS, OUTER_PARAMETERS, FtsmcLaw
-from rlv_controller.laws.base import Addition, ParameterSpec, table
+from rlv_controller.laws.base import Ablation, Addition, ParameterSpec, table
 from rlv_controller.laws.kernel_law import kernel_vector
 
 # Our additions to the outer loop that CABFTSMC switches on (controller README,
@@ -91,6 +91,15 @@ class CABFTSMC(FtsmcLaw):
         Addition('inv_theta_bound_enabled', False, 'upper bound inv_theta_max on beta_hat'),
         Addition('boundary_layer_per_axis', False, 'the switching term e2_i/(|e2_i| + eps) per '
                  'axis (Remark 9: the vector form e2/(||e2|| + eps))'),
+    )
+    # The paper's own elements, each taken out by gains alone (docs/baselines.md).
+    ABLATIONS = (
+        Ablation('terminal', {'q1': 1, 'p1': 1, 'q2': 1, 'p2': 1}, 'the fast-terminal power '
+                 'terms lambda sig(e)^(q/p) replaced by their linear part lambda e (q/p = 1)'),
+        Ablation('adaptive', {'gamma1': 0.0, 'gamma3': 0.0}, 'the uncertainty-bound estimates '
+                 'rho1_hat, rho3_hat frozen at their initial values'),
+        Ablation('beta', {'gamma4': 0.0, 'inv_theta_initial': 1.0}, 'the saturation-degree '
+                 'estimate beta_hat fixed at 1 (gamma4 = 0)'),
     )
     PARAMETERS = table(
         *(replace(spec, default=True) if spec.name in ON_IN_CABFTSMC else spec
