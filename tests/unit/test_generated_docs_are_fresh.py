@@ -66,3 +66,20 @@ def test_a_committed_campaign_holds_the_digest_head_flies(tmp_path, name, spec_n
                     f'campaigns/{spec_name}.yaml --engine direct '
                     f'{"" if runs is None else f"--runs {runs} "}(docs/campaigns.md)',
                     pytrace=False)
+
+
+@pytest.mark.parametrize('variant', ['indi', 'cabftsmc-terminal'])
+def test_the_baselines_document_holds_the_digest_head_flies(tmp_path, variant):
+    """docs/baselines: a baseline's and an ablation's Case 2 run (ideal) flown again."""
+    from rlv_experiments import baselines
+    path = os.path.join(REPO_ROOT, 'docs', 'baselines', 'results.json')
+    if not os.path.isfile(path):
+        pytest.fail('docs/baselines has no results: run scripts/baselines.sh', pytrace=False)
+    with open(path, encoding='utf-8') as handle:
+        rows = json.load(handle)['runs']
+    row = next((row for row in rows if row['request']['variant'] == variant
+                and row['request']['profile'] == 'case2'
+                and row['request']['condition'] == 'ideal'), None)
+    if row is None or flown_digest(baselines.request_scenario(row['request']), tmp_path) != \
+            row['state_digest_sha256']:
+        pytest.fail('docs/baselines.md is stale: run scripts/baselines.sh', pytrace=False)

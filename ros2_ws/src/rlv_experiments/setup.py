@@ -28,6 +28,7 @@ setup(
             'law_study = rlv_experiments.law_study:main',
             'reproduce = rlv_experiments.reproduction:main',
             'robustness = rlv_experiments.robustness:main',
+            'baselines = rlv_experiments.baselines:main',
         ],
     },
 )
