@@ -4,8 +4,8 @@ Every registered law and every ablation of a law (``rlv_controller.laws.law_name
 ``ablation_variants``) flies Case 1, Case 2 and the long-reversal profile, ideal and under
 each non-ideality of ``CONDITIONS``, in the direct engine (the graph's digests, docs/design.md
 §11); then a paired campaign per industry baseline against CABFTSMC on the envelope spec
-(``scripts/campaign.sh --engine direct``, ``--compare`` both ways: its exit codes are the
-verdicts). Writes docs/baselines/results.json, docs/baselines/figures/ and docs/baselines.md
+(``scripts/campaign.sh --engine direct``, then ``--compare``: its exit code is the verdict).
+Writes docs/baselines/results.json, docs/baselines/figures/ and docs/baselines.md
 (``baselines_report``).
 """
 
@@ -158,7 +158,7 @@ def campaign_spec_for(law: str, envelope_path: str) -> dict:
 
 def run_campaigns(root: str, work_dir: str, runs: int, workers: int, log) -> dict:
     """A direct campaign per law of CABFTSMC and the baselines (resumed where one is done in
-    ``work_dir``), then ``campaign.sh --compare`` each baseline against CABFTSMC both ways."""
+    ``work_dir``), then ``campaign.sh --compare`` of each baseline against CABFTSMC."""
     script = os.path.join(root, 'scripts', 'campaign.sh')
     envelope = os.path.join(root, 'campaigns', 'envelope.yaml')
     directories = {}
@@ -180,16 +180,16 @@ def run_campaigns(root: str, work_dir: str, runs: int, workers: int, log) -> dic
         directories[law] = out
     verdicts = {}
     for law in baselines():
-        for base, candidate in ((REFERENCE, law), (law, REFERENCE)):
-            result = subprocess.run([script, '--compare', directories[base],
-                                     directories[candidate]], capture_output=True, text=True)
-            with open(os.path.join(directories[candidate], 'comparison.json'),
-                      encoding='utf-8') as handle:
-                comparison = json.load(handle)
-            verdicts[f'{candidate}_vs_{base}'] = {
-                'baseline': base, 'candidate': candidate, 'exit_code': result.returncode,
-                'line': result.stdout.strip().splitlines()[-1] if result.stdout.strip() else '',
-                'comparison': comparison}
+        # "Is the baseline worse than CABFTSMC?": the exit code is the verdict; where the
+        # baseline is better is read from the same comparison's intervals (baselines_report).
+        result = subprocess.run([script, '--compare', directories[REFERENCE], directories[law]],
+                                capture_output=True, text=True)
+        with open(os.path.join(directories[law], 'comparison.json'), encoding='utf-8') as handle:
+            comparison = json.load(handle)
+        lines = result.stdout.strip().splitlines()
+        verdicts[law] = {'baseline': REFERENCE, 'candidate': law,
+                         'exit_code': result.returncode, 'line': lines[-1] if lines else '',
+                         'comparison': comparison}
     pass_rates = {law: campaign_pass_rate(directory) for law, directory in directories.items()}
     return {'runs': runs, 'spec': 'campaigns/envelope.yaml', 'verdicts': verdicts,
             'pass_rates': pass_rates}

@@ -110,9 +110,25 @@ def compare_words(name_a, a, name_b, b, label) -> str:
 
 
 def worse_metrics(verdict: dict) -> list[str]:
+    """What ``--compare`` judged worse in the candidate (its exit 4)."""
     comparison = verdict['comparison']
     names = [metric['label'] for metric in comparison['metrics'] if metric['worse']]
     if comparison['pass_rate']['worse']:
+        names.insert(0, 'pass rate')
+    return names
+
+
+def better_metrics(verdict: dict) -> list[str]:
+    """Where the candidate is better, read from the same comparison: the 95 % interval of the
+    mean difference wholly below -margin x the baseline's mean (the mirror of the worse
+    rule's interval), or the pass rate with more runs improved than worsened beyond the
+    margin."""
+    comparison = verdict['comparison']
+    margin = comparison['margin']
+    names = [metric['label'] for metric in comparison['metrics']
+             if metric['high'] < -margin * abs(metric['base_mean'])]
+    rate = comparison['pass_rate']
+    if (rate['improved'] - rate['worsened']) / comparison['pairs'] > margin:
         names.insert(0, 'pass rate')
     return names
 
@@ -123,28 +139,32 @@ def campaign_section(results) -> list[str]:
         return ['No paired campaigns in this document (made with `--stage matrix`).', '']
     lines = [f"Each law flies the envelope spec (`{campaigns['spec']}`, its dispersions "
              f"unchanged, the law its `controller`) for {campaigns['runs']} runs in the direct "
-             'engine; `scripts/campaign.sh --compare BASE CAND` pairs the runs and answers "is '
-             'CAND worse than BASE?" (exit 0 not worse, 4 worse; docs/campaigns.md, '
-             '"Verdicts"). Both directions are asked. Pass rates: ' + ', '.join(
-                 f'{law} {rate:.3f}' for law, rate in campaigns['pass_rates'].items()) + '.', '']
-    for key, verdict in campaigns['verdicts'].items():
+             'engine; `scripts/campaign.sh --compare CABFTSMC_DIR BASELINE_DIR` pairs the runs '
+             'and answers "is the baseline worse than CABFTSMC?" (exit 0 not worse, 4 worse; '
+             'docs/campaigns.md, "Verdicts"). Where the baseline is better is read from the same '
+             'table: the interval wholly below minus the margin times CABFTSMC\'s mean. Pass '
+             'rates: ' + ', '.join(f'{law} {rate:.3f}' for law, rate in
+                                  campaigns['pass_rates'].items()) + '.', '']
+    for law, verdict in campaigns['verdicts'].items():
         comparison = verdict['comparison']
         rate = comparison['pass_rate']
         called = 'worse' if verdict['exit_code'] == 4 else 'not worse'
-        lines += [f"### {verdict['candidate']} against {verdict['baseline']}: exit "
-                  f"{verdict['exit_code']} ({called})",
-                  '',
+        lines += [f"### {law} against {verdict['baseline']}: exit {verdict['exit_code']} "
+                  f"({called})", '',
                   f"`scripts/campaign.sh --compare campaign-{verdict['baseline']} "
-                  f"campaign-{verdict['candidate']}`; pass rate {rate['base_rate']:.3f} -> "
+                  f"campaign-{law}`; pass rate {rate['base_rate']:.3f} -> "
                   f"{rate['candidate_rate']:.3f} ({rate['worsened']} runs worsened, "
                   f"{rate['improved']} improved; one-sided McNemar p = {rate['p_worse']:.3g}).",
-                  '', '| metric | base mean | candidate mean | 95 % interval of the mean '
-                  'difference | Wilcoxon p (worse) | worse |', '|---|---|---|---|---|---|']
+                  '', f'| metric | {verdict["baseline"]} mean | {law} mean | 95 % interval of '
+                  'the mean difference | Wilcoxon p (worse) | worse | better |',
+                  '|---|---|---|---|---|---|---|']
+        better = better_metrics(verdict)
         for metric in comparison['metrics']:
-            lines.append(f"| {metric['label']} | {metric['base_mean']:.4g} | "
-                         f"{metric['candidate_mean']:.4g} | [{metric['low']:.3g}, "
-                         f"{metric['high']:.3g}] | {metric['p_value']:.3g} | "
-                         f"{'**yes**' if metric['worse'] else 'no'} |")
+            lines.append(f"| {metric['label'].replace('|', chr(92) + '|')} | "
+                         f"{metric['base_mean']:.4g} | {metric['candidate_mean']:.4g} | "
+                         f"[{metric['low']:.3g}, {metric['high']:.3g}] | "
+                         f"{metric['p_value']:.3g} | {'**yes**' if metric['worse'] else 'no'} | "
+                         f"{'**yes**' if metric['label'] in better else 'no'} |")
         lines.append('')
     return lines
 
@@ -153,21 +173,19 @@ def campaign_words(results, law) -> str:
     campaigns = results.get('campaigns')
     if not campaigns:
         return 'No paired campaign was flown.'
-    reference = results['reference']
-    forward = campaigns['verdicts'][f'{law}_vs_{reference}']
-    reverse = campaigns['verdicts'][f'{reference}_vs_{law}']
-    law_worse, reference_worse = worse_metrics(forward), worse_metrics(reverse)
-    codes = (f"(`--compare` exit {forward['exit_code']} for {law} against {reference}, "
-             f"{reverse['exit_code']} the other way, {campaigns['runs']} paired runs)")
-    if law_worse and not reference_worse:
+    verdict = campaigns['verdicts'][law]
+    law_worse, law_better = worse_metrics(verdict), better_metrics(verdict)
+    codes = (f"(`campaign.sh --compare` exit {verdict['exit_code']}, "
+             f"{campaigns['runs']} paired envelope runs)")
+    if law_worse and not law_better:
         return (f'On the envelope CABFTSMC beats {law} {codes}: {law} is worse on '
-                f'{", ".join(law_worse)} and better or equal on everything else.')
-    if reference_worse and not law_worse:
-        return (f'On the envelope {law} beats CABFTSMC {codes}: CABFTSMC is worse on '
-                f'{", ".join(reference_worse)} and {law} on nothing.')
-    if law_worse and reference_worse:
+                f'{", ".join(law_worse)} and better on nothing.')
+    if law_better and not law_worse:
+        return (f'On the envelope {law} beats CABFTSMC {codes}: {law} is better on '
+                f'{", ".join(law_better)} and worse on nothing.')
+    if law_worse and law_better:
         return (f'On the envelope neither wins outright {codes}: {law} is worse on '
-                f'{", ".join(law_worse)}; CABFTSMC is worse on {", ".join(reference_worse)}.')
+                f'{", ".join(law_worse)} and better on {", ".join(law_better)}.')
     return f'On the envelope neither is worse than the other at the 5 % margin {codes}.'
 
 
