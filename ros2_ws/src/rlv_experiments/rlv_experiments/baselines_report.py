@@ -12,7 +12,7 @@ import numpy as np
 METRICS = (('max_error_after_8s_deg', 'max |e| after 8 s [deg]', '.3f'),
            ('settling_s', 'slowest settling [s]', '.2f'),
            ('steady_error_deg', 'steady error: max |e| after 8 s outside manoeuvres [deg]',
-            '.4f'),
+            '.3g'),
            ('peak_command_Nm', 'peak command [N m]', '.3g'),
            ('saturation_s', 'time in saturation [s]', '.2f'),
            ('steady_oscillation_Nm', 'steady torque oscillation after 5 s [N m pp]', '.3g'),
@@ -278,6 +278,13 @@ def render(results: dict) -> str:
              "`scripts/sil.sh`'s verdict, |e| < 0.5 deg after 8 s on every channel. Lower is "
              'better in every metric (docs/design.md §7); — where a metric does not exist '
              '(a channel that never settles, no steady window).', '',
+             'What the baselines are not: their gains come from the bandwidth rule, not from '
+             'tuning to the tracking bound; their integral runs whenever the command neither '
+             'saturates nor is rate-limited (no engagement band near the command), so it '
+             'integrates the approach after the saturated transient; INDI\'s nominal actuator '
+             'is the ideal one in every condition, the 2 Hz actuator included (its '
+             '`actuator_model_bandwidth_hz` is not set to the plant\'s). A baseline tuned to '
+             'the bound could do better than the rows below.', '',
              '## The verdict', '']
     for law in results['baselines']:
         lines += baseline_words(results, table, law)
@@ -296,7 +303,12 @@ def render(results: dict) -> str:
     for key, label, form in METRICS[1:]:
         lines += [f'## Case 2: {label} by condition', '',
                   *condition_matrix(results, table, 'case2', key, form), '']
-    lines += ['## Paired campaigns on the envelope', '', *campaign_section(results)]
+    lines += ['## Paired campaigns on the envelope', '']
+    campaigns = results.get('campaigns') or {}
+    if campaigns.get('commit') and campaigns['commit'] != results['commit']:
+        lines += [f"(The campaigns were flown and compared at commit {campaigns['commit']}.)",
+                  '']
+    lines += campaign_section(results)
     return '\n'.join(lines).rstrip() + '\n'
 
 
