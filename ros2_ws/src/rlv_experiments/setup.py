@@ -30,6 +30,7 @@ setup(
             'robustness = rlv_experiments.robustness:main',
             'margins = rlv_experiments.margins:main',
             'margins_document = rlv_experiments.margins_document:main',
+            'baselines = rlv_experiments.baselines:main',
         ],
     },
 )

@@ -39,7 +39,9 @@ from rlv_experiments import robustness_report
 LAWS = ('cabftsmc', 'abftsmc', 'bosmc')
 # CABFTSMC and BOSMC on the limit they are compared under; ABFTSMC, which does not know the
 # limit, where it tracks (Case 1) and on Case 2 too, to show what the limit does to it.
+# Any other registered law (--laws, e.g. the baselines ndi_pi, indi) flies Case 2.
 LAW_SCENARIOS = {'cabftsmc': ('case2',), 'abftsmc': ('case1', 'case2'), 'bosmc': ('case2',)}
+OTHER_LAW_SCENARIOS = ('case2',)
 DISTURBANCE_SCENARIO = 'case2'          # whose plant the disturbances' ranges are drawn for
 NOISE_BASE = {'attitude_noise_std_deg': 0.05, 'body_rate_noise_std_degps': 0.2}
 NOISE_LEVELS = (0.0, 0.5, 1.0, 2.0, 4.0)
@@ -78,7 +80,7 @@ def subjects(laws) -> list[Subject]:
     rows = []
     for law in laws:
         with_additions = bool(law_class(law).ADDITIONS)
-        for scenario in LAW_SCENARIOS[law]:
+        for scenario in LAW_SCENARIOS.get(law, OTHER_LAW_SCENARIOS):
             for preset in PRESETS if with_additions else (DEFAULT_PRESET,):
                 kind = f'{preset} preset' if with_additions else 'no additions: one law'
                 rows.append(Subject(law, preset, scenario, f'{law.upper()} ({kind})',
@@ -306,10 +308,12 @@ def main(argv=None) -> int:
         with open(json_path, encoding='utf-8') as handle:
             saved = json.load(handle)
     else:
+        from rlv_controller.laws import law_names
         laws = [law for law in args.laws.split(',') if law]
-        unknown = sorted(set(laws) - set(LAW_SCENARIOS))
+        unknown = sorted(set(laws) - set(law_names()))
         if unknown:
-            parser.error(f'--laws: unknown {", ".join(unknown)}; known: {", ".join(LAWS)}')
+            parser.error(f'--laws: unknown {", ".join(unknown)}; known: '
+                         f'{", ".join(law_names())}')
         work_dir = tempfile.mkdtemp(prefix='robustness-')
         flights = Flights(work_dir, args.duration, lambda line: print(line, flush=True),
                           args.engine)

@@ -12,6 +12,8 @@ scenarios, ``--controller``) asks this module:
     law_class(name)                the class (imported on first use)
     make_law(name, params, J0, dt[, kernel]) an instance with validated gains
     law_class(name).preset_gains(preset)  the gains of a preset (PRESETS: bench, paper)
+    law_class(name).ablation_gains('a,b') the gains that take out the law's ABLATIONS
+    ablation_variants()            (law, ablation) of every registered law's ablations
     register_law(name, target)     add a law at run time
 """
 
@@ -25,6 +27,7 @@ import numpy as np
 from rlv_controller.laws.base import (
     DEFAULT_PRESET,
     PRESETS,
+    Ablation,
     Addition,
     ControlLaw,
     ControlOutput,
@@ -37,12 +40,15 @@ REGISTRY: dict[str, type[ControlLaw] | str] = {
     'cabftsmc': 'rlv_controller.laws.cabftsmc:CABFTSMC',
     'abftsmc': 'rlv_controller.laws.abftsmc:ABFTSMC',
     'bosmc': 'rlv_controller.laws.bosmc:BOSMC',
+    'ndi_pi': 'rlv_controller.laws.ndi:NDIPI',       # industry baselines (docs/baselines.md)
+    'indi': 'rlv_controller.laws.ndi:INDI',
 }
 
 DEFAULT_LAW = 'cabftsmc'
 
-__all__ = ['REGISTRY', 'DEFAULT_LAW', 'PRESETS', 'DEFAULT_PRESET', 'Addition', 'LAWS',
-           'law_names', 'law_class', 'make_law', 'register_law', 'additions_table',
+__all__ = ['REGISTRY', 'DEFAULT_LAW', 'PRESETS', 'DEFAULT_PRESET', 'Addition', 'Ablation',
+           'LAWS', 'law_names', 'law_class', 'make_law', 'register_law', 'additions_table',
+           'ablation_variants',
            'ControlLaw', 'ControlOutput', 'ParameterSpec', 'validate_params']
 
 
@@ -127,6 +133,12 @@ def make_law(name: str, params: dict | None, nominal_inertia_kgm2: np.ndarray,
     return cls(params, nominal_inertia_kgm2, control_period_s)
 
 
+def ablation_variants() -> list[tuple[str, str]]:
+    """(law name, ablation name) for every ablation of every registered law."""
+    return [(name, ablation.name) for name in law_names()
+            for ablation in law_class(name).ABLATIONS]
+
+
 def additions_table() -> list[str]:
     """docs/design.md's table of every law's additions, on or off in each preset (a test
     keeps the document equal to it)."""
@@ -142,5 +154,7 @@ def additions_table() -> list[str]:
             lines.append(f'| {name} | `{addition.parameter}` | {what} | '
                          f'{shown(bench)} | {shown(addition.paper_value)} |')
         if not law.ADDITIONS:
-            lines.append(f'| {name} | none | the paper\'s law in both presets | — | — |')
+            what = ("the paper's law in both presets" if law.OF_THE_PAPER else
+                    'not a law of the paper (an industry baseline): the presets change nothing')
+            lines.append(f'| {name} | none | {what} | — | — |')
     return lines
