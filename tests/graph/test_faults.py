@@ -98,6 +98,10 @@ NOTICE_ONLY = {'peer_timeout_s': 60.0}
 # steps even on a loaded machine; the target is 10 steps (0.1 s simulated at 100 Hz).
 REALTIME = {'mode': 'realtime', 'realtime_factor': 0.2, 'duration_s': 1.5}
 MAX_STEPS_BEFORE_LOSS_ACTED = 10
+# Lockstep: 2 s flown by the policy after the kill at 2 s. The vehicle is uncontrolled then,
+# and over the 18 s of the full reference run it pitches out of the aerodynamic data (a
+# validity stop, not the policy's end of the run this test is about).
+LOCKSTEP = {'duration_s': 4.0}
 
 
 def recorded_applied_torques(run_dir):
@@ -122,7 +126,7 @@ def status_messages(run_dir):
 def test_a_killed_controller_is_acted_on_from_the_runners_notice(tmp_path, mode, policy):
     realtime = mode == 'realtime'
     code, stdout, stderr, out = kill_node_mid_run(
-        tmp_path, 'controller_node', scenario=REALTIME if realtime else None,
+        tmp_path, 'controller_node', scenario=REALTIME if realtime else LOCKSTEP,
         kill_at_s=0.3 if realtime else 2.0, peer_loss_policy=policy, progress_period_s=0.1,
         **NOTICE_ONLY)
     assert code == 1, 'a dead node is always a failed run'
